@@ -1,0 +1,1 @@
+"""Shift policies for tcenv (rule-based baselines and trained policies)."""

@@ -1,0 +1,5 @@
+import sys
+
+from tcenv.cli import main
+
+sys.exit(main())

@@ -1,0 +1,199 @@
+"""Tractive characteristics (paper Figures 7-9): tractive force and dynamic factor per gear with
+the converter working and locked, the highest speed on a grade, and the shift speeds.
+
+All SI: speeds in m/s, forces in N, slope angles in rad. The tractive (dynamic) factor, the
+paper's "tractive coefficient", is ``D = (F_wheel - F_aero) / (m*g)``; the steady acceleration
+is ``a = (F_wheel - R(v)) / m_eq`` with the road load ``R`` and the equivalent mass ``m_eq`` of
+``physics.vehicle``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+
+from tcenv.analysis.matching import MatchingResult, match
+from tcenv.physics import vehicle as veh
+from tcenv.physics.converter import Converter
+from tcenv.physics.driveline import Driveline
+from tcenv.physics.jit import elementwise
+
+
+@dataclasses.dataclass(frozen=True)
+class TractiveCurve:
+    """One gear in one mode. Arrays over the engine (locked) or turbine (converter) speed grid.
+
+    Attributes: gear (1-based), locked, v (m/s), force (wheel tractive force, N, before the
+    adhesion limit), engine_speed (rad/s), dynamic_factor, acceleration (m/s^2, on the grade and
+    soil given to ``tractive_curves``), power_in (engine power, W).
+    """
+
+    gear: int
+    locked: bool
+    v: np.ndarray
+    force: np.ndarray
+    engine_speed: np.ndarray
+    dynamic_factor: np.ndarray
+    acceleration: np.ndarray
+    power_in: np.ndarray
+
+
+def _road(driveline: Driveline, v: np.ndarray, alpha: float, f_roll: float) -> np.ndarray:
+    b = driveline.body
+    return elementwise(lambda x: veh.road_load(x, f_roll, b.mass, b.gravity, alpha, b.air_density, b.drag_area), v)
+
+
+def _finish(driveline: Driveline, gear: int, locked: bool, v: np.ndarray, force: np.ndarray, w_e: np.ndarray,
+            p_in: np.ndarray, alpha: float, f_roll: float) -> TractiveCurve:
+    b = driveline.body
+    aero = elementwise(lambda x: veh.aero_drag(b.air_density, b.drag_area, x), v)
+    ratio = driveline.gearbox.overall_ratio(gear)
+    m_eq = float(veh.equivalent_mass(b.mass, b.wheel_radius, b.wheel_inertia, driveline.input_inertia,
+                                     driveline.engine_node_inertia, ratio, locked))
+    dyn = (force - aero) / (b.mass * b.gravity)
+    acc = (force - _road(driveline, v, alpha, f_roll)) / m_eq
+    return TractiveCurve(gear, locked, v, force, w_e, dyn, acc, p_in)
+
+
+def full_throttle_matching(driveline: Driveline, converter: Converter | None = None, n: int = 160) -> MatchingResult:
+    """Matching points over turbine speeds from stall to the governor's high idle (gear-independent)."""
+    conv = converter or driveline.converter
+    wt = np.linspace(0.0, driveline.engine.omega_high_idle * 0.999, n)
+    return match(driveline.engine, conv, wt)
+
+
+def converter_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: float = 0.0,
+                    converter: Converter | None = None, n: int = 160,
+                    matching: MatchingResult | None = None) -> TractiveCurve:
+    """Full-throttle curve of ``gear`` with the converter working (``converter`` overrides the preset's;
+    ``matching`` from ``full_throttle_matching`` saves solving the matching again for each gear)."""
+    m = matching if matching is not None else full_throttle_matching(driveline, converter, n)
+    ratio = driveline.gearbox.overall_ratio(gear)
+    eta = driveline.gearbox.overall_efficiency(gear)
+    ok = np.isfinite(m.omega_p) & (m.m_t > 0)
+    wt, m_t, w_p, p_in = m.omega_t[ok], m.m_t[ok], m.omega_p[ok], m.p_in[ok]
+    r = driveline.body.wheel_radius
+    v = wt * r / ratio
+    force = m_t * ratio * eta / r
+    return _finish(driveline, gear, False, v, force, w_p, p_in, alpha, f_roll)
+
+
+def locked_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: float = 0.0,
+                 n: int = 160) -> TractiveCurve:
+    """Full-throttle curve of ``gear`` with the lock-up clutch engaged (engine speed from idle to high idle)."""
+    eng = driveline.engine
+    ratio = driveline.gearbox.overall_ratio(gear)
+    eta = driveline.gearbox.overall_efficiency(gear)
+    w = np.linspace(eng.omega_idle, eng.omega_high_idle, n)
+    m_e = eng.full_load_torque(w)
+    r = driveline.body.wheel_radius
+    v = w * r / ratio
+    force = m_e * ratio * eta / r
+    return _finish(driveline, gear, True, v, force, w, m_e * w, alpha, f_roll)
+
+
+def tractive_curves(driveline: Driveline, alpha: float = 0.0, f_roll: float = 0.0,
+                    converter: Converter | None = None, n: int = 160) -> list[TractiveCurve]:
+    """Converter and locked curves for every gear (converter curves first, gear 1 first)."""
+    gears = range(1, driveline.gearbox.n_gears + 1)
+    m = full_throttle_matching(driveline, converter, n)
+    return [converter_curve(driveline, g, alpha, f_roll, converter, n, m) for g in gears] + [
+        locked_curve(driveline, g, alpha, f_roll, n) for g in gears
+    ]
+
+
+@dataclasses.dataclass(frozen=True)
+class SlopeSpeed:
+    """Highest steady speed on a grade: ``v`` (m/s; 0 if the vehicle cannot climb), gear, mode."""
+
+    v: float
+    gear: int
+    locked: bool
+    adhesion_limited: bool
+
+
+def _highest_crossing(v: np.ndarray, surplus: np.ndarray) -> float | None:
+    """Highest speed where ``surplus`` goes from >= 0 to < 0 (linear between grid points);
+    the curve end if it stays >= 0 there; None if it is never >= 0."""
+    pos = surplus >= 0.0
+    if not np.any(pos):
+        return None
+    k = int(np.nonzero(pos)[0][-1])
+    if k == v.size - 1:
+        return float(v[-1])
+    s0, s1 = surplus[k], surplus[k + 1]
+    return float(v[k] + (v[k + 1] - v[k]) * s0 / (s0 - s1))
+
+
+def slope_speed(driveline: Driveline, alpha: float, f_roll: float, adhesion: float | None = None,
+                converter: Converter | None = None, curves: list[TractiveCurve] | None = None,
+                n: int = 400) -> SlopeSpeed:
+    """Highest steady full-throttle speed on slope ``alpha`` (rad) with rolling coefficient ``f_roll``.
+
+    Over all gears and both modes (or the given ``curves``, e.g. from ``tractive_curves``, which
+    saves recomputing them for many grades); the wheel force is capped by the adhesion limit
+    when ``adhesion`` is given.
+    """
+    b = driveline.body
+    cap = np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, b.mass, b.gravity, alpha))
+    best = SlopeSpeed(0.0, 0, False, False)
+    for c in curves if curves is not None else tractive_curves(driveline, converter=converter, n=n):
+        force = np.minimum(c.force, cap)
+        v = _highest_crossing(c.v, force - _road(driveline, c.v, alpha, f_roll))
+        if v is not None and v > best.v:
+            best = SlopeSpeed(v, c.gear, c.locked, bool(np.any(c.force > cap)))
+    return best
+
+
+def _first_crossing(v: np.ndarray, a: np.ndarray, v2: np.ndarray, a2: np.ndarray) -> float | None:
+    """Lowest speed in the common range where curve 2 starts to exceed curve 1."""
+    lo, hi = max(v[0], v2[0]), min(v[-1], v2[-1])
+    if hi <= lo:
+        return None
+    grid = np.linspace(lo, hi, 2000)
+    diff = np.interp(grid, v2, a2) - np.interp(grid, v, a)
+    up = np.nonzero((diff[:-1] < 0.0) & (diff[1:] >= 0.0))[0]
+    if diff[0] >= 0.0:
+        return float(grid[0])
+    if up.size == 0:
+        return None
+    k = int(up[0])
+    return float(grid[k] + (grid[k + 1] - grid[k]) * (-diff[k]) / (diff[k + 1] - diff[k]))
+
+
+@dataclasses.dataclass(frozen=True)
+class ShiftSpeeds:
+    """Shift points from the characteristics (m/s).
+
+    ``lockup_v``: in gear 1, where the locked acceleration first exceeds the converter's;
+    ``upshift_v[g-1]``: from gear g to g+1 (locked), where the accelerations cross, or the end of
+    gear g's speed range if gear g stays better to its end (``upshift_at_range_end``).
+    """
+
+    lockup_v: float | None
+    upshift_v: tuple[float, ...]
+    upshift_at_range_end: tuple[bool, ...]
+
+
+def shift_speeds(driveline: Driveline, alpha: float = 0.0, f_roll: float = 0.015,
+                 converter: Converter | None = None, n: int = 400) -> ShiftSpeeds:
+    """Lock-up speed and upshift speeds where adjacent accelerations cross (paper Figure 9)."""
+    c1 = converter_curve(driveline, 1, alpha, f_roll, converter, n)
+    l1 = locked_curve(driveline, 1, alpha, f_roll, n)
+    lock_v = _first_crossing(c1.v, c1.acceleration, l1.v, l1.acceleration)
+    ups: list[float] = []
+    ends: list[bool] = []
+    locked = [locked_curve(driveline, g, alpha, f_roll, n) for g in range(1, driveline.gearbox.n_gears + 1)]
+    for lo_c, hi_c in itertools.pairwise(locked):
+        v = _first_crossing(lo_c.v, lo_c.acceleration, hi_c.v, hi_c.acceleration)
+        # a crossing at the very start of the overlap means the higher gear was better as soon as
+        # it can run (it starts at idle speed); that is a real crossing of the curves too
+        if v is None:
+            ups.append(float(lo_c.v[-1]))
+            ends.append(True)
+        else:
+            ups.append(v)
+            ends.append(False)
+    return ShiftSpeeds(lock_v, tuple(ups), tuple(ends))

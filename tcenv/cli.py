@@ -1,0 +1,61 @@
+"""The ``tcenv`` command line: one subcommand per job (``tcenv SUBCOMMAND --help``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from tcenv import __version__
+
+
+def _presets(args: argparse.Namespace) -> int:
+    from tcenv.config import available_presets, load_preset_with_provenance
+
+    if not args.name:
+        for name in available_presets():
+            cfg, _ = load_preset_with_provenance(name)
+            print(f"{name:12s} {cfg.description}")
+        return 0
+    cfg, prov = load_preset_with_provenance(args.name)
+    print(f"# {cfg.name}: {cfg.description}\n")
+    for key, mark in prov.items():
+        print(f"{key:40s} {mark}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from tcenv.commands import characteristics
+
+    parser = argparse.ArgumentParser(prog="tcenv", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"tcenv {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
+
+    p = sub.add_parser("characteristics", help="steady-state characteristics and the paper's figures",
+                       description="Engine-converter matching, tractive characteristics, slope and shift "
+                                   "speeds, and the minimal-data model errors against a measured converter "
+                                   "(paper Figures 3-9). Writes PNG figures and characteristics.json.")
+    characteristics.add_arguments(p)
+    p.set_defaults(func=characteristics.run)
+
+    p = sub.add_parser("presets", help="list presets or show one with the provenance of each value",
+                       description="Without NAME, list the shipped presets; with NAME, print every value's "
+                                   "provenance (paper, data, derived or assumption).")
+    p.add_argument("name", nargs="?", help="preset name or TOML path")
+    p.set_defaults(func=_presets)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from tcenv.config import ConfigError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"tcenv: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

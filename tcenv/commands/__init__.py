@@ -1,0 +1,1 @@
+"""Implementations of the ``tcenv`` subcommands (faces for people)."""

@@ -1,0 +1,67 @@
+"""The assembled driveline: engine, converter, gearbox and vehicle body, as physics objects.
+
+Built from a validated ``tcenv.config.DrivelineConfig`` (``config.build()``) or by hand.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+
+from tcenv.physics.converter import Converter
+from tcenv.physics.engine import DieselEngine
+from tcenv.physics.gearbox import Gearbox
+
+
+@dataclasses.dataclass(frozen=True)
+class Soil:
+    """Ground: rolling-resistance coefficient and tyre adhesion coefficient (both dimensionless)."""
+
+    name: str
+    rolling_coefficient: float
+    adhesion: float
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleBody:
+    """Mass and geometry of the vehicle (SI).
+
+    Attributes:
+        mass: total mass incl. payload (kg); wheel_radius: dynamic radius (m);
+        wheel_inertia: all wheels, axle shafts and brakes at wheel speed (kg*m^2);
+        drag_area: Cd*A (m^2); air_density (kg/m^3); gravity (m/s^2).
+    """
+
+    mass: float
+    wheel_radius: float
+    wheel_inertia: float
+    drag_area: float
+    air_density: float
+    gravity: float
+
+
+@dataclasses.dataclass(frozen=True)
+class Driveline:
+    """Engine + converter (with lock-up) + gearbox + vehicle.
+
+    ``impeller_inertia`` joins the engine node, ``input_inertia`` (turbine + gearbox input) is the
+    turbine node; both in kg*m^2.
+    """
+
+    engine: DieselEngine
+    converter: Converter
+    gearbox: Gearbox
+    body: VehicleBody
+    impeller_inertia: float
+    input_inertia: float
+    soils: Mapping[str, Soil]
+
+    @property
+    def engine_node_inertia(self) -> float:
+        """Engine + impeller inertia (kg*m^2)."""
+        return self.engine.inertia + self.impeller_inertia
+
+    def soil(self, name: str) -> Soil:
+        if name not in self.soils:
+            raise ValueError(f"soil = {name!r} is unknown: allowed one of {sorted(self.soils)}")
+        return self.soils[name]
