@@ -297,13 +297,30 @@ class SoilConfig(Config):
     adhesion: float = number(0.8, lo=0.0, hi=1.5)
 
 
+@dataclasses.dataclass(frozen=True)
+class ClutchConfig(Config):
+    """Lock-up and shift clutches: capacities and the engagement/release times of their ramps."""
+
+    section: ClassVar[str] = "clutches"
+    lockup_capacity_nm: float = number(2000.0, lo=10.0, hi=50000.0, unit="N*m",
+                                       doc="torque the fully engaged lock-up clutch transmits slipping")
+    lockup_engage_s: float = number(0.3, lo=0.01, hi=5.0, unit="s", doc="capacity ramp 0 -> full")
+    lockup_release_s: float = number(0.1, lo=0.01, hi=5.0, unit="s", doc="capacity ramp full -> 0")
+    shift_capacity_nm: float = number(4000.0, lo=10.0, hi=100000.0, unit="N*m",
+                                      doc="gear clutch capacity at the gearbox input")
+    shift_ramp_s: float = number(0.3, lo=0.01, hi=5.0, unit="s",
+                                 doc="oncoming clutch fills and offgoing clutch releases over this time")
+    max_engine_speed_rpm: float = number(2800.0, lo=500.0, hi=10000.0, unit="rpm",
+                                         doc="downshifts that would drive the input above this are rejected")
+
+
 def _default_soils() -> dict[str, SoilConfig]:
     return {"road": SoilConfig(0.015, 0.8), "soft": SoilConfig(0.1, 0.45)}
 
 
 @dataclasses.dataclass(frozen=True)
 class DrivelineConfig(Config):
-    """The whole vehicle: ``engine``, ``converter``, ``gearbox``, ``vehicle``, ``soils`` sections."""
+    """The whole vehicle: ``engine``, ``converter``, ``gearbox``, ``vehicle``, ``clutches``, ``soils`` sections."""
 
     section: ClassVar[str] = ""
     name: str = text("custom", optional=False)
@@ -315,6 +332,7 @@ class DrivelineConfig(Config):
         eta1=0.86, i1=0.83, kh0=2.5, k0=41.0))
     gearbox: GearboxConfig = sub_config(GearboxConfig)
     vehicle: VehicleConfig = sub_config(VehicleConfig)
+    clutches: ClutchConfig = sub_config(ClutchConfig)
     soils: Any = dataclasses.field(default_factory=_default_soils)
     #: directory of the preset file, for relative data paths (not part of the configuration)
     base_dir: str | None = dataclasses.field(default=None, compare=False)
@@ -337,7 +355,7 @@ class DrivelineConfig(Config):
         reject_unknown(mapping, allowed, "")
         kwargs: dict[str, Any] = {}
         for sec, sub in (("engine", EngineConfig), ("converter", ConverterConfig), ("gearbox", GearboxConfig),
-                         ("vehicle", VehicleConfig)):
+                         ("vehicle", VehicleConfig), ("clutches", ClutchConfig)):
             if sec in mapping:
                 kwargs[sec] = sub.from_mapping(mapping[sec])
         for k in ("name", "description", "soils"):

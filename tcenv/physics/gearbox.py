@@ -14,15 +14,22 @@ from tcenv.physics.jit import jitable
 
 
 @jitable
-def gear_output_torque(m_in, omega_in, ratio, efficiency):  # type: ignore[no-untyped-def]
-    """Output torque (N*m) of a gear stage for input torque ``m_in`` at input speed ``omega_in``.
+def efficiency_factor(m_in, omega_in, efficiency):  # type: ignore[no-untyped-def]
+    """Factor between ratio-scaled input torque and output torque of a gear stage.
 
-    Power flowing in -> out (``m_in*omega_in >= 0``): ``M_out = M_in*ratio*eta``; flowing back
-    (engine braking): ``M_out = M_in*ratio/eta``, so the stage always dissipates.
+    Power flowing in -> out (``m_in*omega_in >= 0``): ``eta``; flowing back (engine braking):
+    ``1/eta``. Either way the stage dissipates ``(1 - factor) * M_in * omega_in >= 0``.
     """
     if m_in * omega_in >= 0.0:
-        return m_in * ratio * efficiency
-    return m_in * ratio / efficiency
+        return efficiency
+    return 1.0 / efficiency
+
+
+@jitable
+def gear_output_torque(m_in, omega_in, ratio, efficiency):  # type: ignore[no-untyped-def]
+    """Output torque (N*m) of a gear stage for input torque ``m_in`` at input speed ``omega_in``:
+    ``M_out = M_in * ratio * efficiency_factor``."""
+    return m_in * ratio * efficiency_factor(m_in, omega_in, efficiency)
 
 
 class Gearbox:

@@ -1,0 +1,72 @@
+"""Pack a driveline (physics objects) and its clutch settings into the kernel's flat arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tcenv.config.driveline import ClutchConfig
+from tcenv.physics.driveline import Driveline
+from tcenv.sim import layout as L
+from tcenv.units import RPM_TO_RAD_S
+
+
+def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(P, T)``: float parameters and concatenated tables (see ``tcenv.sim.layout``)."""
+    if not (1e-4 <= substep_s <= 0.05):
+        raise ValueError(f"substep_s = {substep_s!r} is out of range: allowed 0.0001 <= substep_s <= 0.05 s")
+    e = driveline.engine.params
+    c = driveline.converter.params
+    gb = driveline.gearbox
+    body = driveline.body
+    if gb.n_gears != 6:
+        raise ValueError(f"the simulator needs a 6-speed gearbox, got {gb.n_gears} gears")
+    P = np.zeros(L.NP)
+    tables: list[np.ndarray] = []
+    offset = 0
+
+    def table(slot: int, arr: np.ndarray) -> None:
+        nonlocal offset
+        a = np.ascontiguousarray(arr, dtype=float)
+        P[slot] = offset
+        P[slot + 1] = a.size
+        tables.append(a)
+        offset += a.size
+
+    P[L.P_E_KIND], P[L.P_E_PMAX], P[L.P_E_WR] = e.kind, e.p_max, e.omega_rated
+    P[L.P_E_A], P[L.P_E_B], P[L.P_E_C], P[L.P_E_WCUT] = e.a, e.b, e.c, e.omega_cutoff
+    P[L.P_E_TABMODE], P[L.P_E_WIDLE], P[L.P_E_IDLEBAND] = e.tab_mode, e.omega_idle, e.idle_band
+    P[L.P_E_WSTALL] = driveline.engine.omega_stall
+    P[L.P_E_ETAIND], P[L.P_E_LHV] = driveline.engine.eta_indicated, driveline.engine.lhv
+    table(L.P_T_EW, e.tab_w)
+    table(L.P_T_EM, e.tab_m)
+    table(L.P_T_ED, e.tab_d)
+    table(L.P_T_FW, e.fr_w)
+    table(L.P_T_FM, e.fr_m)
+
+    P[L.P_C_KIND], P[L.P_C_ETA1], P[L.P_C_I1], P[L.P_C_KH0] = c.kind, c.eta1, c.i1, c.kh0
+    P[L.P_C_CCPL], P[L.P_C_ABS], P[L.P_C_K0] = c.c_cpl, c.absorption, c.k0
+    P[L.P_C_KHMODE], P[L.P_C_KMODE] = c.kh_mode, c.k_mode
+    table(L.P_T_CKHI, c.tab_kh_i)
+    table(L.P_T_CKH, c.tab_kh)
+    table(L.P_T_CKHD, c.tab_kh_d)
+    table(L.P_T_CKI, c.tab_k_i)
+    table(L.P_T_CINV, c.tab_invk)
+    table(L.P_T_CINVD, c.tab_invk_d)
+
+    P[L.P_J_E] = driveline.engine_node_inertia
+    P[L.P_J_T] = driveline.input_inertia
+    P[L.P_J_W] = body.wheel_inertia
+    P[L.P_R], P[L.P_CDA], P[L.P_RHO], P[L.P_G] = body.wheel_radius, body.drag_area, body.air_density, body.gravity
+    P[L.P_I0], P[L.P_ETA0] = gb.final_drive, gb.final_drive_efficiency
+    P[L.P_RATIO:L.P_RATIO + 6] = gb.ratios
+    P[L.P_ETA:L.P_ETA + 6] = gb.efficiencies
+    P[L.P_LU_CAP] = clutches.lockup_capacity_nm
+    P[L.P_LU_TON], P[L.P_LU_TOFF] = clutches.lockup_engage_s, clutches.lockup_release_s
+    P[L.P_SH_CAP], P[L.P_SH_T] = clutches.shift_capacity_nm, clutches.shift_ramp_s
+    P[L.P_W_MAX] = clutches.max_engine_speed_rpm * RPM_TO_RAD_S
+    P[L.P_H] = substep_s
+    P[L.P_N_GEARS] = gb.n_gears
+    T = np.concatenate(tables) if tables else np.zeros(0)
+    P.setflags(write=False)
+    T.setflags(write=False)
+    return P, T
