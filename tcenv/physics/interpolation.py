@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from tcenv.physics.jit import elementwise, jitable
+from tcenv.physics.jit import elementwise, jitable, jitable_inline
 
 LINEAR = 0
 PCHIP = 1
@@ -62,7 +62,7 @@ def _end_slope(h0: float, h1: float, m0: float, m1: float) -> float:
     return float(d)
 
 
-@jitable
+@jitable_inline
 def interp(x: float, xs: np.ndarray, ys: np.ndarray, ds: np.ndarray, mode: int) -> float:
     """Value of the tabulated curve at ``x`` (clamped to the end values outside the table).
 

@@ -21,6 +21,16 @@ def jitable(func: F) -> F:
     return register_jitable(func)  # type: ignore[no-any-return]
 
 
+def jitable_inline(func: F) -> F:
+    """As ``jitable``, but inlined into the calling kernel at numba's IR level.
+
+    For formulas that take table arrays: a compiled call with array arguments costs reference
+    counting (atomic operations, ~40 ns per array) that inlining removes; scalar formulas are
+    inlined by LLVM anyway and keep compile times short without this.
+    """
+    return register_jitable(inline="always")(func)  # type: ignore[no-any-return]
+
+
 def elementwise(func: Callable[[float], float], x: object) -> np.ndarray:
     """Apply a scalar formula to every element of ``x`` (float or array); returns a float array.
 

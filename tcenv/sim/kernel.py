@@ -612,16 +612,23 @@ def _kinetic(w_e, w_t, w_w, w_v, mass, P):  # type: ignore[no-untyped-def]
     return 0.5 * (P[P_J_E] * w_e * w_e + P[P_J_T] * w_t * w_t + P[P_J_W] * w_w * w_w + mass * r * r * w_v * w_v)
 
 
-def _advance_batch_py(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def]
-    n = S.shape[0]
-    for k in prange(n):
-        wk = np.zeros(NW)
+@njit(cache=True)
+def advance_serial(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def]
+    """Advance every vehicle (rows of S, I, U, X) by ``duration`` seconds, one core."""
+    wk = np.zeros(NW)
+    for k in range(S.shape[0]):
         _advance_one(S[k], I[k], U[k], X[k], P, T, duration, wk)
     return 0
 
 
-advance_serial = njit(cache=True)(_advance_batch_py)
-advance_parallel = njit(cache=True, parallel=True)(_advance_batch_py)
+# a separate function (not the same one compiled twice): numba's cache keys on the function
+@njit(cache=True, parallel=True)
+def advance_parallel(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def]
+    """As ``advance_serial``, the vehicles spread over all cores (results are identical)."""
+    for k in prange(S.shape[0]):
+        wk = np.zeros(NW)
+        _advance_one(S[k], I[k], U[k], X[k], P, T, duration, wk)
+    return 0
 
 
 @njit(cache=True)
@@ -640,3 +647,19 @@ def solve_links(S, I, U, X, P, T):  # type: ignore[no-untyped-def]
         for j in range(5):
             out[k, 4 + j] = wk[W_M + j]
     return out
+
+
+@njit(cache=True)
+def solve_row(w_e, w_t, w_w, w_v, luf, af, bf, thr, Irow, X, P, T, out):  # type: ignore[no-untyped-def]
+    """Accelerations (out[0:4], rad/s^2) and link torques (out[4:9], N*m) of one vehicle for its
+    link states in ``Irow``: the dynamics the reference integrator hands to scipy."""
+    wk = np.zeros(NW)
+    caps = _capacities(luf, af, bf, X, P)
+    _solve(w_e, w_t, w_w, w_v, thr, caps[0], caps[1], caps[2], caps[3], caps[4], Irow[I_GA], Irow[I_GB], Irow, X,
+           P, T, wk)
+    for j in range(4):
+        out[j] = wk[W_ACC + j]
+    for j in range(5):
+        out[4 + j] = wk[W_M + j]
+    for j in range(5):
+        out[9 + j] = caps[j]

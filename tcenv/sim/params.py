@@ -12,8 +12,10 @@ from tcenv.units import RPM_TO_RAD_S
 
 def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(P, T)``: float parameters and concatenated tables (see ``tcenv.sim.layout``)."""
-    if not (1e-4 <= substep_s <= 0.05):
-        raise ValueError(f"substep_s = {substep_s!r} is out of range: allowed 0.0001 <= substep_s <= 0.05 s")
+    # above ~10 ms the explicit sub-step no longer resolves the lock-up/turbine dynamics
+    # (20 ms misses the reference acceleration time by 15 %, 10 ms by 0.1 %)
+    if not (1e-4 <= substep_s <= 0.01):
+        raise ValueError(f"substep_s = {substep_s!r} is out of range: allowed 0.0001 <= substep_s <= 0.01 s")
     e = driveline.engine.params
     c = driveline.converter.params
     gb = driveline.gearbox

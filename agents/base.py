@@ -1,0 +1,32 @@
+"""The interface every shift policy implements.
+
+A policy turns physical readouts of N vehicles (``tcenv.sim.Readout``) into commands
+``(N, 3) = [gear 1..6, lock-up 0/1, throttle 0..1]``. ``reset(sim)`` is called at the start of a
+run with the simulator (its driveline and scenarios) so that a policy can prepare per-scenario
+numbers. The same object drives the simulator (``tcenv.sim.run.accelerate``) and, through the
+adapters of the environment layer, the Gymnasium environments and the benchmark.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+
+from tcenv.sim.simulator import Readout, Simulator
+
+
+class Policy(abc.ABC):
+    """Base class of shift policies."""
+
+    name: str = "policy"
+
+    def reset(self, sim: Simulator) -> None:  # noqa: B027 - optional hook
+        """Prepare for a run of ``sim``'s scenarios (default: nothing)."""
+
+    @abc.abstractmethod
+    def act(self, readout: Readout) -> np.ndarray:
+        """Commands for every vehicle of ``readout``."""
+
+    def __call__(self, readout: Readout) -> np.ndarray:
+        return self.act(readout)

@@ -1,0 +1,223 @@
+"""Reference integrator: the simulator's dynamics under scipy's ``solve_ivp`` with exact events.
+
+It replays a command history (one row per control period, e.g. ``RunResult.commands`` of a
+fixed-step run) on one vehicle. The dynamics are the kernel's own (``kernel.solve_row``: the same
+formulas and the same link rules); what differs is the integration: an adaptive high-order method
+(DOP853 by default, ``rtol = 1e-9``) that stops exactly at every event — a slip reaching zero, a
+stuck link reaching its capacity, a capacity ramp reaching its end, a stall — instead of the fixed
+sub-step with crossings located by linear interpolation. Agreement between the two on the time to
+a target speed measures the fixed-step error (tests/sim/test_reference.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from tcenv.config.driveline import DrivelineConfig
+from tcenv.config.scenario import Scenario
+from tcenv.sim import kernel as K
+from tcenv.sim import layout as L
+from tcenv.sim.simulator import Simulator
+
+EV_SLIP, EV_OVERLOAD, EV_RAMP, EV_STALL = 0, 1, 2, 3
+
+
+@dataclasses.dataclass
+class ReferenceResult:
+    """Time to the target speed (s, NaN if not reached), whether the engine stalled, the event log
+    ``[(t, kind, detail)]`` and the final state ``(w_e, w_t, w_w, w_v)``."""
+
+    target_time: float
+    stalled: bool
+    events: list[tuple[float, str, int]]
+    final_speeds: tuple[float, float, float, float]
+    n_rhs: int
+
+
+def reference_run(
+    preset: str | DrivelineConfig,
+    scenario: Scenario,
+    commands: np.ndarray,
+    control_period_s: float = 0.1,
+    rtol: float = 1e-9,
+    atol: float = 1e-9,
+    method: str = "DOP853",
+    lockup_at_start: bool = False,
+) -> ReferenceResult:
+    """Integrate ``scenario`` under ``commands`` (T x 3: gear, lock-up, throttle) with scipy."""
+    sim = Simulator(preset, n=1)
+    sim.reset(scenario, lockup=lockup_at_start)
+    P, T, X = sim.P, sim.T, sim.X[0].copy()
+    Irow = sim.I[0].copy()
+    s = sim.S[0]
+    y = np.array([s[L.S_WE], s[L.S_WT], s[L.S_WW], s[L.S_WV], s[L.S_LUF], s[L.S_AF], s[L.S_BF]])
+    r = P[L.P_R]
+    v_target = X[L.X_VTARGET]
+    out = np.zeros(14)
+    wk = np.zeros(K.NW)
+    t = 0.0
+    events_log: list[tuple[float, str, int]] = []
+    target_time = float("nan")
+    n_rhs = 0
+    Srow = sim.S[0]
+
+    def rates(luf: float, af: float, bf: float) -> tuple[float, float, float]:
+        lu_cmd, g_b = Irow[L.I_LU_CMD], Irow[L.I_GB]
+        dl = (1.0 / P[L.P_LU_TON] if luf < 1.0 else 0.0) if lu_cmd == 1 else (-1.0 / P[L.P_LU_TOFF] if luf > 0.0 else 0.0)
+        if g_b > 0:
+            da = -1.0 / P[L.P_SH_T] if af > 0.0 else 0.0
+            db = 1.0 / P[L.P_SH_T] if bf < 1.0 else 0.0
+        else:
+            da = 1.0 / P[L.P_SH_T] if af < 1.0 else 0.0
+            db = 0.0
+        return dl, da, db
+
+    for k in range(commands.shape[0]):
+        u = commands[k]
+        t_end = (k + 1) * control_period_s
+        target = int(u[0])
+        Irow[L.I_PENDING] = target
+        Irow[L.I_LU_CMD] = int(u[1])
+        thr = float(u[2])
+        guard = 0
+        while t < t_end - 1e-12 and guard < 10000:
+            guard += 1
+            Srow[L.S_WW], Srow[L.S_BF] = y[2], y[6]
+            K._start_shift_if_wanted(Srow, Irow, P)
+            y[6] = Srow[L.S_BF]
+            g_a, g_b = int(Irow[L.I_GA]), int(Irow[L.I_GB])
+            luf, af, bf = y[4], y[5], y[6]
+            if luf <= 0.0:
+                Irow[L.I_STUCK + L.L_LU] = 0
+            if g_b > 0 and af <= 0.0 and Irow[L.I_STUCK + L.L_A] == 1:
+                Irow[L.I_STUCK + L.L_A] = 0
+                Irow[L.I_A_RELEASED] = 1
+            sl = K._slips(y[0], y[1], y[2], y[3], g_a, g_b, P)
+            for link in range(5):
+                if Irow[L.I_STUCK + link] == 0:
+                    if sl[link] > K.EPS_SLIP:
+                        Irow[L.I_DIR + link] = 1
+                    elif sl[link] < -K.EPS_SLIP:
+                        Irow[L.I_DIR + link] = -1
+            for link in range(5):
+                if Irow[L.I_STUCK + link] == 0 and abs(sl[link]) <= 1e-7 and K._may_stick(link, luf, af, g_b, Irow):
+                    if link == L.L_B and Irow[L.I_STUCK + L.L_A] == 1:
+                        continue
+                    if link == L.L_HO and y[3] > 1e-7:
+                        continue
+                    Irow[L.I_STUCK + link] = 1
+            caps = K._capacities(luf, af, bf, X, P)
+            K._settle(y[0], y[1], y[2], y[3], thr, caps, g_a, g_b, Irow, X, P, T, wk)
+            if g_b > 0 and Irow[L.I_STUCK + L.L_B] == 1 and af <= 0.0:
+                Irow[L.I_GA] = g_b
+                Irow[L.I_GB] = 0
+                Irow[L.I_STUCK + L.L_A] = 1
+                Irow[L.I_DIR + L.L_A] = Irow[L.I_DIR + L.L_B]
+                Irow[L.I_STUCK + L.L_B] = 0
+                Irow[L.I_SHIFTS] += 1
+                Irow[L.I_A_RELEASED] = 0
+                y[5], y[6] = bf, 0.0
+                events_log.append((t, "shift_done", g_b))
+                continue
+            mode = Irow.copy()
+
+            def rhs(_t: float, yy: np.ndarray, mode: np.ndarray = mode) -> np.ndarray:
+                nonlocal n_rhs
+                n_rhs += 1
+                K.solve_row(yy[0], yy[1], yy[2], yy[3], yy[4], yy[5], yy[6], thr, mode, X, P, T, out)
+                dl, da, db = rates(yy[4], yy[5], yy[6])
+                return np.array([out[0], out[1], out[2], out[3], dl, da, db])
+
+            evs = []
+            tags = []
+            # slips of slipping links that may stick, crossing zero against their direction
+            for link in range(5):
+                if mode[L.I_STUCK + link] == 1:
+                    continue
+                if not K._may_stick(link, luf, af, g_b, mode) and not (link == L.L_B and g_b > 0):
+                    continue
+                d = float(mode[L.I_DIR + link])
+
+                def ev(_t: float, yy: np.ndarray, link: int = link, d: float = d) -> float:
+                    return float(K._slips(yy[0], yy[1], yy[2], yy[3], g_a, g_b, P)[link]) * d
+                ev.terminal = True  # type: ignore[attr-defined]
+                ev.direction = -1  # type: ignore[attr-defined]
+                if ev(t, y) > 1e-9:
+                    evs.append(ev)
+                    tags.append((EV_SLIP, link))
+            # stuck links reaching their capacity
+            for link in range(5):
+                if mode[L.I_STUCK + link] == 0:
+                    continue
+
+                def ev_o(_t: float, yy: np.ndarray, link: int = link) -> float:
+                    K.solve_row(yy[0], yy[1], yy[2], yy[3], yy[4], yy[5], yy[6], thr, mode, X, P, T, out)
+                    m, cap = out[4 + link], out[9 + link]
+                    demand = max(m, 0.0) if link == L.L_HO else abs(m)
+                    return float(cap - demand)
+                ev_o.terminal = True  # type: ignore[attr-defined]
+                ev_o.direction = -1  # type: ignore[attr-defined]
+                if ev_o(t, y) > 1e-9:
+                    evs.append(ev_o)
+                    tags.append((EV_OVERLOAD, link))
+            # capacity ramps reaching their ends
+            dl, da, db = rates(luf, af, bf)
+            for idx, rate in ((4, dl), (5, da), (6, db)):
+                if rate == 0.0:
+                    continue
+                end = 1.0 if rate > 0 else 0.0
+
+                def ev_r(_t: float, yy: np.ndarray, idx: int = idx, end: float = end) -> float:
+                    return float(yy[idx] - end)
+                ev_r.terminal = True  # type: ignore[attr-defined]
+                evs.append(ev_r)
+                tags.append((EV_RAMP, idx))
+
+            def ev_s(_t: float, yy: np.ndarray) -> float:
+                return float(yy[0] - P[L.P_E_WSTALL])
+            ev_s.terminal = True  # type: ignore[attr-defined]
+            ev_s.direction = -1  # type: ignore[attr-defined]
+            evs.append(ev_s)
+            tags.append((EV_STALL, 0))
+
+            def ev_t(_t: float, yy: np.ndarray) -> float:
+                return float(yy[3] * r - v_target)
+            ev_t.direction = 1  # type: ignore[attr-defined]
+            evs.append(ev_t)
+
+            sol = solve_ivp(rhs, (t, t_end), y, method=method, rtol=rtol, atol=atol, events=evs, dense_output=False)
+            if np.isnan(target_time) and sol.t_events[-1].size:
+                target_time = float(sol.t_events[-1][0])
+            t = float(sol.t[-1])
+            y = sol.y[:, -1].copy()
+            if sol.status != 1:
+                continue
+            # which terminal event fired first
+            fired = [(float(te[0]), j) for j, te in enumerate(sol.t_events[:-1]) if te.size]
+            _, j = min(fired)
+            kind, detail = tags[j]
+            y = sol.y_events[j][0].copy()
+            if kind == EV_SLIP:
+                Irow[L.I_STUCK + detail] = 1  # tested by _settle at the top of the loop
+                if detail == L.L_HO:
+                    y[3] = 0.0  # the event leaves ~1e-12 rad/s; the holder stops the vehicle exactly
+                events_log.append((t, "stick", detail))
+            elif kind == EV_OVERLOAD:
+                K.solve_row(y[0], y[1], y[2], y[3], y[4], y[5], y[6], thr, Irow, X, P, T, out)
+                Irow[L.I_STUCK + detail] = 0
+                Irow[L.I_DIR + detail] = 1 if out[4 + detail] >= 0.0 else -1
+                if detail == L.L_A and Irow[L.I_GB] > 0:
+                    Irow[L.I_A_RELEASED] = 1
+                events_log.append((t, "release", detail))
+            elif kind == EV_RAMP:
+                y[detail] = round(y[detail])
+                events_log.append((t, "ramp_end", detail))
+            else:
+                events_log.append((t, "stall", 0))
+                return ReferenceResult(target_time, True, events_log, tuple(y[:4]), n_rhs)
+        if not np.isnan(target_time):
+            break
+    return ReferenceResult(target_time, False, events_log, tuple(y[:4]), n_rhs)

@@ -1,0 +1,131 @@
+"""Run helper: drive N vehicles with a policy until each reaches its target, stalls or runs out of time."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from tcenv.config.driveline import DrivelineConfig
+from tcenv.config.scenario import Scenario
+from tcenv.sim.simulator import Readout, Simulator
+
+MILESTONES_KMH = (20.0, 40.0, 60.0)
+TRACE_FIELDS = (
+    "time", "speed", "engine_speed", "turbine_speed", "gear", "target_gear", "shifting", "lockup_command",
+    "lockup_fraction", "lockup_stuck", "throttle", "engine_torque", "impeller_torque", "turbine_torque",
+    "tractive_force", "acceleration", "distance", "fuel", "fuel_rate",
+)
+
+
+class SimPolicy(Protocol):
+    """What ``accelerate`` drives a simulator with: ``act(readout) -> (N, 3)`` commands
+    ``[gear 1..6, lock-up 0/1, throttle 0..1]``; ``reset(sim)`` (optional) is called once before."""
+
+    def act(self, readout: Readout) -> np.ndarray: ...
+
+
+@dataclasses.dataclass
+class RunResult:
+    """Outcome of ``accelerate`` for N vehicles.
+
+    Attributes:
+        scenarios: the N scenarios.
+        trace: per control period (rows 0..T, row 0 at reset) and vehicle, the ``TRACE_FIELDS``.
+        commands: the commands applied in each period, shape (T, N, 3).
+        target_time: seconds to the target speed (NaN where not reached), located within a sub-step.
+        end_reason: ``"target"``, ``"stall"`` or ``"time_limit"`` per vehicle.
+        milestone_times: {km/h: times (s)} for 20/40/60 km/h, NaN where not reached.
+        energy: the energy audit (``Simulator.energy_audit``) at the end.
+        shifts, fuel_kg, rejected, queued: per vehicle.
+    """
+
+    scenarios: list[Scenario]
+    trace: dict[str, np.ndarray]
+    commands: np.ndarray
+    target_time: np.ndarray
+    end_reason: list[str]
+    milestone_times: dict[float, np.ndarray]
+    energy: dict[str, np.ndarray]
+    shifts: np.ndarray
+    fuel_kg: np.ndarray
+    rejected: np.ndarray
+    queued: np.ndarray
+
+    @property
+    def reached(self) -> np.ndarray:
+        return np.isfinite(self.target_time)
+
+    def summary(self, k: int = 0) -> dict[str, Any]:
+        """JSON-ready numbers of vehicle ``k``."""
+        def f(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {
+            "scenario": self.scenarios[k].to_mapping(),
+            "end_reason": self.end_reason[k],
+            "time_to_target_s": f(self.target_time[k]),
+            **{f"time_0_{int(v)}_kmh_s": f(t[k]) for v, t in self.milestone_times.items()},
+            "shifts": int(self.shifts[k]),
+            "fuel_kg": float(self.fuel_kg[k]),
+            "rejected_gear_commands": int(self.rejected[k]),
+            "queued_gear_commands": int(self.queued[k]),
+            "energy_j": {name: float(v[k]) for name, v in self.energy.items()},
+        }
+
+
+def _crossing_times(t: np.ndarray, v: np.ndarray, level: float) -> float:
+    above = np.nonzero(v >= level)[0]
+    if above.size == 0:
+        return float("nan")
+    j = int(above[0])
+    if j == 0:
+        return float(t[0])
+    return float(t[j - 1] + (t[j] - t[j - 1]) * (level - v[j - 1]) / (v[j] - v[j - 1]))
+
+
+def accelerate(
+    policy: SimPolicy | Callable[[Readout], np.ndarray],
+    scenarios: Scenario | Sequence[Scenario],
+    preset: str | DrivelineConfig = "paper-14t",
+    control_period_s: float = 0.1,
+    substep_s: float = 0.005,
+    lockup_at_start: bool = False,
+    sim: Simulator | None = None,
+) -> RunResult:
+    """Run ``policy`` on every scenario (one vehicle each, batched) to its target, a stall or its time limit.
+
+    ``policy`` is an object with ``act(readout)`` (and optionally ``reset(sim)``) or a plain callable.
+    """
+    scen = [scenarios] if isinstance(scenarios, Scenario) else list(scenarios)
+    n = len(scen)
+    if sim is None:
+        sim = Simulator(preset, n=n, substep_s=substep_s)
+    elif sim.n != n:
+        raise ValueError(f"sim has {sim.n} vehicles for {n} scenarios")
+    sim.reset(scen, lockup=lockup_at_start)
+    act = policy.act if hasattr(policy, "act") else policy
+    if hasattr(policy, "reset"):
+        policy.reset(sim)
+    limit = np.array([s.time_limit_s for s in scen])
+    rows: list[Readout] = [sim.readout()]
+    cmds: list[np.ndarray] = []
+    while True:
+        ro = rows[-1]
+        active = ~(ro.stalled | np.isfinite(ro.target_time) | (ro.time >= limit - 1e-9))
+        if not np.any(active):
+            break
+        u = np.asarray(act(ro), dtype=float).reshape(n, 3)
+        sim.advance(u, control_period_s)
+        cmds.append(u.copy())
+        rows.append(sim.readout())
+    trace = {name: np.stack([getattr(r, name) for r in rows]) for name in TRACE_FIELDS}
+    end = rows[-1]
+    reasons = ["target" if np.isfinite(end.target_time[k]) else "stall" if end.stalled[k] else "time_limit"
+               for k in range(n)]
+    t, v = trace["time"], trace["speed"] * 3.6
+    milestones = {m: np.array([_crossing_times(t[:, k], v[:, k], m) for k in range(n)]) for m in MILESTONES_KMH}
+    return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), end.target_time, reasons, milestones,
+                     sim.energy_audit(), end.shifts, end.fuel, end.rejected, end.queued)
