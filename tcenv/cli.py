@@ -25,7 +25,7 @@ def _presets(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from tcenv.commands import characteristics
+    from tcenv.commands import characteristics, simulate
 
     parser = argparse.ArgumentParser(prog="tcenv", description=__doc__)
     parser.add_argument("--version", action="version", version=f"tcenv {__version__}")
@@ -37,6 +37,13 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(paper Figures 3-9). Writes PNG figures and characteristics.json.")
     characteristics.add_arguments(p)
     p.set_defaults(func=characteristics.run)
+
+    p = sub.add_parser("simulate", help="one acceleration run with a shift schedule: trace plot and JSON",
+                       description="Run the time-domain simulator with a shift schedule (default: the paper's "
+                                   "sequence) from rest to a target speed; writes trace.png and run.json with the "
+                                   "0-20/0-40/0-60 km/h times and the energy audit.")
+    simulate.add_arguments(p)
+    p.set_defaults(func=simulate.run)
 
     p = sub.add_parser("presets", help="list presets or show one with the provenance of each value",
                        description="Without NAME, list the shipped presets; with NAME, print every value's "

@@ -8,7 +8,7 @@ import pytest
 
 from tcenv.cli import main
 
-SUBCOMMANDS = ["characteristics", "presets"]
+SUBCOMMANDS = ["characteristics", "presets", "simulate"]
 
 
 @pytest.mark.parametrize("sub", SUBCOMMANDS)
@@ -43,3 +43,14 @@ def test_presets_lists_and_bad_preset_is_a_clear_error(capsys):
     assert "paper:" in capsys.readouterr().out
     assert main(["characteristics", "--preset", "nope"]) == 2
     assert "not found" in capsys.readouterr().err
+
+
+def test_simulate_paper_run_writes_trace_and_json(tmp_path, capsys):
+    assert main(["simulate", "--preset", "paper-14t", "--schedule", "paper", "--target-kmh", "65",
+                 "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "run.json").read_text())
+    assert data["end_reason"] == "target"
+    assert 0 < data["time_0_20_kmh_s"] < data["time_0_40_kmh_s"] < data["time_0_60_kmh_s"] < data["time_to_target_s"]
+    assert abs(data["energy_j"]["residual_relative"]) < 5e-3
+    assert (tmp_path / "trace.png").read_bytes()[:4] == b"\x89PNG"
+    assert "0-60" in capsys.readouterr().out.replace("time_0_60_kmh_s", "0-60")

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from tcenv.physics.jit import elementwise, jitable, jitable_inline
+from tcenv.physics.jit import elementwise, jitable_inline
 
 LINEAR = 0
 PCHIP = 1

@@ -10,7 +10,8 @@ from __future__ import annotations
 # --- P: parameters -------------------------------------------------------------------------
 P_E_KIND, P_E_PMAX, P_E_WR, P_E_A, P_E_B, P_E_C, P_E_WCUT, P_E_TABMODE = 0, 1, 2, 3, 4, 5, 6, 7
 P_E_WIDLE, P_E_IDLEBAND, P_E_WSTALL, P_E_ETAIND, P_E_LHV = 8, 9, 10, 11, 12
-P_C_KIND, P_C_ETA1, P_C_I1, P_C_KH0, P_C_CCPL, P_C_ABS, P_C_K0, P_C_KHMODE, P_C_KMODE = 13, 14, 15, 16, 17, 18, 19, 20, 21
+P_C_KIND, P_C_ETA1, P_C_I1, P_C_KH0, P_C_CCPL = 13, 14, 15, 16, 17
+P_C_ABS, P_C_K0, P_C_KHMODE, P_C_KMODE = 18, 19, 20, 21
 P_J_E, P_J_T, P_J_W = 22, 23, 24  # engine + impeller, turbine + gearbox input, wheels (kg*m^2)
 P_R, P_CDA, P_RHO, P_G = 25, 26, 27, 28  # wheel radius, Cd*A, air density, gravity
 P_I0, P_ETA0 = 29, 30  # final drive ratio and efficiency

@@ -66,7 +66,10 @@ def reference_run(
 
     def rates(luf: float, af: float, bf: float) -> tuple[float, float, float]:
         lu_cmd, g_b = Irow[L.I_LU_CMD], Irow[L.I_GB]
-        dl = (1.0 / P[L.P_LU_TON] if luf < 1.0 else 0.0) if lu_cmd == 1 else (-1.0 / P[L.P_LU_TOFF] if luf > 0.0 else 0.0)
+        if lu_cmd == 1:
+            dl = 1.0 / P[L.P_LU_TON] if luf < 1.0 else 0.0
+        else:
+            dl = -1.0 / P[L.P_LU_TOFF] if luf > 0.0 else 0.0
         if g_b > 0:
             da = -1.0 / P[L.P_SH_T] if af > 0.0 else 0.0
             db = 1.0 / P[L.P_SH_T] if bf < 1.0 else 0.0
@@ -124,7 +127,7 @@ def reference_run(
                 continue
             mode = Irow.copy()
 
-            def rhs(_t: float, yy: np.ndarray, mode: np.ndarray = mode) -> np.ndarray:
+            def rhs(_t: float, yy: np.ndarray, mode: np.ndarray = mode, thr: float = thr) -> np.ndarray:
                 nonlocal n_rhs
                 n_rhs += 1
                 K.solve_row(yy[0], yy[1], yy[2], yy[3], yy[4], yy[5], yy[6], thr, mode, X, P, T, out)
@@ -141,7 +144,8 @@ def reference_run(
                     continue
                 d = float(mode[L.I_DIR + link])
 
-                def ev(_t: float, yy: np.ndarray, link: int = link, d: float = d) -> float:
+                def ev(_t: float, yy: np.ndarray, link: int = link, d: float = d, g_a: int = g_a,
+                       g_b: int = g_b) -> float:
                     return float(K._slips(yy[0], yy[1], yy[2], yy[3], g_a, g_b, P)[link]) * d
                 ev.terminal = True  # type: ignore[attr-defined]
                 ev.direction = -1  # type: ignore[attr-defined]
@@ -153,7 +157,8 @@ def reference_run(
                 if mode[L.I_STUCK + link] == 0:
                     continue
 
-                def ev_o(_t: float, yy: np.ndarray, link: int = link) -> float:
+                def ev_o(_t: float, yy: np.ndarray, link: int = link, mode: np.ndarray = mode,
+                         thr: float = thr) -> float:
                     K.solve_row(yy[0], yy[1], yy[2], yy[3], yy[4], yy[5], yy[6], thr, mode, X, P, T, out)
                     m, cap = out[4 + link], out[9 + link]
                     demand = max(m, 0.0) if link == L.L_HO else abs(m)

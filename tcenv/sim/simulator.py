@@ -192,29 +192,35 @@ class Simulator:
     def validate_commands(self, commands: ArrayLike) -> np.ndarray:
         """Commands as an (N, 3) float array; raises ``CommandError`` naming what is wrong."""
         u = np.asarray(commands, dtype=float)
-        if u.ndim == 1:
-            u = np.broadcast_to(u, (self.n, u.shape[0]))
+        if u.ndim == 1 and u.shape[0] == L.NU:
+            u = np.broadcast_to(u, (self.n, L.NU))
         if u.shape != (self.n, L.NU):
             raise CommandError(f"commands must have shape ({self.n}, 3) [gear, lock-up, throttle], got {u.shape}")
-        if not np.all(np.isfinite(u)):
-            raise CommandError("commands contain NaN or infinity")
-        gear = u[:, L.U_GEAR]
-        if np.any(gear != np.round(gear)) or np.any(gear < 1) or np.any(gear > 6):
-            raise CommandError(f"gear = {gear.tolist()} is out of range: allowed integers 1..6")
-        lu = u[:, L.U_LOCKUP]
-        if np.any((lu != 0.0) & (lu != 1.0)):
-            raise CommandError(f"lock-up = {lu.tolist()} is out of range: allowed 0 or 1")
-        thr = u[:, L.U_THROTTLE]
-        if np.any(thr < 0.0) or np.any(thr > 1.0):
+        gear, lu, thr = u[:, L.U_GEAR], u[:, L.U_LOCKUP], u[:, L.U_THROTTLE]
+        # one combined test on the fast path; the slow path says what is wrong
+        ok = (gear >= 1.0) & (gear <= 6.0) & (gear == np.floor(gear)) & ((lu == 0.0) | (lu == 1.0)) \
+            & (thr >= 0.0) & (thr <= 1.0)
+        if not ok.all():
+            if not np.all(np.isfinite(u)):
+                raise CommandError("commands contain NaN or infinity")
+            if np.any(gear != np.round(gear)) or np.any(gear < 1) or np.any(gear > 6):
+                raise CommandError(f"gear = {gear.tolist()} is out of range: allowed integers 1..6")
+            if np.any((lu != 0.0) & (lu != 1.0)):
+                raise CommandError(f"lock-up = {lu.tolist()} is out of range: allowed 0 or 1")
             raise CommandError(f"throttle = {thr.tolist()} is out of range: allowed 0 <= throttle <= 1")
-        return np.ascontiguousarray(u)
+        return u
 
     def advance(self, commands: ArrayLike, duration: float) -> None:
-        """Apply ``commands`` (N x [gear, lock-up, throttle]) for ``duration`` seconds."""
-        if not (np.isfinite(duration) and 0.0 < duration <= 60.0):
+        """Apply ``commands`` (N x [gear, lock-up, throttle], or one row for all) for ``duration`` seconds."""
+        if not 0.0 < duration <= 60.0:  # also false for NaN
             raise ValueError(f"duration = {duration!r} is out of range: allowed 0 < duration <= 60 s")
         self.U[:] = self.validate_commands(commands)
         self._kernel(self.S, self.I, self.U, self.X, self.P, self.T, float(duration))
+
+    def advance_valid(self, commands: np.ndarray, duration: float) -> None:
+        """``advance`` without the checks, for callers whose commands are valid by construction
+        (an environment decoding its own action space). ``commands``: float (N, 3), C-contiguous."""
+        self._kernel(self.S, self.I, commands, self.X, self.P, self.T, duration)
 
     # --- readouts -------------------------------------------------------------------------------
 
