@@ -115,6 +115,15 @@ class Simulator:
         self.scenarios: list[Scenario] = []
         self.reset()
 
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        state["_kernel"] = "parallel" if self._kernel is kernel.advance_parallel else "serial"
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        state["_kernel"] = kernel.advance_parallel if state["_kernel"] == "parallel" else kernel.advance_serial
+        self.__dict__.update(state)
+
     # --- set-up ---------------------------------------------------------------------------------
 
     def reset(self, scenarios: Scenario | Sequence[Scenario] | None = None, lockup: bool = False,
@@ -247,7 +256,9 @@ class Simulator:
         """Energy terms (J) since reset and the residual of the balance
         ``engine work = dKE + PE + losses``, absolute (J) and relative to the engine work."""
         S, X, P = self.S, self.X, self.P
-        ke = np.array([self._kinetic(k) for k in range(self.n)])
+        P_ = self.P
+        ke = 0.5 * (P_[L.P_J_E] * S[:, L.S_WE] ** 2 + P_[L.P_J_T] * S[:, L.S_WT] ** 2 + P_[L.P_J_W] * S[:, L.S_WW] ** 2
+                    + X[:, L.X_MASS] * P_[L.P_R] ** 2 * S[:, L.S_WV] ** 2)
         pe = X[:, L.X_MASS] * P[L.P_G] * np.sin(X[:, L.X_ALPHA]) * S[:, L.S_DIST]
         terms = {
             "engine_work": S[:, L.S_W_ENG].copy(),

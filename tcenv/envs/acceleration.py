@@ -1,0 +1,162 @@
+"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` and ``-Continuous-v0``."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from tcenv.envs.config import EnvConfig
+from tcenv.envs.core import AccelerationCore, observation_space
+from tcenv.sim import layout as L
+from tcenv.units import RPM_TO_RAD_S
+
+
+class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
+    """
+    ## Description
+
+    A heavy off-road vehicle (the seed paper's 14 t 6x6 by default: 195 kW Diesel, hydrodynamic torque
+    converter with lock-up clutch, 6-speed powershift planetary gearbox) must reach a target speed as
+    fast as possible. The agent commands, every control period (0.1 s), the target gear, the lock-up
+    clutch and the throttle; a compiled time-domain simulator (5 ms sub-steps) integrates engine,
+    turbine, wheels and vehicle with friction clutches, clutch-to-clutch shifts, tyre adhesion and a
+    hill holder.
+
+    ## Action Space
+
+    ``MultiDiscrete([6, 2, K])``: gear index (0..5 -> gears 1..6), lock-up (0 released, 1 engaged),
+    throttle level (0..K-1 -> throttle 0..1 in K steps; ``throttle_levels`` K, default 11). A gear
+    command starts a shift to that gear; commands during a shift are held until it ends; a downshift
+    that would over-speed the engine is rejected (``action_masks()`` marks those gears invalid).
+    ``tcenv/AccelerationContinuous-v0`` has ``Box(-1, 1, (3,), float32)``: gear from ``a0`` in six equal
+    bins, lock-up engaged when ``a1 > 0``, throttle ``(a2 + 1)/2``.
+
+    ## Observation Space
+
+    ``Box(low, high, (17,), float32)``, all entries normalised and clipped to finite bounds:
+
+    | Num | Observation | Unit / normalisation | Min | Max |
+    |-----|-------------|----------------------|-----|-----|
+    | 0 | vehicle speed | v / 30 m/s | 0 | 2 |
+    | 1 | engine (impeller) speed | omega_e / omega_rated | 0 | 1.5 |
+    | 2 | turbine speed | omega_t / omega_rated | -0.5 | 1.5 |
+    | 3 | converter speed ratio | omega_t / omega_e | -1 | 2 |
+    | 4 | engaged gear | (gear - 1) / 5 | 0 | 1 |
+    | 5 | target gear (oncoming during a shift) | (gear - 1) / 5 | 0 | 1 |
+    | 6 | shift in progress | 0 / 1 | 0 | 1 |
+    | 7 | lock-up command | 0 / 1 | 0 | 1 |
+    | 8 | lock-up capacity fraction | - | 0 | 1 |
+    | 9 | lock-up stuck (engine = turbine) | 0 / 1 | 0 | 1 |
+    | 10 | road grade | % / 100 | -0.3 | 1 |
+    | 11 | target speed | v_target / 30 m/s | 0 | 2 |
+    | 12 | time | t / time budget | 0 | 1 |
+    | 13 | vehicle acceleration | a / 5 m/s^2 | -2 | 2 |
+    | 14 | rolling-resistance coefficient | f / 0.5 | 0 | 1 |
+    | 15 | adhesion coefficient | phi / 1.5 | 0 | 1 |
+    | 16 | vehicle mass | m / preset mass / 5 | 0 | 1 |
+
+    ## Rewards
+
+    ``-dt`` per control period (the last one only up to the moment the target is reached, located
+    within a sub-step), so the return is minus the acceleration time. An engine stall ends the episode
+    with an extra penalty equal to the unused time budget, so a stalled episode returns ``-time_budget``,
+    the same as running out of time: stalling never pays. Optional potential-based shaping
+    (``shaping=True``): ``gamma*Phi(s') - Phi(s)`` with ``Phi = -(v_target - v)/a_ref`` and ``Phi = 0``
+    at episode end, which leaves the optimal policy unchanged. ``info`` carries the terms
+    (``reward_time``, ``reward_stall``, ``reward_shaping``).
+
+    ## Starting State
+
+    The scenario's start (rest by default: engine at idle, 1st gear, converter working, hill holder
+    on; a rolling start puts the engine at the full-throttle converter match of the start gear). The
+    scenario is the configured one, a sample of the ``random_*`` ranges (``randomize=True``), a sample
+    of a suite (``suite=...``), or ``reset(options={"scenario": Scenario | mapping | name})``.
+
+    ## Episode End
+
+    Terminated when the vehicle reaches the target speed or the engine stalls; truncated by
+    ``TimeLimit`` after ``max_episode_steps = 600`` steps (the default 60 s budget); the env also
+    truncates itself when a configured ``time_budget_s`` runs out.
+
+    ## Arguments
+
+    ``gym.make("tcenv/Acceleration-v0", config=EnvConfig(...) | mapping, render_mode=None | "rgb_array",
+    preset="paper-14t")``; ``preset`` is a shortcut for ``config={"preset": ...}``. See
+    ``tcenv.envs.config.EnvConfig`` for every field (unknown keys raise).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    continuous = False
+
+    def __init__(self, config: EnvConfig | Mapping[str, Any] | None = None, render_mode: str | None = None,
+                 preset: str | None = None) -> None:
+        cfg = EnvConfig.from_mapping(config)
+        if preset is not None:
+            cfg = cfg.replace(preset=preset)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r}: allowed None or one of {self.metadata['render_modes']}")
+        self.config = cfg
+        self.render_mode = render_mode
+        self.core = AccelerationCore(cfg, 1, self.continuous)
+        self.action_space = self.core.action_space()
+        self.observation_space = observation_space()
+        self.scenario = cfg.scenario
+        self._last_reward = 0.0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.scenario = self.core.pick_scenario(self.np_random, options)
+        self.core.reset_rows([0], [self.scenario])
+        self._last_reward = 0.0
+        return self.core.observation_one(), self._info(0.0, 0.0, 0.0)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, r_time, r_stall, r_shape = self.core.step_one(action)
+        # TimeLimit (max_episode_steps = 600, the default budget) truncates; the env also truncates at
+        # its own time_budget_s so that a configured budget and its stall penalty always agree
+        return obs, reward, terminated, truncated, self._info(r_time, r_stall, r_shape)
+
+    def _info(self, r_time: float, r_stall: float, r_shape: float) -> dict[str, Any]:
+        core = self.core
+        S, I = core.sim.S, core.sim.I
+        s = S[0].tolist()
+        i = I[0].tolist()
+        r = core.sim.P[L.P_R]
+        reached = s[L.S_T_TARGET] == s[L.S_T_TARGET]
+        return {
+            "time_s": s[L.S_T], "speed_kmh": s[L.S_WV] * r * 3.6, "engine_rpm": s[L.S_WE] / RPM_TO_RAD_S,
+            "turbine_rpm": s[L.S_WT] / RPM_TO_RAD_S, "gear": i[L.I_GA], "shifting": i[L.I_GB] > 0,
+            "lockup_fraction": s[L.S_LUF], "throttle": float(core.commands[0, 2]),
+            "engine_torque_nm": s[L.S_M_ENG], "turbine_torque_nm": s[L.S_M_T], "tractive_force_n": s[L.S_F_TRACT],
+            "fuel_kg": s[L.S_FUEL], "shifts": i[L.I_SHIFTS], "rejected_shifts": i[L.I_REJECTED],
+            "queued_shifts": i[L.I_QUEUED], "stalled": i[L.I_STALLED] == 1, "is_success": reached,
+            # None, not NaN, before the target: NaN != NaN would make equal steps look different
+            "target_time_s": s[L.S_T_TARGET] if reached else None,
+            "energy_residual": core.energy_residual_one(),
+            "reward_time": r_time, "reward_stall": r_stall, "reward_shaping": r_shape, "scenario": self.scenario.name,
+        }
+
+    def action_masks(self) -> np.ndarray:
+        """Valid actions for MaskablePPO: a flat boolean array of length 6 + 2 + K."""
+        return self.core.action_masks()[0]
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from tcenv.envs.dashboard import render_dashboard
+
+        return render_dashboard({k: v[0] for k, v in self.core.info_arrays().items()}, self.scenario,
+                                self.core.sim.driveline.engine.omega_rated)
+
+
+class AccelerationContinuousEnv(AccelerationEnv):
+    __doc__ = AccelerationEnv.__doc__
+    continuous = True

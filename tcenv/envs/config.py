@@ -1,0 +1,93 @@
+"""Configuration of the acceleration environments (a validated frozen dataclass)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+from tcenv.config.fields import Config, ConfigError, flag, integer, number, numbers, text
+from tcenv.config.scenario import Scenario
+
+
+def _default_scenario() -> Scenario:
+    return Scenario(name="flat-0-60", target_speed_kmh=60.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig(Config):
+    """Arguments of ``tcenv/Acceleration-v0`` and ``tcenv/AccelerationContinuous-v0``.
+
+    Attributes:
+        preset: preset name or TOML path of the vehicle.
+        control_period_s: time between agent decisions (one env step).
+        substep_s: integration sub-step of the simulator.
+        throttle_levels: K, the number of throttle levels of the discrete action (0 .. 1 in K steps).
+        time_budget_s: episode length; truncation after ``time_budget_s / control_period_s`` steps,
+            and a stall is penalised with the budget it leaves unused.
+        scenario: the scenario of every episode unless randomised or picked in ``reset(options=...)``.
+        randomize: sample a scenario per episode from the ``random_*`` ranges (uniform).
+        random_grade_pct, random_payload_kg, random_start_speed_kmh, random_target_speed_kmh:
+            ``[low, high]`` ranges; random_soils: soils to choose from.
+        suite: a named scenario suite to sample episodes from (overrides scenario and randomize).
+        shaping: add potential-based shaping ``gamma*Phi(s') - Phi(s)`` with
+            ``Phi = -(v_target - v)/shaping_accel_m_s2`` (an estimate of the time still needed, s);
+            ``Phi = 0`` at episode end, so the optimal policy does not change (Ng et al. 1999).
+        shaping_gamma: the discount the shaping assumes (use the agent's gamma).
+        shaping_accel_m_s2: the acceleration that converts the speed gap into seconds.
+    """
+
+    section: ClassVar[str] = "env"
+    preset: str = text("paper-14t", optional=False)
+    control_period_s: float = number(0.1, lo=0.01, hi=1.0, unit="s")
+    substep_s: float = number(0.005, lo=1e-4, hi=0.01, unit="s")
+    throttle_levels: int = integer(11, lo=2, hi=101)
+    time_budget_s: float = number(60.0, lo=1.0, hi=600.0, unit="s")
+    scenario: Scenario = dataclasses.field(default_factory=_default_scenario)
+    randomize: bool = flag(False)
+    random_grade_pct: tuple[float, float] = numbers((0.0, 20.0), lo=-30.0, hi=100.0, min_len=2, max_len=2)
+    random_soils: tuple[str, ...] = ("road", "soft")
+    random_payload_kg: tuple[float, float] = numbers((0.0, 6000.0), lo=0.0, hi=100000.0, min_len=2, max_len=2)
+    random_start_speed_kmh: tuple[float, float] = numbers((0.0, 0.0), lo=0.0, hi=150.0, min_len=2, max_len=2)
+    random_target_speed_kmh: tuple[float, float] = numbers((20.0, 60.0), lo=1.0, hi=200.0, min_len=2,
+                                                           max_len=2)
+    suite: str | None = text(None)
+    shaping: bool = flag(False)
+    shaping_gamma: float = number(1.0, lo=0.0, hi=1.0)
+    shaping_accel_m_s2: float = number(1.0, lo=0.01, hi=20.0, unit="m/s^2")
+
+    def check(self) -> None:
+        for name in ("random_grade_pct", "random_payload_kg", "random_start_speed_kmh", "random_target_speed_kmh"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ConfigError(f"{self.key(name)} = [{lo}, {hi}] is out of range: allowed low <= high")
+        if self.random_start_speed_kmh[1] >= self.random_target_speed_kmh[0]:
+            raise ConfigError(f"{self.key('random_start_speed_kmh')} must stay below random_target_speed_kmh")
+        if not isinstance(self.scenario, Scenario):
+            raise ConfigError(f"{self.key('scenario')} must be a Scenario or a mapping")
+        if not self.random_soils or not all(isinstance(s, str) for s in self.random_soils):
+            raise ConfigError(f"{self.key('random_soils')} must be a non-empty list of soil names")
+        steps = self.time_budget_s / self.control_period_s
+        if abs(steps - round(steps)) > 1e-9:
+            raise ConfigError(f"{self.key('time_budget_s')} must be a whole number of control periods")
+
+    @property
+    def max_episode_steps(self) -> int:
+        return round(self.time_budget_s / self.control_period_s)
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any] | EnvConfig | None, prefix: str | None = None) -> EnvConfig:
+        if isinstance(mapping, EnvConfig):
+            return mapping
+        data = dict(mapping or {})
+        if "scenario" in data and not isinstance(data["scenario"], Scenario):
+            data["scenario"] = Scenario.from_mapping(data["scenario"])
+        if "random_soils" in data:
+            data["random_soils"] = tuple(data["random_soils"])
+        return super().from_mapping(data, prefix)  # type: ignore[return-value]
+
+    def to_mapping(self) -> dict[str, Any]:
+        out = super().to_mapping()
+        out["scenario"] = self.scenario.to_mapping()
+        out["random_soils"] = list(self.random_soils)
+        return out

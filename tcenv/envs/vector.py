@@ -1,0 +1,144 @@
+"""Native vector environments: N vehicles stepped by one call of the batched simulator."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from tcenv.envs.config import EnvConfig
+from tcenv.envs.core import AccelerationCore, observation_space
+
+
+class AccelerationVectorEnv(VectorEnv):
+    """``num_envs`` copies of ``tcenv/Acceleration-v0`` in one batched simulator.
+
+    Same spaces, rewards and episode ends as the single environment (see its docstring).
+    Autoreset: ``AutoresetMode.NEXT_STEP`` by default, like Gymnasium's ``CartPoleVectorEnv``: the step
+    after an episode ended resets that sub-environment (its action is ignored, reward 0). With
+    ``autoreset_mode=AutoresetMode.SAME_STEP`` a finished sub-environment is reset in the same step and
+    ``infos["final_obs"]`` / ``infos["final_info"]`` hold its last observation and info.
+    Each sub-environment ``i`` draws its scenarios from its own generator seeded ``seed + i``, so the
+    vector env equals ``num_envs`` single envs seeded ``seed, seed + 1, ...``.
+
+    Arguments: ``num_envs``, ``config`` (``EnvConfig`` or mapping), ``max_episode_steps`` (default
+    from the config's time budget), ``render_mode`` (``"rgb_array"``: the frame of sub-env 0),
+    ``autoreset_mode``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    continuous = False
+
+    def __init__(self, num_envs: int = 1, config: EnvConfig | Mapping[str, Any] | None = None,
+                 max_episode_steps: int | None = None, render_mode: str | None = None,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, preset: str | None = None) -> None:
+        cfg = EnvConfig.from_mapping(config)
+        if preset is not None:
+            cfg = cfg.replace(preset=preset)
+        if max_episode_steps is not None and max_episode_steps != cfg.max_episode_steps:
+            cfg = cfg.replace(time_budget_s=max_episode_steps * cfg.control_period_s)
+        mode = AutoresetMode(autoreset_mode)
+        if mode == AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode = DISABLED is not supported: allowed NEXT_STEP or SAME_STEP")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode = {render_mode!r}: allowed None or 'rgb_array'")
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self.config = cfg
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self.autoreset_mode = mode
+        self.core = AccelerationCore(cfg, self.num_envs, self.continuous)
+        self.single_action_space = self.core.action_space()
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.single_observation_space = observation_space()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(self.num_envs)]
+        self.scenarios = [cfg.scenario] * self.num_envs
+        self.prev_done = np.zeros(self.num_envs, dtype=bool)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed if isinstance(seed, int) or seed is None else None)
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            self._rngs = [np.random.default_rng(s) for s in seeds]
+        idx = np.arange(self.num_envs)
+        if options and "reset_mask" in options:
+            idx = np.nonzero(np.asarray(options["reset_mask"], dtype=bool))[0]
+            options = {k: v for k, v in options.items() if k != "reset_mask"}
+        self._reset_idx(idx, options)
+        self.prev_done[idx] = False
+        return self.core.observation(), self._infos(np.zeros(self.num_envs), np.zeros(self.num_envs),
+                                                    np.zeros(self.num_envs))
+
+    def _reset_idx(self, idx: np.ndarray, options: Mapping[str, Any] | None = None) -> None:
+        if idx.size == 0:
+            return
+        scen = [self.core.pick_scenario(self._rngs[i], options) for i in idx]
+        for i, s in zip(idx, scen, strict=True):
+            self.scenarios[i] = s
+        self.core.reset_rows(idx, scen)
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        a = np.asarray(actions).reshape(self.num_envs, 3)
+        commands = self.core.decode(a)
+        sim = self.core.sim
+        just_reset = np.nonzero(self.prev_done)[0] if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
+            np.zeros(0, dtype=int)
+        if just_reset.size:
+            self._reset_idx(just_reset)
+            commands[just_reset] = self.core.commands[just_reset]
+            keep_s, keep_i = sim.S[just_reset].copy(), sim.I[just_reset].copy()
+            keep_steps, keep_phi = self.core.steps[just_reset].copy(), self.core.prev_phi[just_reset].copy()
+        reward, terminated, r_time, r_stall, r_shape = self.core.advance(commands)
+        if just_reset.size:
+            # the sub-environments reset at this step return their start, not a stepped state
+            sim.S[just_reset], sim.I[just_reset] = keep_s, keep_i
+            self.core.steps[just_reset], self.core.prev_phi[just_reset] = keep_steps, keep_phi
+            reward[just_reset] = 0.0
+            terminated[just_reset] = False
+            r_time[just_reset] = r_stall[just_reset] = r_shape[just_reset] = 0.0
+        truncated = self.core.truncated() & ~terminated
+        if just_reset.size:
+            truncated[just_reset] = False
+        done = terminated | truncated
+        obs = self.core.observation()
+        infos = self._infos(r_time, r_stall, r_shape)
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and np.any(done):
+            idx = np.nonzero(done)[0]
+            infos["final_obs"] = np.array([obs[i] if done[i] else None for i in range(self.num_envs)], dtype=object)
+            infos["final_info"] = {k: v.copy() for k, v in infos.items() if not k.startswith("_") and k != "final_obs"}
+            infos["_final_obs"] = done.copy()
+            infos["_final_info"] = done.copy()
+            self._reset_idx(idx)
+            obs = self.core.observation()
+        self.prev_done = done
+        return obs, reward.astype(np.float64), terminated, truncated, infos
+
+    def _infos(self, r_time: np.ndarray, r_stall: np.ndarray, r_shape: np.ndarray) -> dict[str, Any]:
+        infos: dict[str, Any] = self.core.info_arrays()
+        infos.update(reward_time=r_time.copy(), reward_stall=r_stall.copy(), reward_shaping=r_shape.copy(),
+                     scenario=np.array([s.name for s in self.scenarios], dtype=object))
+        for k in list(infos):
+            infos[f"_{k}"] = np.ones(self.num_envs, dtype=bool)
+        return infos
+
+    def action_masks(self) -> np.ndarray:
+        """(num_envs, 6 + 2 + K) valid actions (over-speeding downshifts invalid)."""
+        return self.core.action_masks()
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from tcenv.envs.dashboard import render_dashboard
+
+        info = {k: v[0] for k, v in self.core.info_arrays().items()}
+        return render_dashboard(info, self.scenarios[0], self.core.sim.driveline.engine.omega_rated)
+
+
+class AccelerationContinuousVectorEnv(AccelerationVectorEnv):
+    __doc__ = AccelerationVectorEnv.__doc__
+    continuous = True

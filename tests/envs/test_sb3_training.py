@@ -1,0 +1,73 @@
+"""Stable-Baselines3 runs on the environments: smoke tests of the plumbing, not of learning."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from sb3_contrib import MaskablePPO
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+import tcenv  # noqa: F401
+from agents.sb3_vec_env import NativeVecEnv
+
+FAST = {"random_target_speed_kmh": [10.0, 20.0], "randomize": True}
+
+
+def make_env():
+    return gym.make("tcenv/Acceleration-v0", config=FAST)
+
+
+def test_ppo_on_dummy_vec_env():
+    venv = DummyVecEnv([make_env, make_env])
+    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=128, n_epochs=2, seed=0, device="cpu")
+    model.learn(total_timesteps=2048)
+    assert model.num_timesteps >= 2048
+    obs = venv.reset()
+    act, _ = model.predict(obs, deterministic=True)
+    assert venv.action_space.contains(act[0])
+
+
+def test_ppo_on_forkserver_subproc_vec_env():
+    # "tcenv:" makes gym.make import tcenv (and so register the ids) inside the fresh worker processes
+    venv = make_vec_env("tcenv:tcenv/Acceleration-v0", n_envs=2, vec_env_cls=SubprocVecEnv,
+                        vec_env_kwargs={"start_method": "forkserver"}, env_kwargs={"config": FAST})
+    try:
+        model = PPO("MlpPolicy", venv, n_steps=128, batch_size=128, n_epochs=1, seed=0, device="cpu")
+        model.learn(total_timesteps=512)
+        assert model.num_timesteps >= 512
+    finally:
+        venv.close()
+
+
+def test_ppo_on_native_vec_env_with_episode_bookkeeping():
+    venv = NativeVecEnv(8, config=FAST)
+    venv.seed(0)
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=2048)
+    assert model.num_timesteps >= 2048
+    # finished episodes hand SB3 their last observation
+    venv.reset()
+    seen = False
+    for _ in range(400):
+        _, _, dones, infos = venv.step(np.tile([0, 0, 10], (8, 1)))
+        for d, info in zip(dones, infos, strict=True):
+            if d:
+                seen = True
+                assert info["terminal_observation"].shape == (17,)
+    assert seen
+
+
+def test_maskable_ppo_uses_action_masks():
+    venv = NativeVecEnv(4, config=FAST)
+    model = MaskablePPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=256)
+    assert model.num_timesteps >= 256
+
+
+@pytest.mark.parametrize("continuous", [False, True])
+def test_native_vec_env_spaces(continuous):
+    venv = NativeVecEnv(2, continuous=continuous)
+    single = gym.make("tcenv/AccelerationContinuous-v0" if continuous else "tcenv/Acceleration-v0")
+    assert venv.observation_space == single.observation_space
+    assert venv.action_space == single.action_space
