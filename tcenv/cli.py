@@ -25,7 +25,7 @@ def _presets(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from tcenv.commands import characteristics, simulate
+    from tcenv.commands import bench, characteristics, simulate
 
     parser = argparse.ArgumentParser(prog="tcenv", description=__doc__)
     parser.add_argument("--version", action="version", version=f"tcenv {__version__}")
@@ -44,6 +44,13 @@ def build_parser() -> argparse.ArgumentParser:
                                    "0-20/0-40/0-60 km/h times and the energy audit.")
     simulate.add_arguments(p)
     p.set_defaults(func=simulate.run)
+
+    p = sub.add_parser("bench", help="rank policies on a scenario suite: leaderboard, results, plots",
+                       description="Run every policy on every scenario of a suite (batched, deterministic); print "
+                                   "a Markdown leaderboard and write leaderboard.md, results.json, results.csv, "
+                                   "gap_to_oracle.png and a trace plot.")
+    bench.add_arguments(p)
+    p.set_defaults(func=bench.run)
 
     p = sub.add_parser("presets", help="list presets or show one with the provenance of each value",
                        description="Without NAME, list the shipped presets; with NAME, print every value's "

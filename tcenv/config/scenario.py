@@ -33,7 +33,7 @@ class Scenario(Config):
     start_speed_kmh: float = number(0.0, lo=0.0, hi=150.0, unit="km/h")
     target_speed_kmh: float = number(40.0, lo=1.0, hi=200.0, unit="km/h")
     start_gear: int = integer(1, lo=1, hi=6)
-    time_limit_s: float = number(120.0, lo=1.0, hi=3600.0, unit="s")
+    time_limit_s: float = number(60.0, lo=1.0, hi=3600.0, unit="s")
     adhesion_scale: float = number(1.0, lo=0.0, hi=2.0)
     rolling_scale: float = number(1.0, lo=0.0, hi=10.0)
 

@@ -61,6 +61,12 @@ class Driveline:
         """Engine + impeller inertia (kg*m^2)."""
         return self.engine.inertia + self.impeller_inertia
 
+    def with_mass(self, mass: float) -> Driveline:
+        """The same driveline with another total vehicle mass (kg), e.g. with a payload."""
+        if not mass > 0:
+            raise ValueError(f"mass = {mass!r} is out of range: allowed > 0 kg")
+        return dataclasses.replace(self, body=dataclasses.replace(self.body, mass=float(mass)))
+
     def soil(self, name: str) -> Soil:
         if name not in self.soils:
             raise ValueError(f"soil = {name!r} is unknown: allowed one of {sorted(self.soils)}")

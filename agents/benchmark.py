@@ -1,0 +1,138 @@
+"""Run policies on a scenario suite and rank them (the benchmark behind ``tcenv bench``)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.registry import make_policy
+from tcenv import __version__
+from tcenv.config.suites import Suite
+from tcenv.sim.run import RunResult, accelerate
+
+RECORD_FIELDS = ("policy", "scenario", "time_s", "reached", "end_reason", "shifts", "fuel_kg", "energy_residual")
+
+#: JSON schema of results.json (draft 2020-12); tests validate against it
+RESULTS_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "required": ["suite", "suite_version", "tcenv_version", "preset", "records"],
+    "properties": {
+        "suite": {"type": "string"},
+        "suite_version": {"type": "string"},
+        "tcenv_version": {"type": "string"},
+        "preset": {"type": "string"},
+        "records": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["policy", "scenario", "time_s", "reached", "shifts", "fuel_kg"],
+                "properties": {
+                    "policy": {"type": "string"},
+                    "scenario": {"type": "string"},
+                    "time_s": {"type": ["number", "null"], "minimum": 0},
+                    "reached": {"type": "boolean"},
+                    "end_reason": {"enum": ["target", "stall", "time_limit"]},
+                    "shifts": {"type": "integer", "minimum": 0},
+                    "fuel_kg": {"type": "number", "minimum": 0},
+                    "energy_residual": {"type": "number"},
+                },
+            },
+        },
+    },
+}
+
+
+@dataclasses.dataclass
+class BenchmarkResult:
+    suite: Suite
+    preset: str
+    policies: list[str]
+    records: list[dict[str, Any]]
+    runs: dict[str, RunResult]
+
+    def time(self, policy: str, scenario: str) -> float | None:
+        for r in self.records:
+            if r["policy"] == policy and r["scenario"] == scenario:
+                return r["time_s"]  # type: ignore[no-any-return]
+        raise KeyError((policy, scenario))
+
+    def summary(self) -> list[dict[str, Any]]:
+        """Per policy: mean time (a failure counts as the scenario's time limit), gap to the oracle."""
+        limits = {s.name: s.time_limit_s for s in self.suite.scenarios}
+        rows = []
+        for p in self.policies:
+            rec = [r for r in self.records if r["policy"] == p]
+            times = [r["time_s"] if r["reached"] else limits[r["scenario"]] for r in rec]
+            rows.append({"policy": p, "mean_time_s": float(np.mean(times)),
+                         "reached": sum(r["reached"] for r in rec), "failed": sum(not r["reached"] for r in rec),
+                         "mean_shifts": float(np.mean([r["shifts"] for r in rec])),
+                         "mean_fuel_kg": float(np.mean([r["fuel_kg"] for r in rec]))})
+        oracle = next((r for r in rows if r["policy"] == "oracle"), None)
+        for r in rows:
+            r["gap_to_oracle_pct"] = (100.0 * (r["mean_time_s"] / oracle["mean_time_s"] - 1.0)) if oracle else None
+        return rows
+
+    def to_json(self) -> dict[str, Any]:
+        return {"suite": self.suite.name, "suite_version": self.suite.version, "tcenv_version": __version__,
+                "preset": self.preset, "summary": self.summary(), "records": self.records}
+
+    def write(self, out: Path) -> list[Path]:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "results.json").write_text(json.dumps(self.to_json(), indent=2))
+        with (out / "results.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(RECORD_FIELDS))
+            w.writeheader()
+            for r in self.records:
+                w.writerow({k: r[k] for k in RECORD_FIELDS})
+        (out / "leaderboard.md").write_text(self.leaderboard())
+        return [out / "results.json", out / "results.csv", out / "leaderboard.md"]
+
+    def leaderboard(self) -> str:
+        names = [s.name for s in self.suite.scenarios]
+        lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}", "",
+                 "| policy | mean time s | gap to oracle | reached | failed | shifts | fuel kg |",
+                 "|---|---|---|---|---|---|---|"]
+        for r in sorted(self.summary(), key=lambda r: r["mean_time_s"]):
+            gap = "n/a" if r["gap_to_oracle_pct"] is None else f"{r['gap_to_oracle_pct']:+.2f} %"
+            lines.append(f"| {r['policy']} | {r['mean_time_s']:.2f} | {gap} | {r['reached']} | {r['failed']} | "
+                         f"{r['mean_shifts']:.1f} | {r['mean_fuel_kg']:.3f} |")
+        lines += ["", "Time to target speed per scenario, s (failures: the end reason); a failure counts as the "
+                  "scenario's time limit in the mean.", "",
+                  "| scenario | " + " | ".join(self.policies) + " |", "|---" * (len(self.policies) + 1) + "|"]
+        for sc in names:
+            cells = []
+            for p in self.policies:
+                r = next(x for x in self.records if x["policy"] == p and x["scenario"] == sc)
+                cells.append(f"{r['time_s']:.2f}" if r["reached"] else r["end_reason"])
+            lines.append(f"| {sc} | " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
+
+def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = None, substep_s: float = 0.005,
+                  progress: Callable[[str], None] | None = None) -> BenchmarkResult:
+    """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run);
+    ``progress(name)`` is called after each policy."""
+    preset_name = preset or suite.preset
+    records: list[dict[str, Any]] = []
+    runs: dict[str, RunResult] = {}
+    for spec in policies:
+        policy = make_policy(spec)
+        res = accelerate(policy, list(suite.scenarios), preset=preset_name, substep_s=substep_s)
+        runs[spec] = res
+        if progress:
+            progress(spec)
+        for k, sc in enumerate(suite.scenarios):
+            t = float(res.target_time[k])
+            records.append({
+                "policy": spec, "scenario": sc.name, "time_s": t if math.isfinite(t) else None,
+                "reached": bool(math.isfinite(t)), "end_reason": res.end_reason[k], "shifts": int(res.shifts[k]),
+                "fuel_kg": float(res.fuel_kg[k]), "energy_residual": float(res.energy["residual_relative"][k]),
+            })
+    return BenchmarkResult(suite, preset_name, list(policies), records, runs)

@@ -1,0 +1,179 @@
+"""The oracle: for each scenario, the best full-throttle schedule found by differential evolution.
+
+The search space is the ``SchedulePolicy``: the lock-up speed, the five upshift speeds (as
+non-negative increments, so they never decrease) and whether the lock-up clutch opens during shifts.
+Each generation of scipy's ``differential_evolution`` (``vectorized=True``) is one batched
+simulator run of the whole population. The initial population holds, besides a Latin hypercube,
+the schedules that the other schedule-type policies actually drove on the scenario (read off their
+runs), so the oracle is never slower than they are; it is the limit every policy is measured against.
+
+Results are cached per preset, scenario and search settings in ``$TCENV_CACHE_DIR`` (default
+``~/.cache/tcenv``), as JSON.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.optimize import differential_evolution
+
+from agents.base import Policy
+from agents.schedule import SchedulePolicy
+from tcenv import __version__
+from tcenv.config.driveline import DrivelineConfig
+from tcenv.config.scenario import Scenario
+from tcenv.sim.run import RunResult, accelerate
+from tcenv.sim.simulator import Simulator
+
+N_PARAMS = 7  # lock-up speed, five upshift increments, release flag
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("TCENV_CACHE_DIR", Path.home() / ".cache" / "tcenv"))
+
+
+def decode(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S, 7) search vectors -> lock-up speeds (S,), upshift speeds (S, 5), release flags (S,)."""
+    x = np.atleast_2d(x)
+    return x[:, 0], np.cumsum(x[:, 1:6], axis=1), x[:, 6] > 0.5
+
+
+def encode(lockup_kmh: float, upshift_kmh: Sequence[float], release: bool, cap: float) -> np.ndarray:
+    ups = np.minimum(np.asarray(upshift_kmh, dtype=float), cap)
+    inc = np.diff(np.concatenate([[0.0], ups]))
+    return np.concatenate([[min(lockup_kmh, cap)], np.maximum(inc, 0.0), [1.0 if release else 0.0]])
+
+
+def schedule_from_run(res: RunResult, k: int = 0) -> tuple[float, list[float], bool]:
+    """The speeds at which a run engaged the lock-up and commanded each upshift (inf where never)."""
+    v = res.trace["speed"][:-1, k] * 3.6
+    cmd = res.commands[:, k, :]
+    lock = np.nonzero(cmd[:, 1] > 0.5)[0]
+    lockup = float(v[lock[0]]) if lock.size else float("inf")
+    ups = []
+    for g in range(1, 6):
+        hit = np.nonzero(cmd[:, 0] > g)[0]
+        ups.append(float(v[hit[0]]) if hit.size else float("inf"))
+    released = bool(lock.size and np.any(cmd[lock[0]:, 1] < 0.5))
+    return lockup, list(np.maximum.accumulate(ups)), released
+
+
+@dataclasses.dataclass
+class OracleResult:
+    time_s: float | None
+    lockup_kmh: float
+    upshift_kmh: list[float]
+    release_lockup_in_shift: bool
+    evaluations: int
+    seeds: dict[str, float | None]
+
+
+class OraclePolicy(SchedulePolicy):
+    """Per-scenario optimised schedules (see the module docstring).
+
+    Arguments:
+        popsize, maxiter, seed: differential-evolution settings (population = popsize x 7).
+        seed_policies: factories of the schedule-type policies whose runs seed the population.
+        use_cache: read and write the JSON cache.
+    """
+
+    name = "oracle"
+
+    def __init__(self, popsize: int = 10, maxiter: int = 20, seed: int = 0,
+                 seed_policies: Sequence[Callable[[], Policy]] | None = None, use_cache: bool = True,
+                 progress: bool = True) -> None:
+        super().__init__(0.0, np.full(5, np.inf), False, "oracle")
+        self.popsize = popsize
+        self.maxiter = maxiter
+        self.seed = seed
+        self.use_cache = use_cache
+        self.progress = progress
+        if seed_policies is None:
+            from agents.registry import schedule_type_policies
+
+            seed_policies = schedule_type_policies()
+        self.seed_policies = list(seed_policies)
+        self.results: list[OracleResult] = []
+
+    def settings(self) -> dict[str, Any]:
+        return {"popsize": self.popsize, "maxiter": self.maxiter, "seed": self.seed,
+                "seeds": sorted(getattr(p, "name", getattr(p, "__name__", "?")) for p in self.seed_policies)}
+
+    def reset(self, sim: Simulator) -> None:
+        from tqdm import tqdm
+
+        self.results = [self.solve(sim.config, sc, sim.substep_s)
+                        for sc in tqdm(sim.scenarios, desc="oracle", unit="scenario", leave=False,
+                                       disable=not self.progress)]
+        self.lockup_kmh = np.array([r.lockup_kmh for r in self.results])
+        self.upshift_kmh = np.array([r.upshift_kmh for r in self.results])
+        self.release = np.array([r.release_lockup_in_shift for r in self.results])
+
+    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float) -> str:
+        blob = json.dumps({"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
+                           "settings": self.settings(), "version": __version__}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+    def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005) -> OracleResult:
+        """The best schedule for one scenario (from the cache when there)."""
+        path = cache_dir() / "oracle" / f"{self._key(config, scenario, substep_s)}.json"
+        if self.use_cache and path.is_file():
+            return OracleResult(**json.loads(path.read_text()))
+        cap = scenario.target_speed_kmh + 1.0
+        seeds: dict[str, float | None] = {}
+        seed_rows = []
+        for make in self.seed_policies:
+            pol = make()
+            res = accelerate(pol, scenario, preset=config, substep_s=substep_s)
+            seeds[pol.name] = float(res.target_time[0]) if res.reached[0] else None
+            lk, ups, rel = schedule_from_run(res)
+            seed_rows.append(encode(lk, ups, rel, cap))
+        finite = [t for t in seeds.values() if t is not None]
+        limit = min(scenario.time_limit_s, 1.5 * max(finite) + 5.0) if finite else scenario.time_limit_s
+        trial = scenario.replace(time_limit_s=limit)
+        evaluations = 0
+        sims: dict[int, Simulator] = {}
+
+        def objective(x: np.ndarray) -> np.ndarray:
+            nonlocal evaluations
+            pop = np.asarray(x).T  # scipy hands (N, S)
+            n = pop.shape[0]
+            evaluations += n
+            lk, ups, rel = decode(pop)
+            if n not in sims:
+                sims[n] = Simulator(config, n=n, substep_s=substep_s, parallel=n >= 32)
+            res = accelerate(SchedulePolicy(lk, ups, rel), [trial] * n, sim=sims[n])
+            v_end = res.trace["speed"][-1] * 3.6
+            # not reached: the limit plus the speed still missing, so that the search sees the way
+            gap = np.maximum(scenario.target_speed_kmh - v_end, 0.0) / 3.6
+            return np.where(res.reached, res.target_time, limit + gap)
+
+        bounds = [(0.0, cap)] + [(1.0, cap)] + [(0.0, cap)] * 4 + [(0.0, 1.0)]
+        rng = np.random.default_rng(self.seed)
+        size = self.popsize * N_PARAMS
+        lo = np.array([b[0] for b in bounds])
+        hi = np.array([b[1] for b in bounds])
+        init = lo + rng.random((size, N_PARAMS)) * (hi - lo)
+        seeds_arr = np.clip(np.array(seed_rows), lo, hi) if seed_rows else np.zeros((0, N_PARAMS))
+        init[: len(seeds_arr)] = seeds_arr
+        de = differential_evolution(objective, bounds, init=init, maxiter=self.maxiter, seed=self.seed, polish=False,
+                                    vectorized=True, updating="deferred", tol=0.0, atol=0.0)
+        # the seeds themselves, evaluated on the same footing
+        candidates = np.vstack([de.x[None, :], seeds_arr]) if len(seeds_arr) else de.x[None, :]
+        scores = objective(candidates.T)
+        best = int(np.argmin(scores))
+        lk, ups, rel = decode(candidates[best])
+        ok = scores[best] < limit
+        result = OracleResult(float(scores[best]) if ok else None, float(lk[0]), [float(u) for u in ups[0]],
+                              bool(rel[0]), evaluations, seeds)
+        if self.use_cache:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(dataclasses.asdict(result), indent=2))
+        return result

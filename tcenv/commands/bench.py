@@ -1,0 +1,58 @@
+"""``tcenv bench``: every policy on every scenario of a suite; leaderboard, results.json/.csv, plots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,oracle,ppo"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--suite", default="default", help="suite name or TOML path (default: default)")
+    p.add_argument("--policies", default=DEFAULT_POLICIES,
+                   help="comma-separated policies: names, package.module:attr or shift-map .toml paths "
+                        f"(default: {DEFAULT_POLICIES})")
+    p.add_argument("--preset", default=None, help="override the suite's preset")
+    p.add_argument("--trace-scenario", default=None, help="scenario for the trace plot (default: the suite's first)")
+    p.add_argument("--out", type=Path, default=Path("out/bench"), help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from agents.benchmark import run_benchmark
+    from tcenv.config.suites import load_suite
+    from tcenv.plots.bench import plot_gap, plot_traces
+
+    suite = load_suite(args.suite)
+    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    if not policies:
+        raise SystemExit("tcenv bench: --policies is empty")
+    with tqdm(total=len(policies), desc="bench", unit="policy", disable=args.no_progress, file=sys.stderr) as bar:
+
+        def done(name: str) -> None:
+            bar.set_postfix_str(name)
+            bar.update(1)
+
+        result = run_benchmark(suite, policies, preset=args.preset, progress=done)
+    out: Path = args.out
+    files = result.write(out)
+    names = [s.name for s in suite.scenarios]
+    sc = args.trace_scenario or names[0]
+    if sc not in names:
+        raise SystemExit(f"tcenv bench: --trace-scenario {sc!r} is not in suite {suite.name!r}: allowed {names}")
+    k = names.index(sc)
+    reached = [p for p in policies if result.runs[p].reached[k]]
+    best = min(reached, key=lambda p: result.runs[p].target_time[k]) if reached else policies[0]
+    shown = {best: result.runs[best]}
+    if "paper" in result.runs and best != "paper":
+        shown["paper"] = result.runs["paper"]
+    files.append(plot_gap(result.summary(), out / "gap_to_oracle.png",
+                          f"Suite {suite.name} v{suite.version}: gap to the oracle"))
+    files.append(plot_traces(shown, k, sc, out / f"traces_{sc}.png"))
+    print(result.leaderboard())
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0

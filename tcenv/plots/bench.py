@@ -1,0 +1,65 @@
+"""Benchmark figures: gap to the oracle per policy, and traces of two policies on one scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from tcenv.sim.run import RunResult
+from tcenv.units import RPM_TO_RAD_S
+
+
+def plot_gap(summary: list[dict[str, Any]], path: Path, title: str) -> Path:
+    rows = [r for r in summary if r["gap_to_oracle_pct"] is not None and r["policy"] != "oracle"]
+    rows.sort(key=lambda r: r["gap_to_oracle_pct"])
+    fig, ax = plt.subplots(figsize=(8, 0.55 * len(rows) + 1.6))
+    names = [r["policy"] for r in rows]
+    gaps = [r["gap_to_oracle_pct"] for r in rows]
+    colours = ["tab:green" if g < 1.0 else "tab:blue" if g < 10 else "tab:red" for g in gaps]
+    bars = ax.barh(names, gaps, color=colours)
+    for b, r in zip(bars, rows, strict=True):
+        label = f"{r['gap_to_oracle_pct']:+.1f} %  ({r['mean_time_s']:.2f} s, {r['failed']} failed)"
+        ax.text(b.get_width(), b.get_y() + b.get_height() / 2, "  " + label, va="center", fontsize=8)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel("mean acceleration time, gap to the oracle [%] (failures count as the time limit)")
+    ax.set_title(title)
+    ax.set_xlim(min(0.0, min(gaps, default=0.0)) - 1, max(gaps, default=1.0) * 1.45 + 1)
+    ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_traces(runs: dict[str, RunResult], k: int, scenario: str, path: Path) -> Path:
+    """Speed, gear and engine speed vs time of the given policies on scenario index ``k``."""
+    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    styles = ["-", "--", "-.", ":"]
+    for j, (name, res) in enumerate(runs.items()):
+        t = res.trace["time"][:, k]
+        end = int(np.searchsorted(t, res.target_time[k], side="right")) + 1 if res.reached[k] else t.size
+        t = t[:end]
+        ls = styles[j % len(styles)]
+        label = f"{name} ({res.target_time[k]:.2f} s)" if res.reached[k] else f"{name} ({res.end_reason[k]})"
+        ax[0].plot(t, res.trace["speed"][:end, k] * 3.6, ls=ls, label=label)
+        ax[1].step(t, res.trace["target_gear"][:end, k], where="post", ls=ls, label=name)
+        ax[2].plot(t, res.trace["engine_speed"][:end, k] / RPM_TO_RAD_S, ls=ls, label=name)
+    ax[0].set_ylabel("vehicle speed [km/h]")
+    ax[1].set_ylabel("gear [-]")
+    ax[1].set_yticks(range(1, 7))
+    ax[2].set_ylabel("engine speed [rpm]")
+    ax[2].set_xlabel("time [s]")
+    ax[0].set_title(f"Scenario {scenario}")
+    ax[0].legend(fontsize=8, loc="lower right")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
