@@ -14,18 +14,35 @@ from tcenv.envs.config import EnvConfig
 from tcenv.envs.vector import AccelerationContinuousVectorEnv, AccelerationVectorEnv
 
 
+def relative_to_absolute(actions: np.ndarray, target_gear: np.ndarray) -> np.ndarray:
+    """[down/hold/up, lock-up, throttle level] -> the env's [gear index 0..5, lock-up, throttle level]."""
+    a = np.asarray(actions).reshape(-1, 3).astype(np.int64)
+    gear = np.clip(target_gear + a[:, 0] - 1, 1, 6)
+    return np.column_stack([gear - 1, a[:, 1], a[:, 2]])
+
+
 class NativeVecEnv(VecEnv):
     """SB3 ``VecEnv`` over ``AccelerationVectorEnv`` in same-step autoreset mode.
 
     SB3's contract: a finished sub-env is reset inside ``step_wait`` and its last observation is in
     ``infos[i]["terminal_observation"]``; ``infos[i]["TimeLimit.truncated"]`` marks a truncation.
+
+    ``relative_gear=True`` gives the agent ``MultiDiscrete([3, 2, K])``: down / hold / up relative to
+    the current target gear instead of an absolute gear (an action design that makes "keep the gear"
+    the easy default); ``to_env_actions`` turns it into the env's absolute action.
     """
 
     def __init__(self, num_envs: int, config: EnvConfig | Mapping[str, Any] | None = None,
-                 continuous: bool = False) -> None:
+                 continuous: bool = False, relative_gear: bool = False) -> None:
         cls = AccelerationContinuousVectorEnv if continuous else AccelerationVectorEnv
         self.venv = cls(num_envs=num_envs, config=config, autoreset_mode=AutoresetMode.SAME_STEP)
-        super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        if relative_gear and continuous:
+            raise ValueError("relative_gear needs the discrete action space")
+        self.relative_gear = relative_gear
+        space = self.venv.single_action_space
+        if relative_gear:
+            space = gym.spaces.MultiDiscrete([3, 2, self.venv.core.k])
+        super().__init__(num_envs, self.venv.single_observation_space, space)
         self._actions: np.ndarray | None = None
         self.render_mode = None
 
@@ -36,7 +53,8 @@ class NativeVecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions)
+        a = np.asarray(actions)
+        self._actions = relative_to_absolute(a, self.venv.core.sim.readout().target_gear) if self.relative_gear else a
 
     def step_wait(self) -> VecEnvStepReturn:
         assert self._actions is not None

@@ -25,7 +25,7 @@ def _presets(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from tcenv.commands import bench, characteristics, simulate
+    from tcenv.commands import bench, characteristics, simulate, train
 
     parser = argparse.ArgumentParser(prog="tcenv", description=__doc__)
     parser.add_argument("--version", action="version", version=f"tcenv {__version__}")
@@ -51,6 +51,14 @@ def build_parser() -> argparse.ArgumentParser:
                                    "gap_to_oracle.png and a trace plot.")
     bench.add_arguments(p)
     p.set_defaults(func=bench.run)
+
+    p = sub.add_parser("train", help="train the PPO shift policy (needs the training extra)",
+                       description="Train (or --resume) Stable-Baselines3 PPO on tcenv/Acceleration-v0 with the "
+                                   "native vector env, VecNormalize, evaluation on a fixed suite, checkpoints, "
+                                   "TensorBoard logs; writes model.zip, vecnormalize.pkl, metadata.json and "
+                                   "learning_curve.png to --out.")
+    train.add_arguments(p)
+    p.set_defaults(func=train.run)
 
     p = sub.add_parser("presets", help="list presets or show one with the provenance of each value",
                        description="Without NAME, list the shipped presets; with NAME, print every value's "

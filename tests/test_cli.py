@@ -8,7 +8,7 @@ import pytest
 
 from tcenv.cli import main
 
-SUBCOMMANDS = ["characteristics", "presets", "simulate"]
+SUBCOMMANDS = ["characteristics", "presets", "simulate", "bench", "train"]
 
 
 @pytest.mark.parametrize("sub", SUBCOMMANDS)

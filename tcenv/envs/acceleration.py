@@ -140,7 +140,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
             "queued_shifts": i[L.I_QUEUED], "stalled": i[L.I_STALLED] == 1, "is_success": reached,
             # None, not NaN, before the target: NaN != NaN would make equal steps look different
             "target_time_s": s[L.S_T_TARGET] if reached else None,
-            "energy_residual": core.energy_residual_one(),
+            "energy_residual": float(core.sim.energy_residual()[0]),
             "reward_time": r_time, "reward_stall": r_stall, "reward_shaping": r_shape, "scenario": self.scenario.name,
         }
 

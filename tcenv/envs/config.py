@@ -28,7 +28,8 @@ class EnvConfig(Config):
         scenario: the scenario of every episode unless randomised or picked in ``reset(options=...)``.
         randomize: sample a scenario per episode from the ``random_*`` ranges (uniform).
         random_grade_pct, random_payload_kg, random_start_speed_kmh, random_target_speed_kmh:
-            ``[low, high]`` ranges; random_soils: soils to choose from.
+            ``[low, high]`` ranges (a target below the drawn start speed is raised to start + 10 km/h);
+            random_soils: soils to choose from.
         suite: a named scenario suite to sample episodes from (overrides scenario and randomize).
         shaping: add potential-based shaping ``gamma*Phi(s') - Phi(s)`` with
             ``Phi = -(v_target - v)/shaping_accel_m_s2`` (an estimate of the time still needed, s);
@@ -61,8 +62,10 @@ class EnvConfig(Config):
             lo, hi = getattr(self, name)
             if lo > hi:
                 raise ConfigError(f"{self.key(name)} = [{lo}, {hi}] is out of range: allowed low <= high")
-        if self.random_start_speed_kmh[1] >= self.random_target_speed_kmh[0]:
-            raise ConfigError(f"{self.key('random_start_speed_kmh')} must stay below random_target_speed_kmh")
+        if self.random_start_speed_kmh[1] >= self.random_target_speed_kmh[1]:
+            raise ConfigError(f"{self.key('random_start_speed_kmh')} = {list(self.random_start_speed_kmh)} is out "
+                              f"of range: allowed below random_target_speed_kmh's high end "
+                              f"{self.random_target_speed_kmh[1]}")
         if not isinstance(self.scenario, Scenario):
             raise ConfigError(f"{self.key('scenario')} must be a Scenario or a mapping")
         if not self.random_soils or not all(isinstance(s, str) for s in self.random_soils):

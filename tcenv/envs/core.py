@@ -56,6 +56,47 @@ def observation_space() -> spaces.Box:
     return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
 
 
+def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) -> np.ndarray:
+    """Actions (N, 3) -> commands [gear 1..6, lock-up 0/1, throttle 0..1] (N, 3)."""
+    a = np.asarray(actions)
+    if continuous:
+        af = np.clip(a.astype(np.float64), -1.0, 1.0)
+        gear = np.clip(np.floor((af[:, 0] + 1.0) * 3.0), 0, 5) + 1.0
+        return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
+    ai = a.astype(np.int64)
+    if np.any(ai < 0) or np.any(ai >= np.array([6, 2, throttle_levels])):
+        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([6, 2, {throttle_levels}])")
+    return np.column_stack([ai[:, 0] + 1.0, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
+
+
+def build_observation(sim: Simulator, omega_rated: float, budget_s: float, preset_mass: float) -> np.ndarray:
+    """The (N, 17) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``)."""
+    S, I, X, P = sim.S, sim.I, sim.X, sim.P
+    r = P[L.P_R]
+    w_e = S[:, L.S_WE]
+    shifting = I[:, L.I_GB] > 0
+    target_gear = np.where(shifting, I[:, L.I_GB], I[:, L.I_GA])
+    obs = np.empty((sim.n, len(OBSERVATION)), dtype=np.float64)
+    obs[:, 0] = S[:, L.S_WV] * r / V_REF
+    obs[:, 1] = w_e / omega_rated
+    obs[:, 2] = S[:, L.S_WT] / omega_rated
+    obs[:, 3] = S[:, L.S_WT] / np.maximum(w_e, 1.0)
+    obs[:, 4] = (I[:, L.I_GA] - 1) / 5.0
+    obs[:, 5] = (target_gear - 1) / 5.0
+    obs[:, 6] = shifting
+    obs[:, 7] = I[:, L.I_LU_CMD]
+    obs[:, 8] = S[:, L.S_LUF]
+    obs[:, 9] = (I[:, L.I_STUCK + L.L_LU] == 1) & (S[:, L.S_LUF] > 0.0)
+    obs[:, 10] = np.tan(X[:, L.X_ALPHA])
+    obs[:, 11] = X[:, L.X_VTARGET] / V_REF
+    obs[:, 12] = S[:, L.S_T] / budget_s
+    obs[:, 13] = S[:, L.S_ACC] / A_REF
+    obs[:, 14] = X[:, L.X_FROLL] / 0.5
+    obs[:, 15] = X[:, L.X_PHI] / 1.5
+    obs[:, 16] = X[:, L.X_MASS] / preset_mass / 5.0
+    return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+
+
 class AccelerationCore:
     """N vehicles, their episodes and the environment's faces of them (see the module docstring)."""
 
@@ -81,7 +122,6 @@ class AccelerationCore:
         self.prev_phi = np.zeros(n)
         self.ratios = d.gearbox.ratios * d.gearbox.final_drive
         self.w_max = self.sim.P[L.P_W_MAX]
-        self.P_list = self.sim.P.tolist()
 
     # --- spaces ---------------------------------------------------------------------------------
 
@@ -125,7 +165,7 @@ class AccelerationCore:
             payload_kg=float(rng.uniform(*c.random_payload_kg)),
             start_speed_kmh=start,
             start_gear=self._start_gear(start),
-            target_speed_kmh=max(target, start + 1.0),
+            target_speed_kmh=max(target, start + 10.0),
             time_limit_s=self.budget,
         )
 
@@ -148,15 +188,7 @@ class AccelerationCore:
 
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
-        a = np.asarray(actions)
-        if self.continuous:
-            af = np.clip(a.astype(np.float64), -1.0, 1.0)
-            gear = np.clip(np.floor((af[:, 0] + 1.0) * 3.0), 0, 5) + 1.0
-            return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
-        ai = a.astype(np.int64)
-        if np.any(ai < 0) or np.any(ai >= np.array([6, 2, self.k])):
-            raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([6, 2, {self.k}])")
-        return np.column_stack([ai[:, 0] + 1.0, ai[:, 1].astype(np.float64), ai[:, 2] / (self.k - 1.0)])
+        return decode_actions(actions, self.continuous, self.k)
 
     def advance(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One control period; returns (reward, terminated, r_time, r_stall, r_shaping)."""
@@ -243,45 +275,10 @@ class AccelerationCore:
         )
         return np.minimum(np.maximum(np.array(vals), _LOW64), _HIGH64).astype(np.float32)
 
-    def energy_residual_one(self) -> float:
-        """``energy_residual()[0]`` in Python floats."""
-        s = self.sim.S[0].tolist()
-        x = self.sim.X[0].tolist()
-        P = self.P_list
-        ke = 0.5 * (P[L.P_J_E] * s[L.S_WE] ** 2 + P[L.P_J_T] * s[L.S_WT] ** 2 + P[L.P_J_W] * s[L.S_WW] ** 2
-                    + x[L.X_MASS] * P[L.P_R] ** 2 * s[L.S_WV] ** 2)
-        pe = x[L.X_MASS] * P[L.P_G] * math.sin(x[L.X_ALPHA]) * s[L.S_DIST]
-        work = s[L.S_W_ENG]
-        res = work - (ke - s[L.S_E0]) - pe - sum(s[L.S_L_CONV:L.S_L_AERO + 1])
-        return res / max(abs(work), 1.0)
-
     # --- faces ----------------------------------------------------------------------------------
 
     def observation(self) -> np.ndarray:
-        S, I, X, P = self.sim.S, self.sim.I, self.sim.X, self.sim.P
-        r = P[L.P_R]
-        w_e = S[:, L.S_WE]
-        shifting = I[:, L.I_GB] > 0
-        target_gear = np.where(shifting, I[:, L.I_GB], I[:, L.I_GA])
-        obs = np.empty((self.n, len(OBSERVATION)), dtype=np.float64)
-        obs[:, 0] = S[:, L.S_WV] * r / V_REF
-        obs[:, 1] = w_e / self.omega_rated
-        obs[:, 2] = S[:, L.S_WT] / self.omega_rated
-        obs[:, 3] = S[:, L.S_WT] / np.maximum(w_e, 1.0)
-        obs[:, 4] = (I[:, L.I_GA] - 1) / 5.0
-        obs[:, 5] = (target_gear - 1) / 5.0
-        obs[:, 6] = shifting
-        obs[:, 7] = I[:, L.I_LU_CMD]
-        obs[:, 8] = S[:, L.S_LUF]
-        obs[:, 9] = (I[:, L.I_STUCK + L.L_LU] == 1) & (S[:, L.S_LUF] > 0.0)
-        obs[:, 10] = np.tan(X[:, L.X_ALPHA])
-        obs[:, 11] = X[:, L.X_VTARGET] / V_REF
-        obs[:, 12] = S[:, L.S_T] / self.budget
-        obs[:, 13] = S[:, L.S_ACC] / A_REF
-        obs[:, 14] = X[:, L.X_FROLL] / 0.5
-        obs[:, 15] = X[:, L.X_PHI] / 1.5
-        obs[:, 16] = X[:, L.X_MASS] / self.preset_mass / 5.0
-        return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+        return build_observation(self.sim, self.omega_rated, self.budget, self.preset_mass)
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Physical readouts of every vehicle (fresh arrays)."""
@@ -306,18 +303,8 @@ class AccelerationCore:
             "stalled": I[:, L.I_STALLED] == 1,
             "is_success": np.isfinite(S[:, L.S_T_TARGET]),
             "target_time_s": S[:, L.S_T_TARGET].copy(),
-            "energy_residual": self.energy_residual(),
+            "energy_residual": self.sim.energy_residual(),
         }
-
-    def energy_residual(self) -> np.ndarray:
-        """Relative residual of the energy balance of each vehicle (see ``Simulator.energy_audit``)."""
-        S, X, P = self.sim.S, self.sim.X, self.sim.P
-        ke = 0.5 * (P[L.P_J_E] * S[:, L.S_WE] ** 2 + P[L.P_J_T] * S[:, L.S_WT] ** 2 + P[L.P_J_W] * S[:, L.S_WW] ** 2
-                    + X[:, L.X_MASS] * P[L.P_R] ** 2 * S[:, L.S_WV] ** 2)
-        pe = X[:, L.X_MASS] * P[L.P_G] * np.sin(X[:, L.X_ALPHA]) * S[:, L.S_DIST]
-        work = S[:, L.S_W_ENG]
-        res = work - (ke - S[:, L.S_E0]) - pe - S[:, L.S_L_CONV:L.S_L_AERO + 1].sum(axis=1)
-        return res / np.maximum(np.abs(work), 1.0)
 
     def action_masks(self) -> np.ndarray:
         """(N, 6 + 2 + K) booleans for MaskablePPO: gears that would over-speed the engine are invalid."""

@@ -252,17 +252,20 @@ class Simulator:
             grade_pct=np.tan(self.X[:, L.X_ALPHA]) * 100.0, target_speed=self.X[:, L.X_VTARGET].copy(),
         )
 
+    def kinetic_energy(self) -> np.ndarray:
+        """Kinetic energy of every vehicle's four nodes (J)."""
+        S, X, P = self.S, self.X, self.P
+        return 0.5 * (P[L.P_J_E] * S[:, L.S_WE] ** 2 + P[L.P_J_T] * S[:, L.S_WT] ** 2 + P[L.P_J_W] * S[:, L.S_WW] ** 2
+                      + X[:, L.X_MASS] * P[L.P_R] ** 2 * S[:, L.S_WV] ** 2)
+
     def energy_audit(self) -> dict[str, np.ndarray]:
         """Energy terms (J) since reset and the residual of the balance
         ``engine work = dKE + PE + losses``, absolute (J) and relative to the engine work."""
         S, X, P = self.S, self.X, self.P
-        P_ = self.P
-        ke = 0.5 * (P_[L.P_J_E] * S[:, L.S_WE] ** 2 + P_[L.P_J_T] * S[:, L.S_WT] ** 2 + P_[L.P_J_W] * S[:, L.S_WW] ** 2
-                    + X[:, L.X_MASS] * P_[L.P_R] ** 2 * S[:, L.S_WV] ** 2)
         pe = X[:, L.X_MASS] * P[L.P_G] * np.sin(X[:, L.X_ALPHA]) * S[:, L.S_DIST]
         terms = {
             "engine_work": S[:, L.S_W_ENG].copy(),
-            "kinetic": ke - S[:, L.S_E0],
+            "kinetic": self.kinetic_energy() - S[:, L.S_E0],
             "potential": pe,
             "converter_loss": S[:, L.S_L_CONV].copy(),
             "lockup_loss": S[:, L.S_L_LU].copy(),
@@ -274,6 +277,13 @@ class Simulator:
         }
         out = terms["engine_work"] - sum(v for k, v in terms.items() if k != "engine_work")
         terms["residual"] = out
-        scale = np.maximum(np.abs(terms["engine_work"]), 1.0)
-        terms["residual_relative"] = out / scale
+        terms["residual_relative"] = out / np.maximum(np.abs(terms["engine_work"]), 1.0)
         return terms
+
+    def energy_residual(self) -> np.ndarray:
+        """``energy_audit()["residual_relative"]`` in fewer operations (for per-step infos)."""
+        S, X, P = self.S, self.X, self.P
+        pe = X[:, L.X_MASS] * P[L.P_G] * np.sin(X[:, L.X_ALPHA]) * S[:, L.S_DIST]
+        work = S[:, L.S_W_ENG]
+        res = work - (self.kinetic_energy() - S[:, L.S_E0]) - pe - S[:, L.S_L_CONV:L.S_L_AERO + 1].sum(axis=1)
+        return res / np.maximum(np.abs(work), 1.0)

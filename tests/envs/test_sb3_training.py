@@ -71,3 +71,16 @@ def test_native_vec_env_spaces(continuous):
     single = gym.make("tcenv/AccelerationContinuous-v0" if continuous else "tcenv/Acceleration-v0")
     assert venv.observation_space == single.observation_space
     assert venv.action_space == single.action_space
+
+
+def test_relative_gear_actions():
+    from agents.sb3_vec_env import relative_to_absolute
+
+    a = relative_to_absolute(np.array([[0, 1, 5], [1, 0, 10], [2, 1, 0], [2, 0, 3]]), np.array([1, 3, 6, 2]))
+    np.testing.assert_array_equal(a, [[0, 1, 5], [2, 0, 10], [5, 1, 0], [2, 0, 3]])  # clipped at 1 and 6
+    venv = NativeVecEnv(2, relative_gear=True)
+    assert venv.action_space == gym.spaces.MultiDiscrete([3, 2, 11])
+    venv.reset()
+    for _ in range(30):
+        venv.step(np.tile([2, 1, 10], (2, 1)))  # "up" every period with lock-up and full throttle
+    assert np.all(venv.venv.core.sim.readout().target_gear >= 3)

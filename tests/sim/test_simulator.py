@@ -34,7 +34,7 @@ def test_batched_run_equals_single_runs_bitwise(parallel):
         steps = single.trace["time"].shape[0]
         for name in ("time", "speed", "engine_speed", "turbine_speed", "gear", "fuel"):
             np.testing.assert_array_equal(batched.trace[name][:steps, k], single.trace[name][:, 0], err_msg=name)
-        assert batched.target_time[k] == single.target_time[0]
+        np.testing.assert_array_equal(batched.target_time[k], single.target_time[0])  # NaN-equal
 
 
 def test_deterministic():

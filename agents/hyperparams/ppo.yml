@@ -1,0 +1,42 @@
+# PPO hyperparameters for tcenv, in the RL Zoo format (usable as
+#   rl_zoo3 train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/hyperparams/ppo.yml)
+# `tcenv train` reads the same file; its own keys (env_kwargs.config) are the EnvConfig of training.
+tcenv/Acceleration-v0:
+  n_envs: 64
+  n_timesteps: !!float 2.5e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 5
+  gamma: 0.999
+  gae_lambda: 0.95
+  learning_rate: !!float 1e-4
+  ent_coef: 0.001
+  clip_range: 0.1
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  env_kwargs:
+    config:
+      randomize: true
+      random_grade_pct: [0.0, 20.0]
+      random_soils: ["road", "soft"]
+      random_payload_kg: [0.0, 8000.0]
+      random_start_speed_kmh: [0.0, 30.0]
+      random_target_speed_kmh: [12.0, 80.0]
+      # dense potential-based shaping (Phi = -(v_target - v)/a_ref, gamma as the agent's): without it every
+      # early episode returns -60 (stall or time limit) and PPO sees no gradient; it leaves the optimum unchanged
+      shaping: true
+      shaping_gamma: 0.999
+      shaping_accel_m_s2: 1.0
+
+# tcenv's own settings (RL Zoo reads only the env-id entry above): the agent acts down/hold/up on the gear
+# instead of choosing an absolute gear (see agents.sb3_vec_env.NativeVecEnv)
+tcenv:
+  relative_gear: true
+  # behaviour-cloning warm start (agents/pretrain.py) from a rule-based teacher on scenarios drawn from the
+  # training ranges above; PPO then improves on it with a small learning rate and clip range
+  pretrain_teacher: "tractive-optimal"
+  pretrain_scenarios: 256
+  pretrain_epochs: 30

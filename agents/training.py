@@ -1,0 +1,250 @@
+"""Reproducible PPO training on ``tcenv/Acceleration-v0`` (Stable-Baselines3).
+
+``train(run_dir, ...)``: the native vector env (one batched simulator for all envs) with domain
+randomisation from the hyperparameter file's ``env_kwargs.config``, ``VecNormalize`` (statistics saved
+with the model), a deterministic evaluation on a fixed scenario suite every ``eval_freq`` steps (best
+model kept, ``evaluations.npz``), checkpoints that ``resume=True`` continues from, TensorBoard logs, a
+progress bar and seeds. Artifacts in ``run_dir``: ``model.zip``, ``vecnormalize.pkl``,
+``metadata.json``, ``learning_curve.png``.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import platform
+import re
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.ppo import ENV_ID
+from agents.sb3_vec_env import NativeVecEnv
+from tcenv import __version__
+from tcenv.config.suites import load_suite
+from tcenv.envs.config import EnvConfig
+
+HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
+PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "ent_coef", "clip_range",
+            "vf_coef", "max_grad_norm")
+
+
+def load_hyperparams(path: str | Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
+    """The hyperparameters of ``env_id`` from an RL-Zoo-format YAML file, with its string fields parsed."""
+    p = Path(path) if path is not None else HYPERPARAMS
+    data = yaml.safe_load(p.read_text())
+    if env_id not in data:
+        raise ValueError(f"{p}: no entry for {env_id!r} (entries: {sorted(data)})")
+    hp = dict(data[env_id])
+    known = {"n_envs", "n_timesteps", "policy", "normalize", "policy_kwargs", "env_kwargs", *PPO_KEYS}
+    unknown = set(hp) - known
+    if unknown:
+        raise ValueError(f"{p}: unknown hyperparameter(s) {sorted(unknown)}; allowed {sorted(known)}")
+    norm = hp.get("normalize", False)
+    hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
+    extra = data.get("tcenv") or {}
+    allowed_extra = {"relative_gear", "pretrain_teacher", "pretrain_scenarios", "pretrain_epochs"}
+    unknown_extra = set(extra) - allowed_extra
+    if unknown_extra:
+        raise ValueError(f"{p}: unknown tcenv setting(s) {sorted(unknown_extra)}; allowed {sorted(allowed_extra)}")
+    hp["relative_gear"] = bool(extra.get("relative_gear", False))
+    hp["pretrain"] = {k: extra[k] for k in ("pretrain_teacher", "pretrain_scenarios", "pretrain_epochs") if k in extra}
+    pk = hp.get("policy_kwargs", "dict()")
+    hp["policy_kwargs"] = _parse_dict_call(pk) if isinstance(pk, str) else (pk or {})
+    return hp
+
+
+def _parse_dict_call(text: str) -> dict[str, Any]:
+    """``dict(a=1, b=dict(c=[2]))`` -> a dict, without eval: only dict() calls and literals."""
+    tree = ast.parse(text, mode="eval").body
+
+    def conv(node: ast.AST) -> Any:
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
+            return {kw.arg: conv(kw.value) for kw in node.keywords}
+        return ast.literal_eval(node)
+
+    out = conv(tree)
+    if not isinstance(out, dict):
+        raise ValueError(f"policy_kwargs must be dict(...), got {text!r}")
+    return out
+
+
+def library_versions() -> dict[str, str]:
+    import gymnasium
+    import numba
+    import stable_baselines3
+    import torch
+
+    return {"python": platform.python_version(), "numpy": np.__version__, "gymnasium": gymnasium.__version__,
+            "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__, "numba": numba.__version__,
+            "tcenv": __version__}
+
+
+def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, suite_name: str, clip_obs: float = 10.0,
+                      relative_gear: bool = False) -> tuple[float, np.ndarray, np.ndarray]:
+    """Deterministic run of ``model`` on every scenario of a suite: (mean time with failures as the
+    time limit, times (NaN = not reached), reached)."""
+    from agents.ppo import PPOPolicy
+    from tcenv.sim.run import accelerate
+
+    pol = PPOPolicy.__new__(PPOPolicy)
+    pol.model, pol.obs_rms, pol.env_config, pol._sim = model, obs_rms, env_config, None
+    pol.meta = {"clip_obs": clip_obs, "relative_gear": relative_gear}
+    suite = load_suite(suite_name)
+    res = accelerate(pol, list(suite.scenarios), preset=env_config.preset, substep_s=env_config.substep_s)
+    limits = np.array([s.time_limit_s for s in suite.scenarios])
+    times = np.where(res.reached, res.target_time, limits)
+    return float(np.mean(times)), res.target_time, res.reached
+
+
+def _latest_checkpoint(ckpt_dir: Path) -> tuple[Path, Path, int] | None:
+    best = None
+    for z in ckpt_dir.glob("rl_model_*_steps.zip"):
+        m = re.match(r"rl_model_(\d+)_steps\.zip", z.name)
+        if m:
+            steps = int(m.group(1))
+            vn = ckpt_dir / f"rl_model_vecnormalize_{steps}_steps.pkl"
+            if vn.is_file() and (best is None or steps > best[2]):
+                best = (z, vn, steps)
+    return best
+
+
+def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | Path | None = None, seed: int = 0,
+          resume: bool = False, eval_suite: str = "default", eval_freq: int = 100_000, checkpoint_freq: int = 100_000,
+          progress_bar: bool = True, n_envs: int | None = None, verbose: int = 0) -> dict[str, Any]:
+    """Train (or resume) a PPO policy; returns the metadata written to ``run_dir/metadata.json``."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    run = Path(run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    hp = load_hyperparams(hyperparams)
+    total = int(timesteps if timesteps is not None else hp["n_timesteps"])
+    env_config = EnvConfig.from_mapping((hp.get("env_kwargs") or {}).get("config", {}))
+    n = int(n_envs or hp.get("n_envs", 8))
+    norm = hp["normalize"] if isinstance(hp["normalize"], dict) else {"norm_obs": bool(hp["normalize"]),
+                                                                      "norm_reward": False}
+    set_random_seed(seed)
+    relative = bool(hp.get("relative_gear", False))
+    venv = NativeVecEnv(n, config=env_config, relative_gear=relative)
+    venv.seed(seed)
+    ckpt_dir = run / "checkpoints"
+    latest = _latest_checkpoint(ckpt_dir) if resume else None
+    if resume and latest is None:
+        raise FileNotFoundError(f"--resume: no checkpoint with VecNormalize statistics in {ckpt_dir}")
+    if latest is not None:
+        env = VecNormalize.load(str(latest[1]), venv)
+        env.training = True
+        model = PPO.load(latest[0], env=env, device="cpu", tensorboard_log=str(run / "tb"))
+    else:
+        env = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)
+        kwargs = {k: hp[k] for k in PPO_KEYS if k in hp}
+        model = PPO(hp.get("policy", "MlpPolicy"), env, seed=seed, device="cpu", verbose=verbose,
+                    policy_kwargs=hp["policy_kwargs"], tensorboard_log=str(run / "tb"), **kwargs)
+        pre = hp.get("pretrain") or {}
+        if pre.get("pretrain_teacher"):
+            if not relative:
+                raise ValueError("pretraining records relative gear actions: set tcenv.relative_gear: true")
+            from agents.pretrain import behaviour_clone, collect_demonstrations
+
+            obs, acts = collect_demonstrations(pre["pretrain_teacher"], env_config,
+                                               int(pre.get("pretrain_scenarios", 256)), seed)
+            # start VecNormalize from the demonstrations' statistics so the clone sees what PPO will see
+            env.obs_rms.mean = obs.mean(axis=0).astype(np.float64)
+            env.obs_rms.var = obs.var(axis=0).astype(np.float64)
+            env.obs_rms.count = float(len(obs))
+            normed = np.clip((obs - env.obs_rms.mean) / np.sqrt(env.obs_rms.var + env.epsilon), -env.clip_obs,
+                             env.clip_obs)
+            losses = behaviour_clone(model, normed, acts, epochs=int(pre.get("pretrain_epochs", 30)), seed=seed)
+            (run / "pretrain.json").write_text(json.dumps({"teacher": pre["pretrain_teacher"], "samples": len(obs),
+                                                           "loss": losses}, indent=2))
+
+    evals_path = run / "evaluations.npz"
+    history: dict[str, list[float]] = {"timesteps": [], "mean_time_s": [], "reached": []}
+    if resume and evals_path.is_file():
+        old = np.load(evals_path)
+        history = {k: list(old[k]) for k in history}
+
+    class SuiteEval(BaseCallback):
+        """Every ``eval_freq`` steps: deterministic run on the fixed evaluation suite; keeps the best model."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.best = min(history["mean_time_s"]) if history["mean_time_s"] else np.inf
+            self.next_eval = (self.num_timesteps_start() // eval_freq + 1) * eval_freq
+
+        @staticmethod
+        def num_timesteps_start() -> int:
+            return int(model.num_timesteps)
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += eval_freq
+                self.evaluate()
+            return True
+
+        def evaluate(self) -> None:
+            mean, _, reached = evaluate_on_suite(self.model, env.obs_rms, env_config, eval_suite, env.clip_obs,
+                                                 relative)
+            history["timesteps"].append(float(self.num_timesteps))
+            history["mean_time_s"].append(mean)
+            history["reached"].append(float(np.sum(reached)))
+            np.savez(evals_path, **{k: np.array(v) for k, v in history.items()})
+            self.logger.record("eval/mean_acceleration_time_s", mean)
+            if mean < self.best:
+                self.best = mean
+                self.model.save(run / "best_model.zip")
+                env.save(str(run / "best_vecnormalize.pkl"))
+
+    evaluator = SuiteEval()
+    callbacks = CallbackList([
+        CheckpointCallback(save_freq=max(checkpoint_freq // n, 1), save_path=str(ckpt_dir), save_vecnormalize=True),
+        evaluator,
+    ])
+    t0 = time.perf_counter()
+    remaining = max(total - int(model.num_timesteps), 0)
+    if remaining:
+        model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=progress_bar,
+                    reset_num_timesteps=latest is None, tb_log_name="ppo")
+    wall = time.perf_counter() - t0
+    evaluator.model = model
+    evaluator.num_timesteps = model.num_timesteps
+    evaluator.evaluate()
+    # ship the best evaluated model (on the evaluation suite, which is not the held-out suite)
+    best_zip, best_vn = run / "best_model.zip", run / "best_vecnormalize.pkl"
+    if best_zip.is_file() and best_vn.is_file():
+        final = PPO.load(best_zip, device="cpu")
+        final.save(run / "model.zip")
+        (run / "vecnormalize.pkl").write_bytes(best_vn.read_bytes())
+    else:
+        model.save(run / "model.zip")
+        env.save(str(run / "vecnormalize.pkl"))
+    prev = json.loads((run / "metadata.json").read_text()) if (resume and (run / "metadata.json").is_file()) else {}
+    meta = {
+        "tcenv_version": __version__, "env_id": ENV_ID, "env_config": env_config.to_mapping(),
+        "observation_size": 17, "training": "domain randomisation over env_config's random_* ranges"
+        if env_config.randomize else f"suite {env_config.suite}", "evaluation_suite": eval_suite,
+        "timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n, "hyperparameters": str(hyperparams or
+                                                                                                  HYPERPARAMS.name),
+        "libraries": library_versions(), "wall_time_s": wall + float(prev.get("wall_time_s", 0.0)),
+        "clip_obs": float(env.clip_obs), "relative_gear": relative, "best_eval_mean_time_s": float(evaluator.best),
+        "evaluations": {k: [float(x) for x in v] for k, v in history.items()},
+    }
+    (run / "metadata.json").write_text(json.dumps(meta, indent=2))
+    return meta
+
+
+def reference_times(suite_name: str) -> dict[str, float]:
+    """Mean acceleration times (failures as the time limit) of the oracle and the best rule-based policy."""
+    from agents.benchmark import run_benchmark
+
+    rule = ["paper", "rpm-threshold", "shift-map", "tractive-optimal"]
+    res = run_benchmark(load_suite(suite_name), [*rule, "oracle"])
+    summary = {r["policy"]: r["mean_time_s"] for r in res.summary()}
+    best = min(rule, key=lambda p: summary[p])
+    return {"oracle": summary["oracle"], f"best rule-based ({best})": summary[best]}

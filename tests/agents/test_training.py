@@ -1,0 +1,108 @@
+"""The PPO pipeline: a CI-sized training run, resume, artifacts, the shipped model, metadata checks.
+
+No test here asserts a training outcome that depends on luck: they check plumbing and contracts.
+"""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from agents.ppo import SHIPPED, ModelMismatchError, PPOPolicy, check_metadata, load_ppo
+from agents.training import HYPERPARAMS, load_hyperparams, train
+from tcenv.config.scenario import Scenario
+from tcenv.envs.config import EnvConfig
+from tcenv.sim.run import accelerate
+from tcenv.sim.simulator import Simulator
+
+SMALL = dict(n_envs=8, eval_freq=2048, checkpoint_freq=2048, progress_bar=False)
+
+
+@pytest.fixture(scope="module")
+def hyperparams(tmp_path_factory):
+    """The shipped hyperparameters with a CI-sized warm start."""
+    text = HYPERPARAMS.read_text().replace("pretrain_scenarios: 256", "pretrain_scenarios: 6").replace(
+        "pretrain_epochs: 30", "pretrain_epochs: 3")
+    path = tmp_path_factory.mktemp("hp") / "ppo.yml"
+    path.write_text(text)
+    return path
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, hyperparams):
+    run = tmp_path_factory.mktemp("ppo_run")
+    meta = train(run, timesteps=4096, seed=1, hyperparams=hyperparams, **SMALL)
+    return run, meta
+
+
+def test_smoke_training_saves_reloads_and_evaluates(trained):
+    run, meta = trained
+    for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "evaluations.npz"):
+        assert (run / name).is_file(), name
+    assert meta["timesteps"] == 4096 and meta["seed"] == 1 and meta["env_id"] == "tcenv/Acceleration-v0"
+    assert {"torch", "stable_baselines3", "gymnasium", "numpy", "tcenv"} <= set(meta["libraries"])
+    assert meta["wall_time_s"] > 0 and len(meta["evaluations"]["timesteps"]) >= 2
+    assert list((run / "tb").iterdir())  # TensorBoard logs
+    pre = json.loads((run / "pretrain.json").read_text())
+    assert pre["teacher"] == "tractive-optimal" and pre["samples"] > 100
+    assert pre["loss"][-1] < pre["loss"][0]  # the clone fits its demonstrations
+    res = accelerate(PPOPolicy(run), [Scenario(target_speed_kmh=20.0), Scenario(grade_pct=10.0, target_speed_kmh=10.0)])
+    assert res.commands.shape[1:] == (2, 3)
+
+
+def test_resume_continues_the_timestep_count(trained, hyperparams, tmp_path):
+    run, _ = trained
+    copy = tmp_path / "resumed"
+    shutil.copytree(run, copy)
+    meta = train(copy, timesteps=8192, seed=1, resume=True, hyperparams=hyperparams, **SMALL)
+    assert meta["timesteps"] == 8192
+    ckpts = sorted(p.name for p in (copy / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert "rl_model_8192_steps.zip" in ckpts and "rl_model_4096_steps.zip" in ckpts
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        train(tmp_path / "empty", timesteps=1024, resume=True, hyperparams=hyperparams, **SMALL)
+
+
+def test_shipped_model_loads_and_acts_deterministically():
+    assert (SHIPPED / "model.zip").is_file(), "the shipped PPO model is missing from agents/models"
+    a = accelerate(PPOPolicy(), Scenario(target_speed_kmh=40.0))
+    b = accelerate(PPOPolicy(), Scenario(target_speed_kmh=40.0))
+    np.testing.assert_array_equal(a.commands, b.commands)
+    meta = json.loads((SHIPPED / "metadata.json").read_text())
+    assert meta["env_id"] == "tcenv/Acceleration-v0" and meta["timesteps"] > 0
+    assert "heldout" not in json.dumps(meta["env_config"])  # never trained on the held-out suite
+
+
+def test_metadata_mismatch_is_refused(trained, tmp_path):
+    run, meta = trained
+    with pytest.raises(ModelMismatchError, match="trained on"):
+        check_metadata({**meta, "env_id": "tcenv/AccelerationContinuous-v0"})
+    cfg = EnvConfig.from_mapping(meta["env_config"]).replace(throttle_levels=5)
+    with pytest.raises(ModelMismatchError, match="throttle_levels"):
+        load_ppo(run, config=cfg)
+    bad = tmp_path / "bad"
+    shutil.copytree(run, bad)
+    m = json.loads((bad / "metadata.json").read_text())
+    m["observation_size"] = 12
+    (bad / "metadata.json").write_text(json.dumps(m))
+    with pytest.raises(ModelMismatchError, match="observations"):
+        PPOPolicy(bad)
+    pol = PPOPolicy(run)
+    with pytest.raises(ModelMismatchError, match="preset"):
+        pol.reset(Simulator("fmtv"))
+    with pytest.raises(FileNotFoundError, match=r"metadata\.json"):
+        load_ppo(tmp_path / "nothing")
+
+
+def test_hyperparameter_file(tmp_path):
+    hp = load_hyperparams()
+    assert hp["policy_kwargs"] == {"net_arch": {"pi": [64, 64], "vf": [64, 64]}}
+    assert hp["normalize"] == {"norm_obs": True, "norm_reward": False}
+    assert EnvConfig.from_mapping(hp["env_kwargs"]["config"]).randomize
+    assert hp["relative_gear"] and hp["pretrain"]["pretrain_teacher"] == "tractive-optimal"
+    (tmp_path / "bad.yml").write_text("tcenv/Acceleration-v0:\n  n_stepz: 64\n")
+    with pytest.raises(ValueError, match="n_stepz"):
+        load_hyperparams(tmp_path / "bad.yml")
+    (tmp_path / "evil.yml").write_text("tcenv/Acceleration-v0:\n  policy_kwargs: \"__import__('os')\"\n")
+    with pytest.raises(ValueError):
+        load_hyperparams(tmp_path / "evil.yml")
