@@ -1,11 +1,11 @@
-"""Behaviour-cloning warm start of the PPO policy from a rule-based teacher.
+"""Behaviour-cloning warm start of the PPO policy from a teacher policy.
 
 Pure PPO from a random policy spends millions of steps learning to hold a gear and keep full
 throttle (random gear and lock-up commands stall or dither; every early episode scores about the
-same). Cloning a teacher first (``tractive-optimal`` by default, on scenarios drawn from the
-training ranges, never from the held-out suite) starts PPO from a sensible schedule that RL then
-improves. The demonstrations are (observation, relative action) pairs recorded in the simulator
-with the environment's own observation function.
+same). Cloning a teacher first (the ``oracle``'s per-scenario schedules, or ``tractive-optimal``,
+on scenarios drawn from the training ranges, never from the held-out suite) starts PPO from a
+sensible schedule that RL then improves. The demonstrations are (observation, relative action)
+pairs recorded in the simulator with the environment's own observation function.
 """
 
 from __future__ import annotations
@@ -19,8 +19,17 @@ from tcenv.envs.config import EnvConfig
 from tcenv.envs.core import AccelerationCore, build_observation
 
 
-def collect_demonstrations(teacher: str, env_config: EnvConfig, n_scenarios: int, seed: int
-                           ) -> tuple[np.ndarray, np.ndarray]:
+def make_teacher(teacher: str, options: dict[str, Any] | None = None) -> Any:
+    """A teacher policy; ``oracle`` takes its search settings from ``options`` (popsize, maxiter)."""
+    if teacher == "oracle":
+        from agents.oracle import OraclePolicy
+
+        return OraclePolicy(**{"progress": False, **(options or {})})
+    return make_policy(teacher)
+
+
+def collect_demonstrations(teacher: str, env_config: EnvConfig, n_scenarios: int, seed: int,
+                           options: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Run ``teacher`` on ``n_scenarios`` scenarios sampled like the training env; return
     observations (M, 17) and relative actions (M, 3) = [down/hold/up, lock-up, throttle level]."""
     core = AccelerationCore(env_config, n_scenarios, continuous=False)
@@ -28,7 +37,7 @@ def collect_demonstrations(teacher: str, env_config: EnvConfig, n_scenarios: int
     scenarios = [core.pick_scenario(rng, None) for _ in range(n_scenarios)]
     sim = core.sim
     sim.reset(scenarios)
-    policy = make_policy(teacher)
+    policy = make_teacher(teacher, options)
     policy.reset(sim)
     d = sim.driveline
     k = env_config.throttle_levels

@@ -46,12 +46,14 @@ def load_hyperparams(path: str | Path | None = None, env_id: str = ENV_ID) -> di
     norm = hp.get("normalize", False)
     hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
     extra = data.get("tcenv") or {}
-    allowed_extra = {"relative_gear", "pretrain_teacher", "pretrain_scenarios", "pretrain_epochs"}
+    allowed_extra = {"relative_gear", "pretrain_teacher", "pretrain_teacher_options", "pretrain_scenarios",
+                     "pretrain_epochs"}
     unknown_extra = set(extra) - allowed_extra
     if unknown_extra:
         raise ValueError(f"{p}: unknown tcenv setting(s) {sorted(unknown_extra)}; allowed {sorted(allowed_extra)}")
     hp["relative_gear"] = bool(extra.get("relative_gear", False))
-    hp["pretrain"] = {k: extra[k] for k in ("pretrain_teacher", "pretrain_scenarios", "pretrain_epochs") if k in extra}
+    hp["pretrain"] = {k: extra[k] for k in ("pretrain_teacher", "pretrain_teacher_options", "pretrain_scenarios",
+                                            "pretrain_epochs") if k in extra}
     pk = hp.get("policy_kwargs", "dict()")
     hp["policy_kwargs"] = _parse_dict_call(pk) if isinstance(pk, str) else (pk or {})
     return hp
@@ -121,6 +123,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
+    t_start = time.perf_counter()
     run = Path(run_dir)
     run.mkdir(parents=True, exist_ok=True)
     hp = load_hyperparams(hyperparams)
@@ -153,7 +156,8 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
             from agents.pretrain import behaviour_clone, collect_demonstrations
 
             obs, acts = collect_demonstrations(pre["pretrain_teacher"], env_config,
-                                               int(pre.get("pretrain_scenarios", 256)), seed)
+                                               int(pre.get("pretrain_scenarios", 256)), seed,
+                                               pre.get("pretrain_teacher_options"))
             # start VecNormalize from the demonstrations' statistics so the clone sees what PPO will see
             env.obs_rms.mean = obs.mean(axis=0).astype(np.float64)
             env.obs_rms.var = obs.var(axis=0).astype(np.float64)
@@ -206,12 +210,13 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         CheckpointCallback(save_freq=max(checkpoint_freq // n, 1), save_path=str(ckpt_dir), save_vecnormalize=True),
         evaluator,
     ])
-    t0 = time.perf_counter()
+    t_learn = time.perf_counter()
     remaining = max(total - int(model.num_timesteps), 0)
     if remaining:
         model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=progress_bar,
                     reset_num_timesteps=latest is None, tb_log_name="ppo")
-    wall = time.perf_counter() - t0
+    learn_wall = time.perf_counter() - t_learn
+    wall = time.perf_counter() - t_start
     evaluator.model = model
     evaluator.num_timesteps = model.num_timesteps
     evaluator.evaluate()
@@ -232,6 +237,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         "timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n, "hyperparameters": str(hyperparams or
                                                                                                   HYPERPARAMS.name),
         "libraries": library_versions(), "wall_time_s": wall + float(prev.get("wall_time_s", 0.0)),
+        "learn_wall_time_s": learn_wall + float(prev.get("learn_wall_time_s", 0.0)),
         "clip_obs": float(env.clip_obs), "relative_gear": relative, "best_eval_mean_time_s": float(evaluator.best),
         "evaluations": {k: [float(x) for x in v] for k, v in history.items()},
     }

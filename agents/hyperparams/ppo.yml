@@ -3,7 +3,7 @@
 # `tcenv train` reads the same file; its own keys (env_kwargs.config) are the EnvConfig of training.
 tcenv/Acceleration-v0:
   n_envs: 64
-  n_timesteps: !!float 2.5e6
+  n_timesteps: !!float 7.5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 64
@@ -35,8 +35,10 @@ tcenv/Acceleration-v0:
 # instead of choosing an absolute gear (see agents.sb3_vec_env.NativeVecEnv)
 tcenv:
   relative_gear: true
-  # behaviour-cloning warm start (agents/pretrain.py) from a rule-based teacher on scenarios drawn from the
-  # training ranges above; PPO then improves on it with a small learning rate and clip range
+  # behaviour-cloning warm start (agents/pretrain.py) from the tractive-optimal policy on scenarios drawn
+  # from the training ranges above; PPO then fine-tunes it with a small learning rate and clip range.
+  # (The oracle as teacher, pretrain_teacher: "oracle" with pretrain_teacher_options {popsize: 6, maxiter: 10}
+  # on 64 scenarios, cloned worse: 24k samples were too few to generalise.)
   pretrain_teacher: "tractive-optimal"
   pretrain_scenarios: 256
   pretrain_epochs: 30

@@ -24,6 +24,7 @@ def hyperparams(tmp_path_factory):
     """The shipped hyperparameters with a CI-sized warm start."""
     text = HYPERPARAMS.read_text().replace("pretrain_scenarios: 256", "pretrain_scenarios: 6").replace(
         "pretrain_epochs: 30", "pretrain_epochs: 3")
+    assert "pretrain_scenarios: 6" in text and "pretrain_epochs: 3" in text
     path = tmp_path_factory.mktemp("hp") / "ppo.yml"
     path.write_text(text)
     return path
