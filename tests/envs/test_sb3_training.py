@@ -82,5 +82,5 @@ def test_relative_gear_actions():
     assert venv.action_space == gym.spaces.MultiDiscrete([3, 2, 11])
     venv.reset()
     for _ in range(30):
-        venv.step(np.tile([2, 1, 10], (2, 1)))  # "up" every period with lock-up and full throttle
+        venv.step(np.tile([2, 0, 10], (2, 1)))  # "up" every period at full throttle (no lock-up: it would stall)
     assert np.all(venv.venv.core.sim.readout().target_gear >= 3)
