@@ -70,7 +70,3 @@ def make_policy(spec: str) -> Policy:
         return obj  # type: ignore[no-any-return]
     raise ValueError(f"policy {spec!r} is unknown: allowed one of {sorted(POLICIES)}, a 'package.module:attr' "
                      "or a shift-map .toml path")
-
-
-def policy_name(policy: Policy, spec: str) -> str:
-    return spec if spec in POLICIES else getattr(policy, "name", spec)

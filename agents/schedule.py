@@ -46,8 +46,3 @@ class SchedulePolicy(Policy):
         lock = (v >= np.broadcast_to(self.lockup_kmh, (n,))) | (readout.lockup_command == 1) | (gear > 1)
         release = np.broadcast_to(self.release, (n,)) & (readout.shifting | up)
         return np.column_stack([new_gear.astype(float), (lock & ~release).astype(float), np.ones(n)])
-
-    def parameters(self, k: int = 0) -> dict[str, object]:
-        return {"lockup_kmh": float(np.broadcast_to(self.lockup_kmh, (k + 1,))[k]),
-                "upshift_kmh": [float(x) for x in np.broadcast_to(self.upshift_kmh, (k + 1, 5))[k]],
-                "release_lockup_in_shift": bool(np.broadcast_to(self.release, (k + 1,))[k])}

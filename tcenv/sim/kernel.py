@@ -632,24 +632,6 @@ def advance_parallel(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True)
-def solve_links(S, I, U, X, P, T):  # type: ignore[no-untyped-def]
-    """Accelerations (4 nodes) and link torques (5) of each vehicle at its current state (for tests,
-    the reference integrator and readouts); does not change stick/slip states."""
-    n = S.shape[0]
-    out = np.empty((n, 9))
-    for k in range(n):
-        wk = np.zeros(NW)
-        caps = _capacities(S[k, S_LUF], S[k, S_AF], S[k, S_BF], X[k], P)
-        _solve(S[k, S_WE], S[k, S_WT], S[k, S_WW], S[k, S_WV], U[k, U_THROTTLE], caps[0], caps[1], caps[2],
-               caps[3], caps[4], I[k, I_GA], I[k, I_GB], I[k], X[k], P, T, wk)
-        for j in range(4):
-            out[k, j] = wk[W_ACC + j]
-        for j in range(5):
-            out[k, 4 + j] = wk[W_M + j]
-    return out
-
-
-@njit(cache=True)
 def solve_row(w_e, w_t, w_w, w_v, luf, af, bf, thr, Irow, X, P, T, out):  # type: ignore[no-untyped-def]
     """Accelerations (out[0:4], rad/s^2) and link torques (out[4:9], N*m) of one vehicle for its
     link states in ``Irow``: the dynamics the reference integrator hands to scipy."""

@@ -75,6 +75,9 @@ def test_unit_bridges_by_hand():
     assert units.rpm_to_rad_s(60.0) == pytest.approx(2 * math.pi)
     assert units.m_s_to_kmh(10.0) == pytest.approx(36.0)
     assert units.grade_percent_to_angle(100.0) == pytest.approx(math.pi / 4)
+    assert units.angle_to_grade_percent(units.grade_percent_to_angle(35.0)) == pytest.approx(35.0)
+    assert units.rad_s_to_rpm(units.rpm_to_rad_s(2300.0)) == pytest.approx(2300.0)
+    assert units.kmh_to_m_s(units.m_s_to_kmh(7.0)) == pytest.approx(7.0)
 
 
 def test_pchip_matches_scipy_and_is_monotone():
