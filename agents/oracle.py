@@ -17,6 +17,7 @@ import dataclasses
 import hashlib
 import json
 import os
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -82,19 +83,21 @@ class OraclePolicy(SchedulePolicy):
         popsize, maxiter, seed: differential-evolution settings (population = popsize x 7).
         seed_policies: factories of the schedule-type policies whose runs seed the population.
         use_cache: read and write the JSON cache.
+        progress: a progress bar over the scenarios (default: when stderr is a terminal).
     """
 
     name = "oracle"
 
     def __init__(self, popsize: int = 10, maxiter: int = 20, seed: int = 0,
                  seed_policies: Sequence[Callable[[], Policy]] | None = None, use_cache: bool = True,
-                 progress: bool = True) -> None:
+                 progress: bool | None = None) -> None:
         super().__init__(0.0, np.full(5, np.inf), False, "oracle")
         self.popsize = popsize
         self.maxiter = maxiter
         self.seed = seed
         self.use_cache = use_cache
-        self.progress = progress
+        # a progress bar per scenario when someone watches (a terminal), none in logs and CI
+        self.progress = sys.stderr.isatty() if progress is None else progress
         if seed_policies is None:
             from agents.registry import schedule_type_policies
 
@@ -169,10 +172,10 @@ class OraclePolicy(SchedulePolicy):
         candidates = np.vstack([de.x[None, :], seeds_arr]) if len(seeds_arr) else de.x[None, :]
         scores = objective(candidates.T)
         best = int(np.argmin(scores))
-        lk, ups, rel = decode(candidates[best])
+        best_lk, best_ups, best_rel = decode(candidates[best])
         ok = scores[best] < limit
-        result = OracleResult(float(scores[best]) if ok else None, float(lk[0]), [float(u) for u in ups[0]],
-                              bool(rel[0]), evaluations, seeds)
+        result = OracleResult(float(scores[best]) if ok else None, float(best_lk[0]),
+                              [float(u) for u in best_ups[0]], bool(best_rel[0]), evaluations, seeds)
         if self.use_cache:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(json.dumps(dataclasses.asdict(result), indent=2))

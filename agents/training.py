@@ -120,6 +120,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     """Train (or resume) a PPO policy; returns the metadata written to ``run_dir/metadata.json``."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -159,11 +160,12 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
                                                int(pre.get("pretrain_scenarios", 256)), seed,
                                                pre.get("pretrain_teacher_options"))
             # start VecNormalize from the demonstrations' statistics so the clone sees what PPO will see
-            env.obs_rms.mean = obs.mean(axis=0).astype(np.float64)
-            env.obs_rms.var = obs.var(axis=0).astype(np.float64)
-            env.obs_rms.count = float(len(obs))
-            normed = np.clip((obs - env.obs_rms.mean) / np.sqrt(env.obs_rms.var + env.epsilon), -env.clip_obs,
-                             env.clip_obs)
+            rms = env.obs_rms
+            assert isinstance(rms, RunningMeanStd)
+            rms.mean = obs.mean(axis=0).astype(np.float64)
+            rms.var = obs.var(axis=0).astype(np.float64)
+            rms.count = float(len(obs))
+            normed = np.clip((obs - rms.mean) / np.sqrt(rms.var + env.epsilon), -env.clip_obs, env.clip_obs)
             losses = behaviour_clone(model, normed, acts, epochs=int(pre.get("pretrain_epochs", 30)), seed=seed)
             (run / "pretrain.json").write_text(json.dumps({"teacher": pre["pretrain_teacher"], "samples": len(obs),
                                                            "loss": losses}, indent=2))
@@ -198,7 +200,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
             history["timesteps"].append(float(self.num_timesteps))
             history["mean_time_s"].append(mean)
             history["reached"].append(float(np.sum(reached)))
-            np.savez(evals_path, **{k: np.array(v) for k, v in history.items()})
+            np.savez(evals_path, **{k: np.array(v) for k, v in history.items()})  # type: ignore[arg-type]
             self.logger.record("eval/mean_acceleration_time_s", mean)
             if mean < self.best:
                 self.best = mean

@@ -140,7 +140,7 @@ class AccelerationCore:
             if isinstance(s, Scenario):
                 return s
             if isinstance(s, str):
-                pool = self.suite or []
+                pool: list[Scenario] = list(self.suite or [])
                 for sc in pool:
                     if sc.name == s:
                         return sc

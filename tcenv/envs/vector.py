@@ -130,7 +130,7 @@ class AccelerationVectorEnv(VectorEnv):
         """(num_envs, 6 + 2 + K) valid actions (over-speeding downshifts invalid)."""
         return self.core.action_masks()
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
         if self.render_mode != "rgb_array":
             return None
         from tcenv.envs.dashboard import render_dashboard

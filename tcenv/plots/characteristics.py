@@ -19,7 +19,7 @@ from tcenv.physics.driveline import Driveline
 from tcenv.physics.jit import elementwise
 from tcenv.units import RPM_TO_RAD_S, grade_percent_to_angle
 
-GEAR_COLOURS = plt.get_cmap("tab10").colors
+GEAR_COLOURS = [f"C{k}" for k in range(10)]  # matplotlib's default cycle
 I_FINE = np.linspace(0.0, 1.0, 501)
 
 
@@ -154,8 +154,10 @@ def plot_slope_speed(driveline: Driveline, res: SensitivityResult, curves: dict[
         if row.locked or row.gear > 2:
             continue
         alpha = float(grade_percent_to_angle(row.grade_pct))
-        r = elementwise(lambda x, a=alpha: veh.road_load(x, f_roll, b.mass, b.gravity, a, b.air_density,
-                                                         b.drag_area), v)
+        def load(x: float, a: float = alpha) -> float:
+            return float(veh.road_load(x, f_roll, b.mass, b.gravity, a, b.air_density, b.drag_area))
+
+        r = elementwise(load, v)
         ax.plot(v * 3.6, r / 1e3, color="grey", lw=0.8)
         ax.text(29.8, r[-1] / 1e3, f"{row.grade_pct:.0f} %", fontsize=7, color="grey", va="bottom", ha="right")
         ax.plot([row.actual_kmh], [float(np.interp(row.actual_kmh / 3.6, v, r)) / 1e3], "ko", ms=4)

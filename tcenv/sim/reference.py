@@ -12,6 +12,7 @@ a target speed measures the fixed-step error (tests/sim/test_reference.py).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -134,8 +135,8 @@ def reference_run(
                 dl, da, db = rates(yy[4], yy[5], yy[6])
                 return np.array([out[0], out[1], out[2], out[3], dl, da, db])
 
-            evs = []
-            tags = []
+            evs: list[Callable[..., float]] = []
+            tags: list[tuple[int, int]] = []
             # slips of slipping links that may stick, crossing zero against their direction
             for link in range(5):
                 if mode[L.I_STUCK + link] == 1:
