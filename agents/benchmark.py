@@ -122,8 +122,8 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
     preset_name = preset or suite.preset
     records: list[dict[str, Any]] = []
     runs: dict[str, RunResult] = {}
-    for spec in policies:
-        policy = make_policy(spec)
+    made = [make_policy(spec) for spec in policies]  # a bad spec fails before anything runs
+    for spec, policy in zip(policies, made, strict=True):
         res = accelerate(policy, list(suite.scenarios), preset=preset_name, substep_s=substep_s)
         runs[spec] = res
         if progress:

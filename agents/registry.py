@@ -25,9 +25,12 @@ def _oracle() -> Policy:
 
 
 def _ppo() -> Policy:
-    from agents.ppo import load_ppo_policy
+    try:
+        from agents.ppo import load_ppo_policy
 
-    return load_ppo_policy()
+        return load_ppo_policy()
+    except ImportError as exc:
+        raise ValueError(f"policy 'ppo' needs the training extra: pip install -e '.[train]' ({exc})") from None
 
 
 POLICIES: dict[str, Callable[[], Policy]] = {

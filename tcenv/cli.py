@@ -74,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ConfigError as exc:
+    except (ConfigError, ValueError, FileNotFoundError) as exc:
         print(f"tcenv: error: {exc}", file=sys.stderr)
         return 2
 

@@ -54,3 +54,8 @@ def test_simulate_paper_run_writes_trace_and_json(tmp_path, capsys):
     assert abs(data["energy_j"]["residual_relative"]) < 5e-3
     assert (tmp_path / "trace.png").read_bytes()[:4] == b"\x89PNG"
     assert "0-60" in capsys.readouterr().out.replace("time_0_60_kmh_s", "0-60")
+
+
+def test_bench_with_a_bad_policy_fails_before_running(capsys):
+    assert main(["bench", "--policies", "paper,papr", "--no-progress"]) == 2
+    assert "policy 'papr' is unknown" in capsys.readouterr().err
