@@ -233,8 +233,9 @@ class QuadraticConverter(_ModelConverter):
     def __init__(
         self, eta1: float, i1: float, k0: float, absorption: str = "paper", c_cpl: float = 0.95
     ) -> None:
-        super().__init__(eta1, i1, 2.0 * _finite("eta1", eta1) / _finite("i1", i1) if i1 else 0.0, k0,
-                         absorption, c_cpl)
+        eta1_f, i1_f = _finite("eta1", eta1), _finite("i1", i1)
+        # the 2nd-order model's stall torque ratio follows from eta1 and i1 (eq. 15 at i = 0)
+        super().__init__(eta1_f, i1_f, 2.0 * eta1_f / i1_f if i1_f else 0.0, k0, absorption, c_cpl)
 
     def branch_efficiency(self, i: ArrayLike) -> np.ndarray:
         return np.asarray(cf.efficiency_quadratic(np.asarray(i, dtype=float), self.eta1, self.i1))

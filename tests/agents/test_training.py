@@ -69,7 +69,10 @@ def test_shipped_model_loads_and_acts_deterministically():
     a = accelerate(PPOPolicy(), Scenario(target_speed_kmh=40.0))
     b = accelerate(PPOPolicy(), Scenario(target_speed_kmh=40.0))
     np.testing.assert_array_equal(a.commands, b.commands)
-    meta = json.loads((SHIPPED / "metadata.json").read_text())
+    import agents
+
+    model, obs_rms, meta = agents.load_ppo()
+    assert obs_rms is not None and model.observation_space.shape == (17,)
     assert meta["env_id"] == "tcenv/Acceleration-v0" and meta["timesteps"] > 0
     assert "heldout" not in json.dumps(meta["env_config"])  # never trained on the held-out suite
 
