@@ -1,7 +1,8 @@
 """The oracle: for each scenario, the best full-throttle schedule found by differential evolution.
 
-The search space is the ``SchedulePolicy``: the lock-up speed, the five upshift speeds (as
-non-negative increments, so they never decrease) and whether the lock-up clutch opens during shifts.
+The search space is the ``SchedulePolicy``: a lock-up speed for each gear (above the target: the
+converter works in that gear), the five upshift speeds (as non-negative increments, so they never
+decrease) and whether the lock-up clutch opens during shifts.
 Each generation of scipy's ``differential_evolution`` (``vectorized=True``) is one batched
 simulator run of the whole population. The initial population holds, besides a Latin hypercube,
 the schedules that the other schedule-type policies actually drove on the scenario (read off their
@@ -33,7 +34,7 @@ from tcenv.config.scenario import Scenario
 from tcenv.sim.run import RunResult, accelerate
 from tcenv.sim.simulator import Simulator
 
-N_PARAMS = 7  # lock-up speed, five upshift increments, release flag
+N_PARAMS = 12  # six lock-up speeds, five upshift increments, release flag
 
 
 def cache_dir() -> Path:
@@ -41,35 +42,41 @@ def cache_dir() -> Path:
 
 
 def decode(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(S, 7) search vectors -> lock-up speeds (S,), upshift speeds (S, 5), release flags (S,)."""
+    """(S, 12) search vectors -> lock-up speeds (S, 6), upshift speeds (S, 5), release flags (S,)."""
     x = np.atleast_2d(x)
-    return x[:, 0], np.cumsum(x[:, 1:6], axis=1), x[:, 6] > 0.5
+    return x[:, 0:6], np.cumsum(x[:, 6:11], axis=1), x[:, 11] > 0.5
 
 
-def encode(lockup_kmh: float, upshift_kmh: Sequence[float], release: bool, cap: float) -> np.ndarray:
+def encode(lockup_kmh: Sequence[float], upshift_kmh: Sequence[float], release: bool, cap: float) -> np.ndarray:
     ups = np.minimum(np.asarray(upshift_kmh, dtype=float), cap)
     inc = np.diff(np.concatenate([[0.0], ups]))
-    return np.concatenate([[min(lockup_kmh, cap)], np.maximum(inc, 0.0), [1.0 if release else 0.0]])
+    lk = np.minimum(np.asarray(lockup_kmh, dtype=float), cap)
+    return np.concatenate([lk, np.maximum(inc, 0.0), [1.0 if release else 0.0]])
 
 
-def schedule_from_run(res: RunResult, k: int = 0) -> tuple[float, list[float], bool]:
-    """The speeds at which a run engaged the lock-up and commanded each upshift (inf where never)."""
+def schedule_from_run(res: RunResult, k: int = 0) -> tuple[list[float], list[float], bool]:
+    """The speeds at which a run engaged the lock-up in each gear and commanded each upshift
+    (inf where never)."""
     v = res.trace["speed"][:-1, k] * 3.6
     cmd = res.commands[:, k, :]
-    lock = np.nonzero(cmd[:, 1] > 0.5)[0]
-    lockup = float(v[lock[0]]) if lock.size else float("inf")
+    lockups = []
+    for g in range(1, 7):
+        hit = np.nonzero((cmd[:, 0] == g) & (cmd[:, 1] > 0.5))[0]
+        lockups.append(float(v[hit[0]]) if hit.size else float("inf"))
     ups = []
     for g in range(1, 6):
         hit = np.nonzero(cmd[:, 0] > g)[0]
         ups.append(float(v[hit[0]]) if hit.size else float("inf"))
-    released = bool(lock.size and np.any(cmd[lock[0]:, 1] < 0.5))
-    return lockup, list(np.maximum.accumulate(ups)), released
+    shifting = res.trace["shifting"][:-1, k]
+    locked_once = np.nonzero(cmd[:, 1] > 0.5)[0]
+    released = bool(locked_once.size and np.any((cmd[locked_once[0]:, 1] < 0.5) & shifting[locked_once[0]:]))
+    return lockups, list(np.maximum.accumulate(ups)), released
 
 
 @dataclasses.dataclass
 class OracleResult:
     time_s: float | None
-    lockup_kmh: float
+    lockup_kmh: list[float]
     upshift_kmh: list[float]
     release_lockup_in_shift: bool
     evaluations: int
@@ -80,7 +87,7 @@ class OraclePolicy(SchedulePolicy):
     """Per-scenario optimised schedules (see the module docstring).
 
     Arguments:
-        popsize, maxiter, seed: differential-evolution settings (population = popsize x 7).
+        popsize, maxiter, seed: differential-evolution settings (population = popsize x 12).
         seed_policies: factories of the schedule-type policies whose runs seed the population.
         use_cache: read and write the JSON cache.
         progress: a progress bar over the scenarios (default: when stderr is a terminal).
@@ -88,7 +95,7 @@ class OraclePolicy(SchedulePolicy):
 
     name = "oracle"
 
-    def __init__(self, popsize: int = 10, maxiter: int = 20, seed: int = 0,
+    def __init__(self, popsize: int = 8, maxiter: int = 20, seed: int = 0,
                  seed_policies: Sequence[Callable[[], Policy]] | None = None, use_cache: bool = True,
                  progress: bool | None = None) -> None:
         super().__init__(0.0, np.full(5, np.inf), False, "oracle")
@@ -106,7 +113,7 @@ class OraclePolicy(SchedulePolicy):
         self.results: list[OracleResult] = []
 
     def settings(self) -> dict[str, Any]:
-        return {"popsize": self.popsize, "maxiter": self.maxiter, "seed": self.seed,
+        return {"space": "per-gear lock-up", "popsize": self.popsize, "maxiter": self.maxiter, "seed": self.seed,
                 "seeds": sorted(getattr(p, "name", getattr(p, "__name__", "?")) for p in self.seed_policies)}
 
     def reset(self, sim: Simulator) -> None:
@@ -158,7 +165,7 @@ class OraclePolicy(SchedulePolicy):
             gap = np.maximum(scenario.target_speed_kmh - v_end, 0.0) / 3.6
             return np.where(res.reached, res.target_time, limit + gap)
 
-        bounds = [(0.0, cap)] + [(1.0, cap)] + [(0.0, cap)] * 4 + [(0.0, 1.0)]
+        bounds = [(0.0, cap)] * 6 + [(1.0, cap)] + [(0.0, cap)] * 4 + [(0.0, 1.0)]
         rng = np.random.default_rng(self.seed)
         size = self.popsize * N_PARAMS
         lo = np.array([b[0] for b in bounds])
@@ -174,7 +181,7 @@ class OraclePolicy(SchedulePolicy):
         best = int(np.argmin(scores))
         best_lk, best_ups, best_rel = decode(candidates[best])
         ok = scores[best] < limit
-        result = OracleResult(float(scores[best]) if ok else None, float(best_lk[0]),
+        result = OracleResult(float(scores[best]) if ok else None, [float(x) for x in best_lk[0]],
                               [float(u) for u in best_ups[0]], bool(best_rel[0]), evaluations, seeds)
         if self.use_cache:
             path.parent.mkdir(parents=True, exist_ok=True)

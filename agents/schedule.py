@@ -1,8 +1,8 @@
 """Full-throttle speed schedules: lock-up and every upshift at a vehicle speed.
 
 The form the ``oracle`` searches and the form the ``tractive-optimal`` policy fills in. Every vehicle
-of a batch may have its own schedule (arrays of shape (N,) and (N, 5)), so one batched simulator run
-evaluates many candidate schedules.
+of a batch may have its own schedule (arrays of shape (N, 6) and (N, 5)), so one batched simulator
+run evaluates many candidate schedules.
 """
 
 from __future__ import annotations
@@ -15,10 +15,12 @@ from tcenv.sim.simulator import Readout
 
 
 class SchedulePolicy(Policy):
-    """Full throttle; lock-up from ``lockup_kmh`` on; upshift g -> g+1 at ``upshift_kmh[g-1]``.
+    """Full throttle; lock-up by speed per gear; upshift g -> g+1 at ``upshift_kmh[g-1]``.
 
     Arguments:
-        lockup_kmh: (N,) or scalar, speed at which the lock-up clutch engages (kept afterwards).
+        lockup_kmh: per gear, (N, 6) or (6,): in gear g the lock-up clutch is engaged at and above
+            ``lockup_kmh[g-1]`` (inf: the converter works in that gear). A scalar or (N,) gives the
+            paper's form: lock-up from that speed in 1st gear and in every higher gear.
         upshift_kmh: (N, 5) or (5,), upshift speeds for 1-2 .. 5-6 (inf: never).
         release_lockup_in_shift: (N,) or scalar bool, open the lock-up clutch while a shift is in
             progress (engine and turbine decouple during the inertia phase) and close it again after.
@@ -28,7 +30,13 @@ class SchedulePolicy(Policy):
 
     def __init__(self, lockup_kmh: ArrayLike, upshift_kmh: ArrayLike, release_lockup_in_shift: ArrayLike = False,
                  name: str = "schedule") -> None:
-        self.lockup_kmh = np.atleast_1d(np.asarray(lockup_kmh, dtype=float))
+        lk = np.asarray(lockup_kmh, dtype=float)
+        if lk.ndim <= 1 and lk.size != 6:
+            lk = np.atleast_1d(lk)  # paper form: the 1st-gear speed, locked in every higher gear
+            lk = np.column_stack([lk, np.zeros((lk.size, 5))])
+        self.lockup_kmh = np.atleast_2d(lk)
+        if self.lockup_kmh.shape[1] != 6:
+            raise ValueError(f"lockup_kmh needs 6 speeds (one per gear), got shape {self.lockup_kmh.shape}")
         self.upshift_kmh = np.atleast_2d(np.asarray(upshift_kmh, dtype=float))
         if self.upshift_kmh.shape[1] != 5:
             raise ValueError(f"upshift_kmh needs 5 speeds (1-2 .. 5-6) per vehicle, got shape {self.upshift_kmh.shape}")
@@ -43,6 +51,7 @@ class SchedulePolicy(Policy):
         thresholds = ups[np.arange(n), np.clip(gear - 1, 0, 4)]
         up = (gear < 6) & ~readout.shifting & (v >= thresholds)
         new_gear = gear + up
-        lock = (v >= np.broadcast_to(self.lockup_kmh, (n,))) | (readout.lockup_command == 1) | (gear > 1)
+        lock_at = np.broadcast_to(self.lockup_kmh, (n, 6))[np.arange(n), np.clip(new_gear - 1, 0, 5)]
+        lock = v >= lock_at
         release = np.broadcast_to(self.release, (n,)) & (readout.shifting | up)
         return np.column_stack([new_gear.astype(float), (lock & ~release).astype(float), np.ones(n)])

@@ -33,7 +33,7 @@ class TractiveOptimalPolicy(SchedulePolicy):
             lk, up = self._cache[key]
             lock.append(lk)
             ups.append(up)
-        self.lockup_kmh = np.array(lock)
+        self.lockup_kmh = np.column_stack([np.array(lock), np.zeros((sim.n, 5))])
         self.upshift_kmh = np.array(ups)
         self.release = np.zeros(sim.n, dtype=bool)
 

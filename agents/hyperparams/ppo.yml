@@ -1,9 +1,10 @@
-# PPO hyperparameters for tcenv, in the RL Zoo format (usable as
-#   rl_zoo3 train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/hyperparams/ppo.yml)
-# `tcenv train` reads the same file; its own keys (env_kwargs.config) are the EnvConfig of training.
+# PPO hyperparameters for tcenv, in the RL Zoo format, meant for
+#   rl_zoo3 train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/hyperparams/ppo.yml
+# (not tried with rl_zoo3 here). `tcenv train` reads the same file; env_kwargs.config is the EnvConfig of
+# training. These settings produced the shipped model (scripts/train_ppo.py, seed 0).
 tcenv/Acceleration-v0:
   n_envs: 64
-  n_timesteps: !!float 7.5e5
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 64
@@ -11,9 +12,9 @@ tcenv/Acceleration-v0:
   n_epochs: 5
   gamma: 0.999
   gae_lambda: 0.95
-  learning_rate: !!float 1e-4
-  ent_coef: 0.001
-  clip_range: 0.1
+  learning_rate: !!float 2e-4
+  ent_coef: 0.005
+  clip_range: 0.15
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
