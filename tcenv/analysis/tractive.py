@@ -18,6 +18,7 @@ from tcenv.analysis.matching import MatchingResult, match
 from tcenv.physics import vehicle as veh
 from tcenv.physics.converter import Converter
 from tcenv.physics.driveline import Driveline
+from tcenv.physics.gearbox import gear_output_torque
 from tcenv.physics.jit import elementwise
 
 
@@ -76,7 +77,7 @@ def converter_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll:
     wt, m_t, w_p, p_in = m.omega_t[ok], m.m_t[ok], m.omega_p[ok], m.p_in[ok]
     r = driveline.body.wheel_radius
     v = wt * r / ratio
-    force = m_t * ratio * eta / r
+    force = elementwise(lambda m: gear_output_torque(m, 1.0, ratio, eta), m_t) / r  # drive: power flows out
     return _finish(driveline, gear, False, v, force, w_p, p_in, alpha, f_roll)
 
 
@@ -90,7 +91,7 @@ def locked_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: fl
     m_e = eng.full_load_torque(w)
     r = driveline.body.wheel_radius
     v = w * r / ratio
-    force = m_e * ratio * eta / r
+    force = elementwise(lambda m: gear_output_torque(m, 1.0, ratio, eta), m_e) / r
     return _finish(driveline, gear, True, v, force, w, m_e * w, alpha, f_roll)
 
 

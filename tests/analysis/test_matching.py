@@ -69,8 +69,9 @@ def test_locked_force_is_full_load_curve_through_the_gears(paper):
         c = locked_curve(paper, g)
         ratio = gb.ratios[g - 1] * gb.final_drive
         np.testing.assert_allclose(c.v, c.engine_speed * r / ratio, rtol=1e-12)
+        # at high idle the torque is zero to rounding (1e-13 N*m) and may flow back: atol covers that point
         np.testing.assert_allclose(c.force, e.full_load_torque(c.engine_speed) * ratio * gb.overall_efficiency(g) / r,
-                                   rtol=1e-12)
+                                   rtol=1e-12, atol=1e-6)
 
 
 def test_slope_speed_is_a_force_balance(paper):

@@ -22,15 +22,21 @@ def paper_actions(env):
         yield np.array([int(g) - 1, int(lu), round(thr * (k - 1))])
 
 
-def test_return_is_minus_the_acceleration_time():
-    env = gym.make("tcenv/Acceleration-v0")
+def paper_episode(config=None):
+    """(return, last info, env) of one episode driven by the paper schedule."""
+    env = gym.make("tcenv/Acceleration-v0", config=config)
     env.reset(seed=0)
     total = 0.0
     for a in paper_actions(env):
         _, r, term, trunc, info = env.step(a)
         total += r
         if term or trunc:
-            break
+            return total, info, env
+    raise AssertionError("unreachable")
+
+
+def test_return_is_minus_the_acceleration_time():
+    total, info, _ = paper_episode()
     assert info["is_success"]
     ref = accelerate(PaperPolicy(), Scenario(name="flat-0-60", target_speed_kmh=60.0))
     assert -total == pytest.approx(ref.target_time[0], abs=1e-9)
@@ -65,19 +71,8 @@ def test_truncation_after_the_time_budget():
 
 
 def test_shaping_telescopes_and_keeps_the_ordering():
-    def ret(shaping):
-        env = gym.make("tcenv/Acceleration-v0", config={"shaping": shaping})
-        env.reset(seed=0)
-        total = 0.0
-        for a in paper_actions(env):
-            _, r, term, trunc, _ = env.step(a)
-            total += r
-            if term or trunc:
-                return total, env
-        raise AssertionError
-
-    plain, _ = ret(False)
-    shaped, env = ret(True)
+    plain, _, _ = paper_episode({"shaping": False})
+    shaped, _, env = paper_episode({"shaping": True})
     # gamma = 1 and Phi = 0 at the end: the shaping adds -Phi(s0) = +(v_target - v0)/a_ref
     assert shaped - plain == pytest.approx(60.0 / 3.6 / env.unwrapped.config.shaping_accel_m_s2, abs=1e-9)
 
