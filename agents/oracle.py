@@ -95,7 +95,7 @@ class OraclePolicy(SchedulePolicy):
 
     name = "oracle"
 
-    def __init__(self, popsize: int = 8, maxiter: int = 20, seed: int = 0,
+    def __init__(self, popsize: int = 8, maxiter: int = 40, seed: int = 0,
                  seed_policies: Sequence[Callable[[], Policy]] | None = None, use_cache: bool = True,
                  progress: bool | None = None) -> None:
         super().__init__(0.0, np.full(5, np.inf), False, "oracle")
@@ -143,8 +143,12 @@ class OraclePolicy(SchedulePolicy):
             pol = make()
             res = accelerate(pol, scenario, preset=config, substep_s=substep_s)
             seeds[pol.name] = float(res.target_time[0]) if res.reached[0] else None
-            lk, ups, rel = schedule_from_run(res)
-            seed_rows.append(encode(lk, ups, rel, cap))
+            if isinstance(pol, SchedulePolicy) and pol.lockup_kmh.shape[0] == 1:
+                # a schedule policy's own speeds: exact, where a run's would be rounded to control periods
+                seed_rows.append(encode(pol.lockup_kmh[0], pol.upshift_kmh[0], bool(pol.release[0]), cap))
+            else:
+                lk, ups, rel = schedule_from_run(res)
+                seed_rows.append(encode(lk, ups, rel, cap))
         finite = [t for t in seeds.values() if t is not None]
         limit = min(scenario.time_limit_s, 1.5 * max(finite) + 5.0) if finite else scenario.time_limit_s
         trial = scenario.replace(time_limit_s=limit)

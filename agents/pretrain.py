@@ -1,15 +1,22 @@
-"""Behaviour-cloning warm start of the PPO policy from a teacher policy.
+"""Behaviour-cloning warm start of the PPO policy from a teacher policy, with DAgger rounds.
 
 Pure PPO from a random policy spends millions of steps learning to hold a gear and keep full
 throttle (random gear and lock-up commands stall or dither; every early episode scores about the
-same). Cloning a teacher first (the ``oracle``'s per-scenario schedules, or ``tractive-optimal``,
-on scenarios drawn from the training ranges, never from the held-out suite) starts PPO from a
-sensible schedule that RL then improves. The demonstrations are (observation, relative action)
-pairs recorded in the simulator with the environment's own observation function.
+same). Cloning a teacher first (by default ``envelope-search``: the tractive envelope's schedule
+tuned per scenario in the simulator) starts PPO from a sensible policy that RL then improves. The
+demonstrations are (observation, relative action) pairs recorded in the simulator with the
+environment's own observation function, on scenarios drawn from the training ranges (never from
+the held-out suite).
+
+A clone trained only on the teacher's own runs drifts: one late lock-up puts it in states the
+teacher never visited. DAgger (Ross, Gordon & Bagnell 2011) fixes that: the clone drives, the teacher
+labels every state the clone reaches (a schedule knows what to do in any state of its scenario),
+and the clone is refitted on all samples so far.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -18,6 +25,9 @@ from agents.registry import make_policy
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.core import AccelerationCore, build_observation
 
+#: observations (N, 17) float32 -> relative actions (N, 3) = [down/hold/up, lock-up, throttle level]
+Student = Callable[[np.ndarray], np.ndarray]
+
 
 def make_teacher(teacher: str, options: dict[str, Any] | None = None) -> Any:
     """A teacher policy; ``oracle`` takes its search settings from ``options`` (popsize, maxiter)."""
@@ -25,36 +35,61 @@ def make_teacher(teacher: str, options: dict[str, Any] | None = None) -> Any:
         from agents.oracle import OraclePolicy
 
         return OraclePolicy(**{"progress": False, **(options or {})})
+    if options:
+        raise ValueError(f"pretrain_teacher_options are only for the oracle, not {teacher!r}")
     return make_policy(teacher)
+
+
+class Demonstrator:
+    """A teacher prepared once on ``n_scenarios`` scenarios sampled like the training env.
+
+    ``rollout()`` records the teacher driving; ``rollout(student)`` lets the student drive and records
+    the teacher's action in every state it reaches (a DAgger round). ``times_s`` of the last rollout:
+    the time to target of every scenario (NaN where not reached).
+    """
+
+    def __init__(self, teacher: str, env_config: EnvConfig, n_scenarios: int, seed: int,
+                 options: dict[str, Any] | None = None) -> None:
+        self.config = env_config
+        self.core = AccelerationCore(env_config, n_scenarios, continuous=False)
+        rng = np.random.default_rng(seed)
+        self.scenarios = [self.core.pick_scenario(rng, None) for _ in range(n_scenarios)]
+        self.core.sim.reset(self.scenarios)
+        self.teacher = make_teacher(teacher, options)
+        self.teacher.reset(self.core.sim)
+        self.times_s = np.full(n_scenarios, np.nan)
+
+    def rollout(self, student: Student | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Observations (M, 17) and the teacher's relative actions (M, 3) along one run of every scenario."""
+        sim = self.core.sim
+        sim.reset(self.scenarios)
+        d = sim.driveline
+        k = self.config.throttle_levels
+        obs_list, act_list = [], []
+        for _ in range(self.config.max_episode_steps):
+            ro = sim.readout()
+            active = ~(ro.stalled | np.isfinite(ro.target_time))
+            if not np.any(active):
+                break
+            obs = build_observation(sim, d.engine.omega_rated, self.config.time_budget_s, d.body.mass)
+            u = self.teacher.act(ro)
+            rel = np.clip(u[:, 0] - ro.target_gear + 1, 0, 2)
+            act = np.column_stack([rel, u[:, 1], np.round(u[:, 2] * (k - 1))]).astype(np.int64)
+            obs_list.append(obs[active])
+            act_list.append(act[active])
+            if student is not None:
+                a = np.asarray(student(obs)).reshape(-1, 3)
+                gear = np.clip(ro.target_gear + a[:, 0] - 1, 1, 6)
+                u = np.column_stack([gear, a[:, 1], a[:, 2] / (k - 1.0)]).astype(np.float64)
+            sim.advance(u, self.config.control_period_s)
+        self.times_s = sim.readout().target_time.copy()
+        return np.concatenate(obs_list), np.concatenate(act_list)
 
 
 def collect_demonstrations(teacher: str, env_config: EnvConfig, n_scenarios: int, seed: int,
                            options: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Run ``teacher`` on ``n_scenarios`` scenarios sampled like the training env; return
-    observations (M, 17) and relative actions (M, 3) = [down/hold/up, lock-up, throttle level]."""
-    core = AccelerationCore(env_config, n_scenarios, continuous=False)
-    rng = np.random.default_rng(seed)
-    scenarios = [core.pick_scenario(rng, None) for _ in range(n_scenarios)]
-    sim = core.sim
-    sim.reset(scenarios)
-    policy = make_teacher(teacher, options)
-    policy.reset(sim)
-    d = sim.driveline
-    k = env_config.throttle_levels
-    obs_list, act_list = [], []
-    for _ in range(env_config.max_episode_steps):
-        ro = sim.readout()
-        active = ~(ro.stalled | np.isfinite(ro.target_time))
-        if not np.any(active):
-            break
-        obs = build_observation(sim, d.engine.omega_rated, env_config.time_budget_s, d.body.mass)
-        u = policy.act(ro)
-        rel = np.clip(u[:, 0] - ro.target_gear + 1, 0, 2)
-        act = np.column_stack([rel, u[:, 1], np.round(u[:, 2] * (k - 1))]).astype(np.int64)
-        obs_list.append(obs[active])
-        act_list.append(act[active])
-        sim.advance(u, env_config.control_period_s)
-    return np.concatenate(obs_list), np.concatenate(act_list)
+    """The teacher's own runs on ``n_scenarios`` sampled scenarios (see ``Demonstrator.rollout``)."""
+    return Demonstrator(teacher, env_config, n_scenarios, seed, options).rollout()
 
 
 def behaviour_clone(model: Any, obs_normalised: np.ndarray, actions: np.ndarray, epochs: int = 30,

@@ -11,10 +11,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 from agents.base import Policy
+from agents.envelope_search import EnvelopeSearchPolicy
 from agents.paper import PaperPolicy
 from agents.random_policy import RandomPolicy
 from agents.rpm_threshold import RpmThresholdPolicy
 from agents.shift_map import ShiftMapPolicy
+from agents.tractive_envelope import TractiveEnvelopePolicy
 from agents.tractive_optimal import TractiveOptimalPolicy
 
 
@@ -38,6 +40,8 @@ POLICIES: dict[str, Callable[[], Policy]] = {
     "rpm-threshold": RpmThresholdPolicy,
     "shift-map": ShiftMapPolicy,
     "tractive-optimal": TractiveOptimalPolicy,
+    "tractive-envelope": TractiveEnvelopePolicy,
+    "envelope-search": EnvelopeSearchPolicy,
     "oracle": _oracle,
     "random": RandomPolicy,
     "ppo": _ppo,
@@ -45,8 +49,14 @@ POLICIES: dict[str, Callable[[], Policy]] = {
 
 
 def schedule_type_policies() -> list[Callable[[], Policy]]:
-    """The rule-based full-throttle schedules the oracle is seeded with (and must never be slower than)."""
-    return [PaperPolicy, RpmThresholdPolicy, ShiftMapPolicy, TractiveOptimalPolicy]
+    """The full-throttle schedules the oracle is seeded with (and must never be slower than): the
+    rule-based ones and the envelope search."""
+    return [PaperPolicy, RpmThresholdPolicy, ShiftMapPolicy, TractiveOptimalPolicy, TractiveEnvelopePolicy,
+            EnvelopeSearchPolicy]
+
+
+#: the rule-based policies (no search, no learning); the best of them is the bar a learnt policy must clear
+RULE_BASED = ("paper", "rpm-threshold", "shift-map", "tractive-optimal", "tractive-envelope")
 
 
 def make_policy(spec: str) -> Policy:

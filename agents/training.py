@@ -11,10 +11,12 @@ progress bar and seeds. Artifacts in ``run_dir``: ``model.zip``, ``vecnormalize.
 from __future__ import annotations
 
 import ast
+import contextlib
 import json
 import platform
 import re
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +32,8 @@ from tcenv.envs.config import EnvConfig
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "ent_coef", "clip_range",
             "vf_coef", "max_grad_norm")
+PRETRAIN_KEYS = ("pretrain_teacher", "pretrain_teacher_options", "pretrain_scenarios", "pretrain_epochs",
+                 "pretrain_dagger_rounds", "pretrain_dagger_epochs")
 
 
 def load_hyperparams(path: str | Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
@@ -46,17 +50,34 @@ def load_hyperparams(path: str | Path | None = None, env_id: str = ENV_ID) -> di
     norm = hp.get("normalize", False)
     hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
     extra = data.get("tcenv") or {}
-    allowed_extra = {"relative_gear", "pretrain_teacher", "pretrain_teacher_options", "pretrain_scenarios",
-                     "pretrain_epochs"}
+    allowed_extra = {"relative_gear", *PRETRAIN_KEYS, "critic_warmup_steps"}
     unknown_extra = set(extra) - allowed_extra
     if unknown_extra:
         raise ValueError(f"{p}: unknown tcenv setting(s) {sorted(unknown_extra)}; allowed {sorted(allowed_extra)}")
     hp["relative_gear"] = bool(extra.get("relative_gear", False))
-    hp["pretrain"] = {k: extra[k] for k in ("pretrain_teacher", "pretrain_teacher_options", "pretrain_scenarios",
-                                            "pretrain_epochs") if k in extra}
+    hp["pretrain"] = {k: extra[k] for k in PRETRAIN_KEYS if k in extra}
+    hp["critic_warmup_steps"] = int(extra.get("critic_warmup_steps", 0))
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(hp.get(key), str):
+            hp[key] = _linear_schedule(hp[key], key)
     pk = hp.get("policy_kwargs", "dict()")
     hp["policy_kwargs"] = _parse_dict_call(pk) if isinstance(pk, str) else (pk or {})
     return hp
+
+
+def _linear_schedule(text: str, key: str) -> Callable[[float], float]:
+    """RL Zoo's ``lin_<value>``: from ``value`` down to 0 over the run (SB3 passes the progress left, 1 -> 0)."""
+    if not text.startswith("lin_"):
+        raise ValueError(f"{key} = {text!r}: allowed a number or 'lin_<number>'")
+    try:
+        start = float(text[4:])
+    except ValueError:
+        raise ValueError(f"{key} = {text!r}: allowed a number or 'lin_<number>'") from None
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * start
+
+    return schedule
 
 
 def _parse_dict_call(text: str) -> dict[str, Any]:
@@ -114,13 +135,74 @@ def _latest_checkpoint(ckpt_dir: Path) -> tuple[Path, Path, int] | None:
     return best
 
 
+def _pretrain(model: Any, env: Any, pre: dict[str, Any], env_config: EnvConfig, seed: int, run: Path) -> None:
+    """Behaviour clone of the teacher, then DAgger rounds (``agents.pretrain``); writes ``pretrain.json``."""
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+    from agents.pretrain import Demonstrator, behaviour_clone
+
+    t0 = time.perf_counter()
+    demo = Demonstrator(pre["pretrain_teacher"], env_config, int(pre.get("pretrain_scenarios", 256)), seed,
+                        pre.get("pretrain_teacher_options"))
+    obs, acts = demo.rollout()
+    teacher_s = time.perf_counter() - t0
+    teacher_times = demo.times_s.copy()
+    # start VecNormalize from the demonstrations' statistics so the clone sees what PPO will see
+    rms = env.obs_rms
+    assert isinstance(rms, RunningMeanStd)
+    rms.mean = obs.mean(axis=0).astype(np.float64)
+    rms.var = obs.var(axis=0).astype(np.float64)
+    rms.count = float(len(obs))
+
+    def normalise(o: np.ndarray) -> np.ndarray:
+        return np.clip((o - rms.mean) / np.sqrt(rms.var + env.epsilon), -env.clip_obs, env.clip_obs)
+
+    def student(o: np.ndarray) -> np.ndarray:
+        return model.predict(normalise(o).astype(np.float32), deterministic=True)[0]
+
+    losses = behaviour_clone(model, normalise(obs), acts, epochs=int(pre.get("pretrain_epochs", 30)), seed=seed)
+    rounds = []
+    for r in range(int(pre.get("pretrain_dagger_rounds", 0))):
+        o_new, a_new = demo.rollout(student)
+        rounds.append(_gap_record(demo.times_s, teacher_times, len(o_new)))
+        obs, acts = np.concatenate([obs, o_new]), np.concatenate([acts, a_new])
+        losses += behaviour_clone(model, normalise(obs), acts, epochs=int(pre.get("pretrain_dagger_epochs", 10)),
+                                  seed=seed + r + 1)
+    demo.rollout(student)
+    record = {"teacher": pre["pretrain_teacher"], "scenarios": len(demo.scenarios), "samples": len(obs),
+              "teacher_wall_time_s": teacher_s, "wall_time_s": time.perf_counter() - t0, "loss": losses,
+              "dagger_rounds": rounds, "clone": _gap_record(demo.times_s, teacher_times, 0)}
+    (run / "pretrain.json").write_text(json.dumps(record, indent=2))
+
+
+def _gap_record(times: np.ndarray, teacher: np.ndarray, samples: int) -> dict[str, float]:
+    """The student's times against the teacher's on the demonstration scenarios both reached."""
+    both = np.isfinite(times) & np.isfinite(teacher)
+    return {"samples": float(samples), "reached": float(np.mean(np.isfinite(times))),
+            "teacher_reached": float(np.mean(np.isfinite(teacher))),
+            "mean_time_ratio": float(np.mean(times[both]) / np.mean(teacher[both])) if np.any(both) else float("nan")}
+
+
+@contextlib.contextmanager
+def _frozen_actor(model: Any) -> Iterator[None]:
+    """Train only the value function of an SB3 PPO ``model`` inside the block (policy layers frozen)."""
+    pol = model.policy
+    actor = [p for m in (pol.mlp_extractor.policy_net, pol.action_net) for p in m.parameters()]
+    for p in actor:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p in actor:
+            p.requires_grad_(True)
+
+
 def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | Path | None = None, seed: int = 0,
           resume: bool = False, eval_suite: str = "default", eval_freq: int = 100_000, checkpoint_freq: int = 100_000,
           progress_bar: bool = True, n_envs: int | None = None, verbose: int = 0) -> dict[str, Any]:
     """Train (or resume) a PPO policy; returns the metadata written to ``run_dir/metadata.json``."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
-    from stable_baselines3.common.running_mean_std import RunningMeanStd
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -154,21 +236,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         if pre.get("pretrain_teacher"):
             if not relative:
                 raise ValueError("pretraining records relative gear actions: set tcenv.relative_gear: true")
-            from agents.pretrain import behaviour_clone, collect_demonstrations
-
-            obs, acts = collect_demonstrations(pre["pretrain_teacher"], env_config,
-                                               int(pre.get("pretrain_scenarios", 256)), seed,
-                                               pre.get("pretrain_teacher_options"))
-            # start VecNormalize from the demonstrations' statistics so the clone sees what PPO will see
-            rms = env.obs_rms
-            assert isinstance(rms, RunningMeanStd)
-            rms.mean = obs.mean(axis=0).astype(np.float64)
-            rms.var = obs.var(axis=0).astype(np.float64)
-            rms.count = float(len(obs))
-            normed = np.clip((obs - rms.mean) / np.sqrt(rms.var + env.epsilon), -env.clip_obs, env.clip_obs)
-            losses = behaviour_clone(model, normed, acts, epochs=int(pre.get("pretrain_epochs", 30)), seed=seed)
-            (run / "pretrain.json").write_text(json.dumps({"teacher": pre["pretrain_teacher"], "samples": len(obs),
-                                                           "loss": losses}, indent=2))
+            _pretrain(model, env, pre, env_config, seed, run)
 
     evals_path = run / "evaluations.npz"
     history: dict[str, list[float]] = {"timesteps": [], "mean_time_s": [], "reached": []}
@@ -194,14 +262,15 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
                 self.evaluate()
             return True
 
-        def evaluate(self) -> None:
+        def evaluate(self, log: bool = True) -> None:
             mean, _, reached = evaluate_on_suite(self.model, env.obs_rms, env_config, eval_suite, env.clip_obs,
                                                  relative)
             history["timesteps"].append(float(self.num_timesteps))
             history["mean_time_s"].append(mean)
             history["reached"].append(float(np.sum(reached)))
             np.savez(evals_path, **{k: np.array(v) for k, v in history.items()})  # type: ignore[arg-type]
-            self.logger.record("eval/mean_acceleration_time_s", mean)
+            if log:
+                self.logger.record("eval/mean_acceleration_time_s", mean)
             if mean < self.best:
                 self.best = mean
                 self.model.save(run / "best_model.zip")
@@ -213,15 +282,27 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         evaluator,
     ])
     t_learn = time.perf_counter()
+    fresh = latest is None
+    if fresh:
+        # the warm start is a candidate too: PPO has to beat it on the evaluation suite to be shipped
+        evaluator.model, evaluator.num_timesteps = model, 0
+        evaluator.evaluate(log=False)
+        warmup = min(int(hp["critic_warmup_steps"]), total)
+        if warmup:
+            # a fresh critic's advantages are noise; fitted first, they do not pull the clone off course
+            with _frozen_actor(model):
+                model.learn(total_timesteps=warmup, callback=callbacks.callbacks[0], progress_bar=False,
+                            reset_num_timesteps=True, tb_log_name="ppo")
+            fresh = False
     remaining = max(total - int(model.num_timesteps), 0)
     if remaining:
         model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=progress_bar,
-                    reset_num_timesteps=latest is None, tb_log_name="ppo")
+                    reset_num_timesteps=fresh, tb_log_name="ppo")
     learn_wall = time.perf_counter() - t_learn
     wall = time.perf_counter() - t_start
     evaluator.model = model
     evaluator.num_timesteps = model.num_timesteps
-    evaluator.evaluate()
+    evaluator.evaluate(log=model.num_timesteps > 0)  # SB3's logger exists once learn() has run
     # ship the best evaluated model (on the evaluation suite, which is not the held-out suite)
     best_zip, best_vn = run / "best_model.zip", run / "best_vecnormalize.pkl"
     if best_zip.is_file() and best_vn.is_file():
@@ -250,8 +331,9 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
 def reference_times(suite_name: str) -> dict[str, float]:
     """Mean acceleration times (failures as the time limit) of the oracle and the best rule-based policy."""
     from agents.benchmark import run_benchmark
+    from agents.registry import RULE_BASED
 
-    rule = ["paper", "rpm-threshold", "shift-map", "tractive-optimal"]
+    rule = list(RULE_BASED)
     res = run_benchmark(load_suite(suite_name), [*rule, "oracle"])
     summary = {r["policy"]: r["mean_time_s"] for r in res.summary()}
     best = min(rule, key=lambda p: summary[p])

@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from tcenv.cli import main as tcenv_main
+from tcenv.commands.bench import DEFAULT_POLICIES
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "agents" / "models" / "ppo_acceleration"
@@ -39,8 +40,7 @@ def main() -> int:
         shutil.copy2(args.out / name, SHIPPED / name)
     print(f"installed the model in {SHIPPED}")
     for suite in ("default", "heldout"):
-        tcenv_main(["bench", "--suite", suite, "--policies",
-                    "paper,rpm-threshold,shift-map,tractive-optimal,oracle,ppo", "--out",
+        tcenv_main(["bench", "--suite", suite, "--policies", DEFAULT_POLICIES, "--out",
                     str(args.out / f"bench_{suite}"), "--no-progress"])
     return 0
 

@@ -4,7 +4,7 @@
 # training. These settings produced the shipped model (scripts/train_ppo.py, seed 0).
 tcenv/Acceleration-v0:
   n_envs: 64
-  n_timesteps: !!float 1.5e6
+  n_timesteps: !!float 1.0e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 64
@@ -12,9 +12,10 @@ tcenv/Acceleration-v0:
   n_epochs: 5
   gamma: 0.999
   gae_lambda: 0.95
-  learning_rate: !!float 2e-4
-  ent_coef: 0.005
-  clip_range: 0.15
+  # fine-tuning a good clone: small steps, decaying to zero, so a good phase is not undone later
+  learning_rate: lin_1e-4
+  ent_coef: 0.001
+  clip_range: 0.1
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
@@ -26,6 +27,10 @@ tcenv/Acceleration-v0:
       random_payload_kg: [0.0, 8000.0]
       random_start_speed_kmh: [0.0, 30.0]
       random_target_speed_kmh: [12.0, 80.0]
+      # targets below 95 % of the steady top speed on the drawn grade and soil (default): every episode
+      # can reach its target; half the episodes start at rest, as most suite scenarios do
+      random_target_top_speed_fraction: 0.95
+      random_standing_start_probability: 0.5
       # dense potential-based shaping (Phi = -(v_target - v)/a_ref, gamma as the agent's): without it every
       # early episode returns -60 (stall or time limit) and PPO sees no gradient; it leaves the optimum unchanged
       shaping: true
@@ -36,10 +41,15 @@ tcenv/Acceleration-v0:
 # instead of choosing an absolute gear (see agents.sb3_vec_env.NativeVecEnv)
 tcenv:
   relative_gear: true
-  # behaviour-cloning warm start (agents/pretrain.py) from the tractive-optimal policy on scenarios drawn
-  # from the training ranges above; PPO then fine-tunes it with a small learning rate and clip range.
-  # (The oracle as teacher, pretrain_teacher: "oracle" with pretrain_teacher_options {popsize: 6, maxiter: 10}
-  # on 64 scenarios, cloned worse: 24k samples were too few to generalise.)
-  pretrain_teacher: "tractive-optimal"
+  # warm start (agents/pretrain.py): behaviour clone of the envelope-search policy (the tractive envelope's
+  # schedule tuned per scenario in the simulator, ~40 runs a scenario) on scenarios drawn from the training
+  # ranges above, then DAgger rounds in which the clone drives and the teacher labels what it reaches.
+  # (Cloning tractive-optimal, which never lets the converter work above 1st gear, left PPO 3.8 % from
+  # the oracle; the oracle itself as teacher costs ~10-20 s a scenario.)
+  pretrain_teacher: "envelope-search"
   pretrain_scenarios: 256
   pretrain_epochs: 30
+  pretrain_dagger_rounds: 3
+  pretrain_dagger_epochs: 10
+  # PPO steps with the policy frozen, so that the value function fits the clone before it steers updates
+  critic_warmup_steps: 65536

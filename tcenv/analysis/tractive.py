@@ -39,6 +39,7 @@ class TractiveCurve:
     dynamic_factor: np.ndarray
     acceleration: np.ndarray
     power_in: np.ndarray
+    equivalent_mass: float
 
 
 def _road(driveline: Driveline, v: np.ndarray, alpha: float, f_roll: float) -> np.ndarray:
@@ -55,7 +56,7 @@ def _finish(driveline: Driveline, gear: int, locked: bool, v: np.ndarray, force:
                                      driveline.engine_node_inertia, ratio, locked))
     dyn = (force - aero) / (b.mass * b.gravity)
     acc = (force - _road(driveline, v, alpha, f_roll)) / m_eq
-    return TractiveCurve(gear, locked, v, force, w_e, dyn, acc, p_in)
+    return TractiveCurve(gear, locked, v, force, w_e, dyn, acc, p_in, m_eq)
 
 
 def full_throttle_matching(driveline: Driveline, converter: Converter | None = None, n: int = 160) -> MatchingResult:
@@ -148,6 +149,29 @@ def slope_speed(driveline: Driveline, alpha: float, f_roll: float, adhesion: flo
     return best
 
 
+class TopSpeed:
+    """The highest steady full-throttle speed (m/s) for any vehicle mass, grade, soil and adhesion of one
+    driveline, cheaply: the wheel-force curves depend on the driveline only and are computed once,
+    so a call is a few array operations (the environment draws reachable random targets with it).
+    Equal to ``slope_speed(driveline.with_mass(mass), alpha, f_roll, adhesion).v``.
+    """
+
+    def __init__(self, driveline: Driveline, converter: Converter | None = None, n: int = 400) -> None:
+        self.driveline = driveline
+        self.curves = [(c.v, c.force) for c in tractive_curves(driveline, converter=converter, n=n)]
+
+    def __call__(self, mass: float, alpha: float, f_roll: float, adhesion: float | None = None) -> float:
+        b = self.driveline.body
+        cap = np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, mass, b.gravity, alpha))
+        best = 0.0
+        for v, force in self.curves:
+            load = veh.road_load(v, f_roll, mass, b.gravity, alpha, b.air_density, b.drag_area)
+            top = _highest_crossing(v, np.minimum(force, cap) - load)
+            if top is not None and top > best:
+                best = top
+        return best
+
+
 def _first_crossing(v: np.ndarray, a: np.ndarray, v2: np.ndarray, a2: np.ndarray) -> float | None:
     """Lowest speed in the common range where curve 2 starts to exceed curve 1."""
     lo, hi = max(v[0], v2[0]), min(v[-1], v2[-1])
@@ -198,3 +222,59 @@ def shift_speeds(driveline: Driveline, alpha: float = 0.0, f_roll: float = 0.015
             ups.append(v)
             ends.append(False)
     return ShiftSpeeds(lock_v, tuple(ups), tuple(ends))
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvelopeSchedule:
+    """The steady-state best gear and mode at every speed, as a full-throttle schedule (m/s).
+
+    ``segments``: (from speed, gear, locked) where the best of all twelve curves changes, lowest first;
+    ``lockup_v[g-1]``: the lowest speed where gear g with the lock-up engaged is best (inf: the converter
+    works in gear g until the next upshift); ``upshift_v[g-1]``: where the best gear first rises above g
+    (inf: never below the highest speed of the curves).
+    """
+
+    segments: tuple[tuple[float, int, bool], ...]
+    lockup_v: tuple[float, ...]
+    upshift_v: tuple[float, ...]
+
+
+def envelope_schedule(driveline: Driveline, alpha: float = 0.0, f_roll: float = 0.015, adhesion: float | None = None,
+                      converter: Converter | None = None, n: int = 400, n_grid: int = 1500) -> EnvelopeSchedule:
+    """The upper envelope of the steady full-throttle accelerations of every gear in both modes.
+
+    Unlike ``shift_speeds`` (adjacent locked gears, the paper's Figure 9), the converter mode competes
+    in every gear: after an upshift the converter may out-pull the locked gear until the engine speed
+    recovers. The wheel force is capped by the adhesion limit when ``adhesion`` is given. The best gear
+    is made non-decreasing with speed (a schedule only upshifts).
+    """
+    b = driveline.body
+    cap = np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, b.mass, b.gravity, alpha))
+    curves = tractive_curves(driveline, alpha, f_roll, converter, n)
+    v_hi = max(float(c.v[-1]) for c in curves)
+    grid = np.linspace(0.0, v_hi, n_grid)
+    road = _road(driveline, grid, alpha, f_roll)
+    acc = np.full((len(curves), grid.size), -np.inf)
+    for i, c in enumerate(curves):
+        inside = (grid >= c.v[0]) & (grid <= c.v[-1])
+        force = np.minimum(np.interp(grid[inside], c.v, c.force), cap)
+        acc[i, inside] = (force - road[inside]) / c.equivalent_mass
+    best = np.argmax(acc, axis=0)
+    gear = np.maximum.accumulate(np.array([curves[k].gear for k in best]))
+    # where the running gear was forced up, take that gear's better mode
+    locked = np.array([bool(acc[gear[j] - 1 + driveline.gearbox.n_gears, j] >= acc[gear[j] - 1, j])
+                       for j in range(grid.size)])
+    segments: list[tuple[float, int, bool]] = []
+    for j in range(grid.size):
+        if not segments or (segments[-1][1], segments[-1][2]) != (int(gear[j]), bool(locked[j])):
+            segments.append((float(grid[j]), int(gear[j]), bool(locked[j])))
+    n_g = driveline.gearbox.n_gears
+    lock_v = []
+    for g in range(1, n_g + 1):
+        hit = np.nonzero((gear == g) & locked)[0]
+        lock_v.append(float(grid[hit[0]]) if hit.size else float("inf"))
+    ups = []
+    for g in range(1, n_g):
+        hit = np.nonzero(gear > g)[0]
+        ups.append(float(grid[hit[0]]) if hit.size else float("inf"))
+    return EnvelopeSchedule(tuple(segments), tuple(lock_v), tuple(ups))

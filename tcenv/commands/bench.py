@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,oracle,ppo"
+DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

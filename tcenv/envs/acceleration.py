@@ -72,8 +72,11 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     The scenario's start (rest by default: engine at idle, 1st gear, converter working, hill holder
     on; a rolling start puts the engine at the full-throttle converter match of the start gear). The
-    scenario is the configured one, a sample of the ``random_*`` ranges (``randomize=True``), a sample
-    of a suite (``suite=...``), or ``reset(options={"scenario": Scenario | mapping | name})``.
+    scenario is the configured one, a sample of the ``random_*`` ranges (``randomize=True``; the target
+    is drawn below ``random_target_top_speed_fraction`` = 95 % of the vehicle's steady top speed on the
+    drawn grade and soil, so that it can be reached, and ``random_standing_start_probability`` of the
+    episodes start at rest), a sample of a suite (``suite=...``), or
+    ``reset(options={"scenario": Scenario | mapping | name})``.
 
     ## Episode End
 
@@ -89,7 +92,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version (tcenv 0.2: randomised targets stay below the reachable top speed, optional
+      standing starts).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}

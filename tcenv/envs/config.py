@@ -28,8 +28,13 @@ class EnvConfig(Config):
         scenario: the scenario of every episode unless randomised or picked in ``reset(options=...)``.
         randomize: sample a scenario per episode from the ``random_*`` ranges (uniform).
         random_grade_pct, random_payload_kg, random_start_speed_kmh, random_target_speed_kmh:
-            ``[low, high]`` ranges (a target below the drawn start speed is raised to start + 10 km/h);
-            random_soils: soils to choose from.
+            ``[low, high]`` ranges; random_soils: soils to choose from. The target is drawn at least
+            10 km/h above the start speed.
+        random_target_top_speed_fraction: a drawn target stays below this fraction of the vehicle's
+            highest steady speed on the drawn grade and soil (so that every random episode can reach
+            its target; grade, soil and payload are drawn again until it can); None: no such limit.
+        random_standing_start_probability: the share of random episodes that start at rest, whatever
+            ``random_start_speed_kmh`` says (the suites mostly start at rest, a measure-zero point of a range).
         suite: a named scenario suite to sample episodes from (overrides scenario and randomize).
         shaping: add potential-based shaping ``gamma*Phi(s') - Phi(s)`` with
             ``Phi = -(v_target - v)/shaping_accel_m_s2`` (an estimate of the time still needed, s);
@@ -52,6 +57,8 @@ class EnvConfig(Config):
     random_start_speed_kmh: tuple[float, float] = numbers((0.0, 0.0), lo=0.0, hi=150.0, min_len=2, max_len=2)
     random_target_speed_kmh: tuple[float, float] = numbers((20.0, 60.0), lo=1.0, hi=200.0, min_len=2,
                                                            max_len=2)
+    random_target_top_speed_fraction: float | None = number(0.95, lo=0.1, hi=1.0, optional=True)
+    random_standing_start_probability: float = number(0.0, lo=0.0, hi=1.0)
     suite: str | None = text(None)
     shaping: bool = flag(False)
     shaping_gamma: float = number(1.0, lo=0.0, hi=1.0)

@@ -15,13 +15,14 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from tcenv.analysis.tractive import TopSpeed
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
 from tcenv.envs.config import EnvConfig
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
-from tcenv.units import RPM_TO_RAD_S
+from tcenv.units import RPM_TO_RAD_S, grade_percent_to_angle
 
 V_REF = 30.0  # m/s, speed scale of the observation
 A_REF = 5.0  # m/s^2, acceleration scale
@@ -122,6 +123,7 @@ class AccelerationCore:
         self.prev_phi = np.zeros(n)
         self.ratios = d.gearbox.ratios * d.gearbox.final_drive
         self.w_max = self.sim.P[L.P_W_MAX]
+        self._top: TopSpeed | None = None
 
     # --- spaces ---------------------------------------------------------------------------------
 
@@ -155,19 +157,34 @@ class AccelerationCore:
             return self.suite[int(rng.integers(len(self.suite)))]
         if not c.randomize:
             return c.scenario
-        lo, hi = c.random_target_speed_kmh
-        target = float(rng.uniform(lo, hi))
-        start = float(rng.uniform(*c.random_start_speed_kmh))
-        return Scenario(
-            name="random",
-            grade_pct=float(rng.uniform(*c.random_grade_pct)),
-            soil=str(c.random_soils[int(rng.integers(len(c.random_soils)))]),
-            payload_kg=float(rng.uniform(*c.random_payload_kg)),
-            start_speed_kmh=start,
-            start_gear=self._start_gear(start),
-            target_speed_kmh=max(target, start + 10.0),
-            time_limit_s=self.budget,
-        )
+        (s_lo, s_hi), (t_lo, t_hi) = c.random_start_speed_kmh, c.random_target_speed_kmh
+        for _ in range(1000):
+            grade = float(rng.uniform(*c.random_grade_pct))
+            soil = str(c.random_soils[int(rng.integers(len(c.random_soils)))])
+            payload = float(rng.uniform(*c.random_payload_kg))
+            top = t_hi
+            if c.random_target_top_speed_fraction is not None:
+                top = min(t_hi, c.random_target_top_speed_fraction * self._top_speed_kmh(grade, soil, payload))
+            start_hi = min(s_hi, top - 10.0)
+            if top < t_lo or start_hi < s_lo:
+                continue  # no reachable target with these conditions: draw them again
+            start = float(rng.uniform(s_lo, start_hi))
+            if c.random_standing_start_probability and rng.random() < c.random_standing_start_probability:
+                start = 0.0
+            target = float(rng.uniform(max(t_lo, start + 10.0), top))
+            return Scenario(name="random", grade_pct=grade, soil=soil, payload_kg=payload, start_speed_kmh=start,
+                            start_gear=self._start_gear(start), target_speed_kmh=target, time_limit_s=self.budget)
+        raise ConfigError("env.random_*: 1000 draws of grade, soil and payload gave no target the vehicle can reach "
+                          f"(random_target_speed_kmh = {list(c.random_target_speed_kmh)}, "
+                          f"random_target_top_speed_fraction = {c.random_target_top_speed_fraction})")
+
+    def _top_speed_kmh(self, grade_pct: float, soil: str, payload_kg: float) -> float:
+        """Highest steady full-throttle speed of the drawn conditions (km/h)."""
+        if self._top is None:
+            self._top = TopSpeed(self.sim.driveline)
+        d, sl = self.sim.driveline, self.sim.driveline.soil(soil)
+        alpha = float(grade_percent_to_angle(grade_pct))
+        return 3.6 * self._top(d.body.mass + payload_kg, alpha, sl.rolling_coefficient, sl.adhesion)
 
     def _start_gear(self, v_kmh: float) -> int:
         """The highest gear that keeps the engine above 1200 rpm at a rolling start (1 at rest)."""

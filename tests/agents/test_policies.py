@@ -31,7 +31,8 @@ def test_paper_policy_reproduces_the_simulate_run():
     assert 2300 <= rpm_at_up < 2300 + 150
 
 
-@pytest.mark.parametrize("name", ["paper", "rpm-threshold", "shift-map", "tractive-optimal", "random"])
+@pytest.mark.parametrize("name", ["paper", "rpm-threshold", "shift-map", "tractive-optimal", "tractive-envelope",
+                                  "envelope-search", "random"])
 def test_every_rule_based_policy_runs(name):
     res = accelerate(make_policy(name), SMALL)
     assert res.commands.shape[1:] == (2, 3)
@@ -43,6 +44,27 @@ def test_tractive_optimal_uses_the_scenario_mass():
     pol = make_policy("tractive-optimal")
     accelerate(pol, [Scenario(target_speed_kmh=30.0), Scenario(payload_kg=8000.0, target_speed_kmh=30.0)])
     assert pol.upshift_kmh[0, 0] != pol.upshift_kmh[1, 0]
+
+
+def test_envelope_lets_the_converter_work_after_the_upshift_on_a_climb():
+    """On 10 % the converter in 2nd gear out-pulls the locked 2nd until the engine speed recovers, which
+    the adjacent-locked-gear rule of tractive-optimal cannot do (a physics fact of the preset, not luck)."""
+    hill = Scenario(name="grade10-0-30", grade_pct=10.0, target_speed_kmh=30.0)
+    env, opt = make_policy("tractive-envelope"), make_policy("tractive-optimal")
+    res_e, res_o = accelerate(env, hill), accelerate(opt, hill)
+    assert env.lockup_kmh[0, 1] > env.upshift_kmh[0, 0]  # 2nd gear starts on the converter
+    assert res_e.target_time[0] < 0.9 * res_o.target_time[0]
+    cmd = res_e.commands[:, 0, :]
+    in_second = cmd[:, 0] == 2
+    assert np.any(in_second & (cmd[:, 1] == 0)) and np.any(in_second & (cmd[:, 1] == 1))
+
+
+def test_envelope_search_is_never_slower_than_the_envelope():
+    search = make_policy("envelope-search")
+    res_s = accelerate(search, SMALL)
+    res_e = accelerate(make_policy("tractive-envelope"), SMALL)
+    assert np.all(res_s.target_time <= res_e.target_time + 1e-9)
+    np.testing.assert_allclose(search.times_s, res_s.target_time, rtol=0, atol=1e-9)  # its own runs, replayed
 
 
 def test_oracle_is_never_slower_than_the_schedule_policies(tmp_path, monkeypatch):

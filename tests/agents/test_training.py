@@ -22,9 +22,14 @@ SMALL = dict(n_envs=8, eval_freq=2048, checkpoint_freq=2048, progress_bar=False)
 @pytest.fixture(scope="module")
 def hyperparams(tmp_path_factory):
     """The shipped hyperparameters with a CI-sized warm start."""
-    text = HYPERPARAMS.read_text().replace("pretrain_scenarios: 256", "pretrain_scenarios: 6").replace(
-        "pretrain_epochs: 30", "pretrain_epochs: 3")
-    assert "pretrain_scenarios: 6" in text and "pretrain_epochs: 3" in text
+    small = {"pretrain_scenarios: 256": "pretrain_scenarios: 6", "pretrain_epochs: 30": "pretrain_epochs: 3",
+             "pretrain_dagger_rounds: 3": "pretrain_dagger_rounds: 1",
+             "pretrain_dagger_epochs: 10": "pretrain_dagger_epochs: 2",
+             "critic_warmup_steps: 65536": "critic_warmup_steps: 1024"}
+    text = HYPERPARAMS.read_text()
+    for old, new in small.items():
+        assert old in text, old
+        text = text.replace(old, new)
     path = tmp_path_factory.mktemp("hp") / "ppo.yml"
     path.write_text(text)
     return path
@@ -46,10 +51,33 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
     assert meta["wall_time_s"] > 0 and len(meta["evaluations"]["timesteps"]) >= 2
     assert list((run / "tb").iterdir())  # TensorBoard logs
     pre = json.loads((run / "pretrain.json").read_text())
-    assert pre["teacher"] == "tractive-optimal" and pre["samples"] > 100
+    assert pre["teacher"] == "envelope-search" and pre["samples"] > 100 and pre["scenarios"] == 6
     assert pre["loss"][-1] < pre["loss"][0]  # the clone fits its demonstrations
+    assert len(pre["dagger_rounds"]) == 1 and pre["dagger_rounds"][0]["samples"] > 0
+    # the warm start is evaluated before PPO changes it, at timestep 0
+    assert meta["evaluations"]["timesteps"][0] == 0.0
     res = accelerate(PPOPolicy(run), [Scenario(target_speed_kmh=20.0), Scenario(grade_pct=10.0, target_speed_kmh=10.0)])
     assert res.commands.shape[1:] == (2, 3)
+
+
+def test_critic_warmup_leaves_the_policy_alone():
+    from stable_baselines3 import PPO
+
+    from agents.sb3_vec_env import NativeVecEnv
+    from agents.training import _frozen_actor
+
+    model = PPO("MlpPolicy", NativeVecEnv(4, relative_gear=True), n_steps=64, batch_size=64, n_epochs=2, seed=0,
+                device="cpu")
+    pol = model.policy
+    actor = [p.detach().clone() for m in (pol.mlp_extractor.policy_net, pol.action_net) for p in m.parameters()]
+    critic = [p.detach().clone() for m in (pol.mlp_extractor.value_net, pol.value_net) for p in m.parameters()]
+    with _frozen_actor(model):
+        model.learn(256)
+    after_actor = [p for m in (pol.mlp_extractor.policy_net, pol.action_net) for p in m.parameters()]
+    after_critic = [p for m in (pol.mlp_extractor.value_net, pol.value_net) for p in m.parameters()]
+    assert all(np.array_equal(a.numpy(), b.detach().numpy()) for a, b in zip(actor, after_actor, strict=True))
+    assert not all(np.array_equal(a.numpy(), b.detach().numpy()) for a, b in zip(critic, after_critic, strict=True))
+    assert all(p.requires_grad for p in after_actor)  # unfrozen again after the block
 
 
 def test_resume_continues_the_timestep_count(trained, hyperparams, tmp_path):
@@ -103,10 +131,17 @@ def test_hyperparameter_file(tmp_path):
     assert hp["policy_kwargs"] == {"net_arch": {"pi": [64, 64], "vf": [64, 64]}}
     assert hp["normalize"] == {"norm_obs": True, "norm_reward": False}
     assert EnvConfig.from_mapping(hp["env_kwargs"]["config"]).randomize
-    assert hp["relative_gear"] and hp["pretrain"]["pretrain_teacher"] == "tractive-optimal"
+    assert hp["relative_gear"] and hp["pretrain"]["pretrain_teacher"] == "envelope-search"
+    assert hp["critic_warmup_steps"] > 0
     (tmp_path / "bad.yml").write_text("tcenv/Acceleration-v0:\n  n_stepz: 64\n")
     with pytest.raises(ValueError, match="n_stepz"):
         load_hyperparams(tmp_path / "bad.yml")
+    (tmp_path / "lin.yml").write_text("tcenv/Acceleration-v0:\n  learning_rate: lin_1e-4\n  clip_range: 0.1\n")
+    lin = load_hyperparams(tmp_path / "lin.yml")
+    assert lin["learning_rate"](1.0) == pytest.approx(1e-4) and lin["learning_rate"](0.25) == pytest.approx(2.5e-5)
+    (tmp_path / "exp.yml").write_text("tcenv/Acceleration-v0:\n  learning_rate: exp_1e-4\n")
+    with pytest.raises(ValueError, match="learning_rate"):
+        load_hyperparams(tmp_path / "exp.yml")
     (tmp_path / "evil.yml").write_text("tcenv/Acceleration-v0:\n  policy_kwargs: \"__import__('os')\"\n")
     with pytest.raises(ValueError):
         load_hyperparams(tmp_path / "evil.yml")

@@ -90,6 +90,31 @@ def test_reset_options_pick_a_scenario_and_keep_spaces():
     assert info["scenario"] == "grade30-0-11"
 
 
+def test_random_targets_are_reachable():
+    """Every drawn target lies below 95 % of that vehicle's highest steady speed on the drawn grade and
+    soil (checked with slope_speed, the analysis that solves it for one vehicle), above start + 10 km/h."""
+    from tcenv.analysis.tractive import slope_speed
+    from tcenv.units import grade_percent_to_angle
+
+    cfg = {"randomize": True, "random_grade_pct": [0.0, 25.0], "random_payload_kg": [0.0, 8000.0],
+           "random_start_speed_kmh": [0.0, 30.0], "random_target_speed_kmh": [12.0, 80.0],
+           "random_standing_start_probability": 0.5}
+    env = gym.make("tcenv/Acceleration-v0", config=cfg)
+    core = env.unwrapped.core
+    d = core.sim.driveline
+    rng = np.random.default_rng(1)
+    drawn = [core.pick_scenario(rng, None) for _ in range(60)]
+    for sc in drawn[:12]:
+        soil = d.soil(sc.soil)
+        top = slope_speed(d.with_mass(d.body.mass + sc.payload_kg), float(grade_percent_to_angle(sc.grade_pct)),
+                          soil.rolling_coefficient, soil.adhesion).v * 3.6
+        assert sc.start_speed_kmh + 10.0 - 1e-9 <= sc.target_speed_kmh <= 0.95 * top + 1e-6
+    standing = np.mean([sc.start_speed_kmh == 0.0 for sc in drawn])
+    assert 0.3 < standing < 0.7
+    with pytest.raises(ConfigError, match="no target the vehicle can reach"):
+        gym.make("tcenv/Acceleration-v0", config={**cfg, "random_grade_pct": [90.0, 100.0]}).reset(seed=0)
+
+
 def test_config_errors_are_clear():
     with pytest.raises(ConfigError, match=r"unknown key 'env\.throttle_level'; did you mean 'throttle_levels'"):
         gym.make("tcenv/Acceleration-v0", config={"throttle_level": 5})
