@@ -5,8 +5,9 @@ converter works in that gear), the five upshift speeds (as non-negative incremen
 decrease) and whether the lock-up clutch opens during shifts.
 Each generation of scipy's ``differential_evolution`` (``vectorized=True``) is one batched
 simulator run of the whole population. The initial population holds, besides a Latin hypercube,
-the schedules that the other schedule-type policies actually drove on the scenario (read off their
-runs), so the oracle is never slower than they are; it is the limit every policy is measured against.
+the schedules of the other schedule-type policies on the scenario (their own speeds where they are
+``SchedulePolicy`` objects, else read off their runs), evaluated again at the end, so the oracle is
+never slower than they are; it is the limit every policy is measured against.
 
 Results are cached per preset, scenario and search settings in ``$TCENV_CACHE_DIR`` (default
 ``~/.cache/tcenv``), as JSON.

@@ -16,7 +16,7 @@ import numpy as np
 from agents.base import Policy
 from tcenv import __version__
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.core import build_observation, decode_actions
+from tcenv.envs.core import OBSERVATION, build_observation, decode_actions
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
@@ -38,8 +38,9 @@ def check_metadata(meta: dict[str, Any], env_id: str = ENV_ID, config: EnvConfig
             if getattr(trained, key) != getattr(config, key):
                 raise ModelMismatchError(f"the model was trained with {key} = {getattr(trained, key)!r}, the env has "
                                          f"{getattr(config, key)!r}")
-    if meta.get("observation_size") != 17:
-        raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, the env gives 17")
+    if meta.get("observation_size") != len(OBSERVATION):
+        raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, the env gives "
+                                 f"{len(OBSERVATION)}")
 
 
 def load_ppo(path: str | Path | None = None, config: EnvConfig | None = None) -> tuple[Any, Any, dict[str, Any]]:

@@ -25,7 +25,7 @@ from agents.registry import make_policy
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.core import AccelerationCore, build_observation
 
-#: observations (N, 17) float32 -> relative actions (N, 3) = [down/hold/up, lock-up, throttle level]
+#: observations (N, 18) float32 -> relative actions (N, 3) = [down/hold/up, lock-up, throttle level]
 Student = Callable[[np.ndarray], np.ndarray]
 
 
@@ -60,7 +60,7 @@ class Demonstrator:
         self.times_s = np.full(n_scenarios, np.nan)
 
     def rollout(self, student: Student | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Observations (M, 17) and the teacher's relative actions (M, 3) along one run of every scenario."""
+        """Observations (M, 18) and the teacher's relative actions (M, 3) along one run of every scenario."""
         sim = self.core.sim
         sim.reset(self.scenarios)
         d = sim.driveline

@@ -28,6 +28,7 @@ from agents.sb3_vec_env import NativeVecEnv
 from tcenv import __version__
 from tcenv.config.suites import load_suite
 from tcenv.envs.config import EnvConfig
+from tcenv.envs.core import OBSERVATION
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "ent_coef", "clip_range",
@@ -170,6 +171,7 @@ def _pretrain(model: Any, env: Any, pre: dict[str, Any], env_config: EnvConfig, 
                                   seed=seed + r + 1)
     demo.rollout(student)
     record = {"teacher": pre["pretrain_teacher"], "scenarios": len(demo.scenarios), "samples": len(obs),
+              "teacher_samples": int(rms.count),
               "teacher_wall_time_s": teacher_s, "wall_time_s": time.perf_counter() - t0, "loss": losses,
               "dagger_rounds": rounds, "clone": _gap_record(demo.times_s, teacher_times, 0)}
     (run / "pretrain.json").write_text(json.dumps(record, indent=2))
@@ -223,9 +225,10 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     latest = _latest_checkpoint(ckpt_dir) if resume else None
     if resume and latest is None:
         raise FileNotFoundError(f"--resume: no checkpoint with VecNormalize statistics in {ckpt_dir}")
+    pretrained = bool((hp.get("pretrain") or {}).get("pretrain_teacher"))
     if latest is not None:
         env = VecNormalize.load(str(latest[1]), venv)
-        env.training = True
+        env.training = not pretrained
         model = PPO.load(latest[0], env=env, device="cpu", tensorboard_log=str(run / "tb"))
     else:
         env = VecNormalize(venv, gamma=hp.get("gamma", 0.99), **norm)
@@ -237,6 +240,9 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
             if not relative:
                 raise ValueError("pretraining records relative gear actions: set tcenv.relative_gear: true")
             _pretrain(model, env, pre, env_config, seed, run)
+            # the clone was fitted to the demonstrations' observation statistics: keep them, or the running
+            # statistics of PPO's own rollouts drift and shift every input of the clone under it
+            env.training = False
 
     evals_path = run / "evaluations.npz"
     history: dict[str, list[float]] = {"timesteps": [], "mean_time_s": [], "reached": []}
@@ -315,7 +321,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     prev = json.loads((run / "metadata.json").read_text()) if (resume and (run / "metadata.json").is_file()) else {}
     meta = {
         "tcenv_version": __version__, "env_id": ENV_ID, "env_config": env_config.to_mapping(),
-        "observation_size": 17, "training": "domain randomisation over env_config's random_* ranges"
+        "observation_size": len(OBSERVATION), "training": "domain randomisation over env_config's random_* ranges"
         if env_config.randomize else f"suite {env_config.suite}", "evaluation_suite": eval_suite,
         "timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n, "hyperparameters": str(hyperparams or
                                                                                                   HYPERPARAMS.name),

@@ -4,8 +4,8 @@
 
 Trains with agents/hyperparams/ppo.yml (domain randomisation over grade, soil, payload and target
 speed; the held-out suite is never used), keeps the best model of the evaluations on the default
-suite, writes the learning curve, copies model.zip, vecnormalize.pkl, metadata.json and
-learning_curve.png to agents/models/ppo_acceleration, and prints the default and held-out
+suite, writes the learning curve, copies model.zip, vecnormalize.pkl, metadata.json, pretrain.json
+and learning_curve.png to agents/models/ppo_acceleration, and prints the default and held-out
 leaderboards with the new model.
 """
 
@@ -36,7 +36,7 @@ def main() -> int:
     if rc:
         return rc
     SHIPPED.mkdir(parents=True, exist_ok=True)
-    for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "learning_curve.png"):
+    for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "pretrain.json", "learning_curve.png"):
         shutil.copy2(args.out / name, SHIPPED / name)
     print(f"installed the model in {SHIPPED}")
     for suite in ("default", "heldout"):

@@ -13,8 +13,8 @@ tcenv/Acceleration-v0:
   gamma: 0.999
   gae_lambda: 0.95
   # fine-tuning a good clone: small steps, decaying to zero, so a good phase is not undone later
-  learning_rate: lin_1e-4
-  ent_coef: 0.001
+  learning_rate: lin_3e-5
+  ent_coef: 0.0
   clip_range: 0.1
   vf_coef: 0.5
   max_grad_norm: 0.5
@@ -49,7 +49,7 @@ tcenv:
   pretrain_teacher: "envelope-search"
   pretrain_scenarios: 256
   pretrain_epochs: 30
-  pretrain_dagger_rounds: 3
+  pretrain_dagger_rounds: 8
   pretrain_dagger_epochs: 10
   # PPO steps with the policy frozen, so that the value function fits the clone before it steers updates
   critic_warmup_steps: 65536

@@ -36,7 +36,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (17,), float32)``, all entries normalised and clipped to finite bounds:
+    ``Box(low, high, (18,), float32)``, all entries normalised and clipped to finite bounds:
 
     | Num | Observation | Unit / normalisation | Min | Max |
     |-----|-------------|----------------------|-----|-----|
@@ -57,6 +57,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     | 14 | rolling-resistance coefficient | f / 0.5 | 0 | 1 |
     | 15 | adhesion coefficient | phi / 1.5 | 0 | 1 |
     | 16 | vehicle mass | m / preset mass / 5 | 0 | 1 |
+    | 17 | speed relative to the target | v / v_target | 0 | 1.5 |
 
     ## Rewards
 
@@ -93,7 +94,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Version History
 
     * v0: initial version (tcenv 0.2: randomised targets stay below the reachable top speed, optional
-      standing starts).
+      standing starts, observation 17: speed / target speed).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}

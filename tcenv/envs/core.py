@@ -46,6 +46,7 @@ OBSERVATION = (
     ("rolling_coefficient", "f / 0.5", 0.0, 1.0),
     ("adhesion", "phi / 1.5", 0.0, 1.0),
     ("mass", "m / preset mass / 5", 0.0, 1.0),
+    ("speed_to_target", "v / v_target", 0.0, 1.5),
 )
 OBS_LOW = np.array([o[2] for o in OBSERVATION], dtype=np.float32)
 OBS_HIGH = np.array([o[3] for o in OBSERVATION], dtype=np.float32)
@@ -71,7 +72,7 @@ def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) 
 
 
 def build_observation(sim: Simulator, omega_rated: float, budget_s: float, preset_mass: float) -> np.ndarray:
-    """The (N, 17) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``)."""
+    """The (N, 18) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``)."""
     S, I, X, P = sim.S, sim.I, sim.X, sim.P
     r = P[L.P_R]
     w_e = S[:, L.S_WE]
@@ -95,6 +96,8 @@ def build_observation(sim: Simulator, omega_rated: float, budget_s: float, prese
     obs[:, 14] = X[:, L.X_FROLL] / 0.5
     obs[:, 15] = X[:, L.X_PHI] / 1.5
     obs[:, 16] = X[:, L.X_MASS] / preset_mass / 5.0
+    # the target speed itself is an entry too, but how close the vehicle is to it decides the last lock-up
+    obs[:, 17] = obs[:, 0] / np.maximum(obs[:, 11], 1e-3)
     return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
 
 
@@ -289,6 +292,7 @@ class AccelerationCore:
             float(i[L.I_LU_CMD]), s[L.S_LUF], float(i[L.I_STUCK + L.L_LU] == 1 and s[L.S_LUF] > 0.0),
             math.tan(x[L.X_ALPHA]), x[L.X_VTARGET] / V_REF, s[L.S_T] / self.budget, s[L.S_ACC] / A_REF,
             x[L.X_FROLL] / 0.5, x[L.X_PHI] / 1.5, x[L.X_MASS] / self.preset_mass / 5.0,
+            (s[L.S_WV] * P[L.P_R] / V_REF) / max(x[L.X_VTARGET] / V_REF, 1e-3),
         )
         return np.minimum(np.maximum(np.array(vals), _LOW64), _HIGH64).astype(np.float32)
 

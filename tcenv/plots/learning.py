@@ -14,7 +14,11 @@ import numpy as np
 def plot_learning_curve(timesteps: np.ndarray, mean_time_s: np.ndarray, references: dict[str, float],
                         path: Path, title: str) -> Path:
     fig, ax = plt.subplots(figsize=(8, 4.8))
-    ax.plot(np.asarray(timesteps) / 1e6, mean_time_s, "o-", ms=3, color="tab:purple", label="PPO (deterministic)")
+    steps = np.asarray(timesteps, dtype=float)
+    ax.plot(steps / 1e6, mean_time_s, "o-", ms=3, color="tab:purple", label="PPO (deterministic)")
+    if steps.size and steps[0] == 0.0:
+        ax.plot([0.0], [mean_time_s[0]], "s", ms=7, mfc="none", color="tab:purple",
+                label=f"warm start (before PPO): {mean_time_s[0]:.2f} s")
     colours = ["k", "tab:green", "tab:orange", "tab:blue", "tab:red"]
     for (name, value), c in zip(sorted(references.items(), key=lambda kv: kv[1]), colours, strict=False):
         ax.axhline(value, color=c, ls="--", lw=1.0, label=f"{name}: {value:.2f} s")

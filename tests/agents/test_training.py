@@ -23,7 +23,7 @@ SMALL = dict(n_envs=8, eval_freq=2048, checkpoint_freq=2048, progress_bar=False)
 def hyperparams(tmp_path_factory):
     """The shipped hyperparameters with a CI-sized warm start."""
     small = {"pretrain_scenarios: 256": "pretrain_scenarios: 6", "pretrain_epochs: 30": "pretrain_epochs: 3",
-             "pretrain_dagger_rounds: 3": "pretrain_dagger_rounds: 1",
+             "pretrain_dagger_rounds: 8": "pretrain_dagger_rounds: 1",
              "pretrain_dagger_epochs: 10": "pretrain_dagger_epochs: 2",
              "critic_warmup_steps: 65536": "critic_warmup_steps: 1024"}
     text = HYPERPARAMS.read_text()
@@ -56,6 +56,13 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
     assert len(pre["dagger_rounds"]) == 1 and pre["dagger_rounds"][0]["samples"] > 0
     # the warm start is evaluated before PPO changes it, at timestep 0
     assert meta["evaluations"]["timesteps"][0] == 0.0
+    # PPO kept the observation statistics the clone was fitted to (the teacher's demonstrations)
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.sb3_vec_env import NativeVecEnv
+
+    vn = VecNormalize.load(str(run / "vecnormalize.pkl"), NativeVecEnv(1, relative_gear=True))
+    assert vn.obs_rms.count == pre["teacher_samples"] < pre["samples"]
     res = accelerate(PPOPolicy(run), [Scenario(target_speed_kmh=20.0), Scenario(grade_pct=10.0, target_speed_kmh=10.0)])
     assert res.commands.shape[1:] == (2, 3)
 
@@ -100,7 +107,7 @@ def test_shipped_model_loads_and_acts_deterministically():
     import agents
 
     model, obs_rms, meta = agents.load_ppo()
-    assert obs_rms is not None and model.observation_space.shape == (17,)
+    assert obs_rms is not None and model.observation_space.shape == (18,)
     assert meta["env_id"] == "tcenv/Acceleration-v0" and meta["timesteps"] > 0
     assert "heldout" not in json.dumps(meta["env_config"])  # never trained on the held-out suite
 

@@ -54,7 +54,7 @@ def test_ppo_on_native_vec_env_with_episode_bookkeeping():
         for d, info in zip(dones, infos, strict=True):
             if d:
                 seen = True
-                assert info["terminal_observation"].shape == (17,)
+                assert info["terminal_observation"].shape == (18,)
     assert seen
 
 
