@@ -86,12 +86,6 @@ class Demonstrator:
         return np.concatenate(obs_list), np.concatenate(act_list)
 
 
-def collect_demonstrations(teacher: str, env_config: EnvConfig, n_scenarios: int, seed: int,
-                           options: dict[str, Any] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The teacher's own runs on ``n_scenarios`` sampled scenarios (see ``Demonstrator.rollout``)."""
-    return Demonstrator(teacher, env_config, n_scenarios, seed, options).rollout()
-
-
 def behaviour_clone(model: Any, obs_normalised: np.ndarray, actions: np.ndarray, epochs: int = 30,
                     batch_size: int = 1024, lr: float = 1e-3, seed: int = 0, shift_weight: float = 50.0) -> list[float]:
     """Fit the policy head of an SB3 PPO ``model`` to the demonstrations by maximum likelihood.
