@@ -22,6 +22,9 @@ def plot_learning_curve(timesteps: np.ndarray, mean_time_s: np.ndarray, referenc
     colours = ["k", "tab:green", "tab:orange", "tab:blue", "tab:red"]
     for (name, value), c in zip(sorted(references.items(), key=lambda kv: kv[1]), colours, strict=False):
         ax.axhline(value, color=c, ls="--", lw=1.0, label=f"{name}: {value:.2f} s")
+    if "oracle" in references:
+        o = references["oracle"]
+        ax.axhspan(o, 1.01 * o, color="k", alpha=0.08, lw=0, label="within 1 % of the oracle")
     ax.set_xlabel("timesteps [millions]")
     ax.set_ylabel("mean acceleration time on the evaluation suite [s]\n(failures count as the time limit)")
     ax.set_title(title)
