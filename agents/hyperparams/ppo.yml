@@ -1,7 +1,9 @@
-# PPO hyperparameters for tcenv, in the RL Zoo format, meant for
-#   rl_zoo3 train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/hyperparams/ppo.yml
-# (not tried with rl_zoo3 here). `tcenv train` reads the same file; env_kwargs.config is the EnvConfig of
-# training. These settings produced the shipped model (scripts/train_ppo.py, seed 0).
+# PPO hyperparameters for tcenv, in the RL Zoo format, usable as
+#   python -m rl_zoo3.train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/hyperparams/ppo.yml
+# (run with rl_zoo3 2.9.2 for 8192 steps). RL Zoo reads only the env-id entry, so it trains plain PPO from
+# scratch with absolute gear actions; the warm start and relative gear actions of the `tcenv:` entry are
+# applied by `tcenv train`, which reads the same file (env_kwargs.config is the EnvConfig of training).
+# These settings produced the shipped model (scripts/train_ppo.py, seed 0).
 tcenv/Acceleration-v0:
   n_envs: 64
   n_timesteps: !!float 1.0e6
