@@ -328,6 +328,8 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         "libraries": library_versions(), "wall_time_s": wall + float(prev.get("wall_time_s", 0.0)),
         "learn_wall_time_s": learn_wall + float(prev.get("learn_wall_time_s", 0.0)),
         "clip_obs": float(env.clip_obs), "relative_gear": relative, "best_eval_mean_time_s": float(evaluator.best),
+        # the timestep of the evaluation whose weights are shipped (0: the warm start itself)
+        "best_eval_timesteps": float(history["timesteps"][int(np.argmin(history["mean_time_s"]))]),
         "evaluations": {k: [float(x) for x in v] for k, v in history.items()},
     }
     (run / "metadata.json").write_text(json.dumps(meta, indent=2))

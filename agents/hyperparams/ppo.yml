@@ -24,7 +24,7 @@ tcenv/Acceleration-v0:
   env_kwargs:
     config:
       randomize: true
-      random_grade_pct: [0.0, 20.0]
+      random_grade_pct: [0.0, 40.0]
       random_soils: ["road", "soft"]
       random_payload_kg: [0.0, 8000.0]
       random_start_speed_kmh: [0.0, 30.0]

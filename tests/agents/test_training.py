@@ -56,6 +56,8 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
     assert len(pre["dagger_rounds"]) == 1 and pre["dagger_rounds"][0]["samples"] > 0
     # the warm start is evaluated before PPO changes it, at timestep 0
     assert meta["evaluations"]["timesteps"][0] == 0.0
+    ev = meta["evaluations"]
+    assert meta["best_eval_timesteps"] == ev["timesteps"][int(np.argmin(ev["mean_time_s"]))]
     # PPO kept the observation statistics the clone was fitted to (the teacher's demonstrations)
     from stable_baselines3.common.vec_env import VecNormalize
 
