@@ -28,7 +28,8 @@ class TractiveCurve:
 
     Attributes: gear (1-based), locked, v (m/s), force (wheel tractive force, N, before the
     adhesion limit), engine_speed (rad/s), dynamic_factor, acceleration (m/s^2, on the grade and
-    soil given to ``tractive_curves``), power_in (engine power, W).
+    soil given to ``tractive_curves``, with the wheel force capped by the adhesion limit when an
+    ``adhesion`` coefficient is given), power_in (engine power, W).
     """
 
     gear: int
@@ -39,7 +40,6 @@ class TractiveCurve:
     dynamic_factor: np.ndarray
     acceleration: np.ndarray
     power_in: np.ndarray
-    equivalent_mass: float
 
 
 def _road(driveline: Driveline, v: np.ndarray, alpha: float, f_roll: float) -> np.ndarray:
@@ -47,16 +47,24 @@ def _road(driveline: Driveline, v: np.ndarray, alpha: float, f_roll: float) -> n
     return elementwise(lambda x: veh.road_load(x, f_roll, b.mass, b.gravity, alpha, b.air_density, b.drag_area), v)
 
 
+def _adhesion_cap(driveline: Driveline, alpha: float, adhesion: float | None, mass: float | None = None) -> float:
+    """The largest wheel force the tyres transmit (N; inf without an adhesion coefficient)."""
+    b = driveline.body
+    m = b.mass if mass is None else mass
+    return np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, m, b.gravity, alpha))
+
+
 def _finish(driveline: Driveline, gear: int, locked: bool, v: np.ndarray, force: np.ndarray, w_e: np.ndarray,
-            p_in: np.ndarray, alpha: float, f_roll: float) -> TractiveCurve:
+            p_in: np.ndarray, alpha: float, f_roll: float, adhesion: float | None) -> TractiveCurve:
     b = driveline.body
     aero = elementwise(lambda x: veh.aero_drag(b.air_density, b.drag_area, x), v)
     ratio = driveline.gearbox.overall_ratio(gear)
     m_eq = float(veh.equivalent_mass(b.mass, b.wheel_radius, b.wheel_inertia, driveline.input_inertia,
                                      driveline.engine_node_inertia, ratio, locked))
     dyn = (force - aero) / (b.mass * b.gravity)
-    acc = (force - _road(driveline, v, alpha, f_roll)) / m_eq
-    return TractiveCurve(gear, locked, v, force, w_e, dyn, acc, p_in, m_eq)
+    pull = np.minimum(force, _adhesion_cap(driveline, alpha, adhesion))
+    acc = (pull - _road(driveline, v, alpha, f_roll)) / m_eq
+    return TractiveCurve(gear, locked, v, force, w_e, dyn, acc, p_in)
 
 
 def full_throttle_matching(driveline: Driveline, converter: Converter | None = None, n: int = 160) -> MatchingResult:
@@ -68,7 +76,7 @@ def full_throttle_matching(driveline: Driveline, converter: Converter | None = N
 
 def converter_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: float = 0.0,
                     converter: Converter | None = None, n: int = 160,
-                    matching: MatchingResult | None = None) -> TractiveCurve:
+                    matching: MatchingResult | None = None, *, adhesion: float | None = None) -> TractiveCurve:
     """Full-throttle curve of ``gear`` with the converter working (``converter`` overrides the preset's;
     ``matching`` from ``full_throttle_matching`` saves solving the matching again for each gear)."""
     m = matching if matching is not None else full_throttle_matching(driveline, converter, n)
@@ -79,11 +87,11 @@ def converter_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll:
     r = driveline.body.wheel_radius
     v = wt * r / ratio
     force = elementwise(lambda m: gear_output_torque(m, 1.0, ratio, eta), m_t) / r  # drive: power flows out
-    return _finish(driveline, gear, False, v, force, w_p, p_in, alpha, f_roll)
+    return _finish(driveline, gear, False, v, force, w_p, p_in, alpha, f_roll, adhesion)
 
 
 def locked_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: float = 0.0,
-                 n: int = 160) -> TractiveCurve:
+                 n: int = 160, *, adhesion: float | None = None) -> TractiveCurve:
     """Full-throttle curve of ``gear`` with the lock-up clutch engaged (engine speed from idle to high idle)."""
     eng = driveline.engine
     ratio = driveline.gearbox.overall_ratio(gear)
@@ -93,16 +101,17 @@ def locked_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: fl
     r = driveline.body.wheel_radius
     v = w * r / ratio
     force = elementwise(lambda m: gear_output_torque(m, 1.0, ratio, eta), m_e) / r
-    return _finish(driveline, gear, True, v, force, w, m_e * w, alpha, f_roll)
+    return _finish(driveline, gear, True, v, force, w, m_e * w, alpha, f_roll, adhesion)
 
 
 def tractive_curves(driveline: Driveline, alpha: float = 0.0, f_roll: float = 0.0,
-                    converter: Converter | None = None, n: int = 160) -> list[TractiveCurve]:
+                    converter: Converter | None = None, n: int = 160, *,
+                    adhesion: float | None = None) -> list[TractiveCurve]:
     """Converter and locked curves for every gear (converter curves first, gear 1 first)."""
     gears = range(1, driveline.gearbox.n_gears + 1)
     m = full_throttle_matching(driveline, converter, n)
-    return [converter_curve(driveline, g, alpha, f_roll, converter, n, m) for g in gears] + [
-        locked_curve(driveline, g, alpha, f_roll, n) for g in gears
+    return [converter_curve(driveline, g, alpha, f_roll, converter, n, m, adhesion=adhesion) for g in gears] + [
+        locked_curve(driveline, g, alpha, f_roll, n, adhesion=adhesion) for g in gears
     ]
 
 
@@ -129,6 +138,20 @@ def _highest_crossing(v: np.ndarray, surplus: np.ndarray) -> float | None:
     return float(v[k] + (v[k + 1] - v[k]) * s0 / (s0 - s1))
 
 
+def _best_slope_speed(driveline: Driveline, curves: list[TractiveCurve], mass: float, alpha: float, f_roll: float,
+                      adhesion: float | None) -> SlopeSpeed:
+    """Highest crossing of the (adhesion-capped) wheel force with the road load of a vehicle of ``mass``."""
+    b = driveline.body
+    cap = _adhesion_cap(driveline, alpha, adhesion, mass)
+    best = SlopeSpeed(0.0, 0, False, False)
+    for c in curves:
+        load = veh.road_load(c.v, f_roll, mass, b.gravity, alpha, b.air_density, b.drag_area)
+        v = _highest_crossing(c.v, np.minimum(c.force, cap) - load)
+        if v is not None and v > best.v:
+            best = SlopeSpeed(v, c.gear, c.locked, bool(np.any(c.force > cap)))
+    return best
+
+
 def slope_speed(driveline: Driveline, alpha: float, f_roll: float, adhesion: float | None = None,
                 converter: Converter | None = None, curves: list[TractiveCurve] | None = None,
                 n: int = 400) -> SlopeSpeed:
@@ -138,15 +161,9 @@ def slope_speed(driveline: Driveline, alpha: float, f_roll: float, adhesion: flo
     saves recomputing them for many grades); the wheel force is capped by the adhesion limit
     when ``adhesion`` is given.
     """
-    b = driveline.body
-    cap = np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, b.mass, b.gravity, alpha))
-    best = SlopeSpeed(0.0, 0, False, False)
-    for c in curves if curves is not None else tractive_curves(driveline, converter=converter, n=n):
-        force = np.minimum(c.force, cap)
-        v = _highest_crossing(c.v, force - _road(driveline, c.v, alpha, f_roll))
-        if v is not None and v > best.v:
-            best = SlopeSpeed(v, c.gear, c.locked, bool(np.any(c.force > cap)))
-    return best
+    if curves is None:
+        curves = tractive_curves(driveline, converter=converter, n=n)
+    return _best_slope_speed(driveline, curves, driveline.body.mass, alpha, f_roll, adhesion)
 
 
 class TopSpeed:
@@ -158,18 +175,10 @@ class TopSpeed:
 
     def __init__(self, driveline: Driveline, converter: Converter | None = None, n: int = 400) -> None:
         self.driveline = driveline
-        self.curves = [(c.v, c.force) for c in tractive_curves(driveline, converter=converter, n=n)]
+        self.curves = tractive_curves(driveline, converter=converter, n=n)
 
     def __call__(self, mass: float, alpha: float, f_roll: float, adhesion: float | None = None) -> float:
-        b = self.driveline.body
-        cap = np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, mass, b.gravity, alpha))
-        best = 0.0
-        for v, force in self.curves:
-            load = veh.road_load(v, f_roll, mass, b.gravity, alpha, b.air_density, b.drag_area)
-            top = _highest_crossing(v, np.minimum(force, cap) - load)
-            if top is not None and top > best:
-                best = top
-        return best
+        return _best_slope_speed(self.driveline, self.curves, mass, alpha, f_roll, adhesion).v
 
 
 def _first_crossing(v: np.ndarray, a: np.ndarray, v2: np.ndarray, a2: np.ndarray) -> float | None:
@@ -248,17 +257,13 @@ def envelope_schedule(driveline: Driveline, alpha: float = 0.0, f_roll: float = 
     recovers. The wheel force is capped by the adhesion limit when ``adhesion`` is given. The best gear
     is made non-decreasing with speed (a schedule only upshifts).
     """
-    b = driveline.body
-    cap = np.inf if adhesion is None else float(veh.adhesion_limit(adhesion, b.mass, b.gravity, alpha))
-    curves = tractive_curves(driveline, alpha, f_roll, converter, n)
+    curves = tractive_curves(driveline, alpha, f_roll, converter, n, adhesion=adhesion)
     v_hi = max(float(c.v[-1]) for c in curves)
     grid = np.linspace(0.0, v_hi, n_grid)
-    road = _road(driveline, grid, alpha, f_roll)
     acc = np.full((len(curves), grid.size), -np.inf)
     for i, c in enumerate(curves):
         inside = (grid >= c.v[0]) & (grid <= c.v[-1])
-        force = np.minimum(np.interp(grid[inside], c.v, c.force), cap)
-        acc[i, inside] = (force - road[inside]) / c.equivalent_mass
+        acc[i, inside] = np.interp(grid[inside], c.v, c.acceleration)
     best = np.argmax(acc, axis=0)
     gear = np.maximum.accumulate(np.array([curves[k].gear for k in best]))
     # where the running gear was forced up, take that gear's better mode
