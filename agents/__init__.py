@@ -17,8 +17,8 @@ def make_policy(spec: str) -> Any:
 
 
 def load_ppo(path: Any = None, config: Any = None) -> tuple[Any, Any, dict[str, Any]]:
-    """``(model, obs_rms, metadata)`` of the shipped (or a given) PPO run; see ``agents.ppo.load_ppo``."""
-    from agents.ppo import load_ppo as _load
+    """``(model, obs_rms, metadata)`` of the shipped (or a given) PPO run; see ``agents.rl.ppo.load_ppo``."""
+    from agents.rl.ppo import load_ppo as _load
 
     return _load(path, config)
 

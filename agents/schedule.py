@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from agents.base import Policy
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.simulator import Readout
 
 
@@ -31,15 +32,16 @@ class SchedulePolicy(Policy):
     def __init__(self, lockup_kmh: ArrayLike, upshift_kmh: ArrayLike, release_lockup_in_shift: ArrayLike = False,
                  name: str = "schedule") -> None:
         lk = np.asarray(lockup_kmh, dtype=float)
-        if lk.ndim <= 1 and lk.size != 6:
+        if lk.ndim <= 1 and lk.size != N_GEARS:
             lk = np.atleast_1d(lk)  # paper form: the 1st-gear speed, locked in every higher gear
-            lk = np.column_stack([lk, np.zeros((lk.size, 5))])
+            lk = np.column_stack([lk, np.zeros((lk.size, N_GEARS - 1))])
         self.lockup_kmh = np.atleast_2d(lk)
-        if self.lockup_kmh.shape[1] != 6:
-            raise ValueError(f"lockup_kmh needs 6 speeds (one per gear), got shape {self.lockup_kmh.shape}")
+        if self.lockup_kmh.shape[1] != N_GEARS:
+            raise ValueError(f"lockup_kmh needs {N_GEARS} speeds (one per gear), got shape {self.lockup_kmh.shape}")
         self.upshift_kmh = np.atleast_2d(np.asarray(upshift_kmh, dtype=float))
-        if self.upshift_kmh.shape[1] != 5:
-            raise ValueError(f"upshift_kmh needs 5 speeds (1-2 .. 5-6) per vehicle, got shape {self.upshift_kmh.shape}")
+        if self.upshift_kmh.shape[1] != N_GEARS - 1:
+            raise ValueError(f"upshift_kmh needs {N_GEARS - 1} speeds (1-2, 2-3, ...) per vehicle, "
+                             f"got shape {self.upshift_kmh.shape}")
         self.release = np.atleast_1d(np.asarray(release_lockup_in_shift, dtype=bool))
         self.name = name
 
@@ -47,11 +49,11 @@ class SchedulePolicy(Policy):
         n = readout.speed.size
         v = readout.speed_kmh
         gear = readout.target_gear.astype(int)
-        ups = np.broadcast_to(self.upshift_kmh, (n, 5))
-        thresholds = ups[np.arange(n), np.clip(gear - 1, 0, 4)]
-        up = (gear < 6) & ~readout.shifting & (v >= thresholds)
+        ups = np.broadcast_to(self.upshift_kmh, (n, N_GEARS - 1))
+        thresholds = ups[np.arange(n), np.clip(gear - 1, 0, N_GEARS - 2)]
+        up = (gear < N_GEARS) & ~readout.shifting & (v >= thresholds)
         new_gear = gear + up
-        lock_at = np.broadcast_to(self.lockup_kmh, (n, 6))[np.arange(n), np.clip(new_gear - 1, 0, 5)]
+        lock_at = np.broadcast_to(self.lockup_kmh, (n, N_GEARS))[np.arange(n), np.clip(new_gear - 1, 0, N_GEARS - 1)]
         lock = v >= lock_at
         release = np.broadcast_to(self.release, (n,)) & (readout.shifting | up)
         return np.column_stack([new_gear.astype(float), (lock & ~release).astype(float), np.ones(n)])

@@ -69,7 +69,7 @@ def main() -> None:
     if args.ppo_steps > 0:
         from stable_baselines3 import PPO
 
-        from agents.sb3_vec_env import NativeVecEnv
+        from agents.rl.sb3_vec_env import NativeVecEnv
 
         venv = NativeVecEnv(64, config={"randomize": True})
         env_time = [0.0]

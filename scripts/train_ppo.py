@@ -1,11 +1,11 @@
-"""Train the shipped PPO policy and install it in agents/models/ppo_acceleration.
+"""Train the shipped PPO policy and install it in agents/rl/models/ppo_acceleration.
 
     python scripts/train_ppo.py [--timesteps N] [--seed 0] [--out runs/ppo_shipped]
 
-Trains with agents/hyperparams/ppo.yml (domain randomisation over grade, soil, payload and target
+Trains with agents/rl/hyperparams/ppo.yml (domain randomisation over grade, soil, payload and target
 speed; the held-out suite is never used), keeps the best model of the evaluations on the default
 suite, writes the learning curve, copies model.zip, vecnormalize.pkl, metadata.json, pretrain.json
-and learning_curve.png to agents/models/ppo_acceleration, and prints the default and held-out
+and learning_curve.png to agents/rl/models/ppo_acceleration, and prints the default and held-out
 leaderboards with the new model.
 """
 
@@ -16,11 +16,11 @@ import shutil
 import sys
 from pathlib import Path
 
+from agents.rl.ppo import SHIPPED
 from tcenv.cli import main as tcenv_main
 from tcenv.commands.bench import DEFAULT_POLICIES
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = ROOT / "agents" / "models" / "ppo_acceleration"
 
 
 def main() -> int:

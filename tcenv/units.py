@@ -14,7 +14,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 RPM_TO_RAD_S = math.pi / 30.0
-KMH_TO_M_S = 1.0 / 3.6
+M_S_TO_KMH = 3.6  # 1 m/s in km/h (3600 s/h / 1000 m/km)
+KMH_TO_M_S = 1.0 / M_S_TO_KMH
+J_PER_KWH = 3.6e6  # 1 kWh in J
+G_PER_KG = 1000.0
 LBF_FT_TO_NM = 1.3558179483314004  # 1 lbf*ft in N*m (exact definition of lbf and ft)
 STANDARD_GRAVITY = 9.80665  # m/s^2
 

@@ -19,7 +19,7 @@ from tcenv.paths import DATA_DIR
 from tcenv.physics.converter import Converter, TabulatedConverter
 from tcenv.physics.converter_fit import ModelErrors, fit_models, minimal_data, model_errors
 from tcenv.physics.driveline import Driveline
-from tcenv.units import grade_percent_to_angle
+from tcenv.units import M_S_TO_KMH, grade_percent_to_angle
 
 #: The reference table and the parameters its source gives (file header).
 LAMBDA_TABLE = DATA_DIR / "tc_vehicleinterfaces_lambda.csv"
@@ -85,12 +85,12 @@ def sensitivity(driveline: Driveline, grades_pct: tuple[float, ...] = (5, 10, 15
     for g in grades_pct:
         alpha = float(grade_percent_to_angle(g))
         res = {name: slope_speed(driveline, alpha, s.rolling_coefficient, curves=curves[name]) for name in convs}
-        rows.append(SlopeRow(float(g), res["actual"].v * 3.6, res["quadratic"].v * 3.6, res["cubic"].v * 3.6,
-                             res["actual"].gear, res["actual"].locked))
+        rows.append(SlopeRow(float(g), res["actual"].v * M_S_TO_KMH, res["quadratic"].v * M_S_TO_KMH,
+                             res["cubic"].v * M_S_TO_KMH, res["actual"].gear, res["actual"].locked))
     lock = {}
     for name, c in convs.items():
         v = shift_speeds(driveline, 0.0, s.rolling_coefficient, converter=c).lockup_v
-        lock[name] = None if v is None else v * 3.6
+        lock[name] = None if v is None else v * M_S_TO_KMH
     return SensitivityResult(actual, quad, cubic, md.eta1, md.i1, md.kh0, md.k0,
                              model_errors(quad, actual, i_pts), model_errors(cubic, actual, i_pts),
                              tuple(rows), lock)

@@ -14,7 +14,7 @@ from tcenv.analysis.matching import stall_speed
 from tcenv.analysis.sensitivity import error_table_markdown, sensitivity, slope_table_markdown
 from tcenv.analysis.tractive import full_throttle_matching, shift_speeds, slope_speed, tractive_curves
 from tcenv.config import load_preset
-from tcenv.units import RPM_TO_RAD_S, grade_percent_to_angle
+from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
 DEFAULT_GRADES = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0)
 
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     slopes = []
     for g in args.grades:
         s = slope_speed(d, float(grade_percent_to_angle(g)), soil.rolling_coefficient, soil.adhesion, curves=curves)
-        slopes.append({"grade_pct": g, "speed_kmh": s.v * 3.6, "gear": s.gear, "locked": s.locked,
+        slopes.append({"grade_pct": g, "speed_kmh": s.v * M_S_TO_KMH, "gear": s.gear, "locked": s.locked,
                        "adhesion_limited": s.adhesion_limited})
     sens = sensitivity(d, tuple(args.grades), args.soil)
     sens_curves = {
@@ -104,11 +104,11 @@ def run(args: argparse.Namespace) -> int:
             "input_power_kw": matching.p_in / 1e3,
         },
         "shift_speeds_kmh": {
-            "lockup_gear1": None if shifts.lockup_v is None else shifts.lockup_v * 3.6,
-            "upshift": [v * 3.6 for v in shifts.upshift_v],
+            "lockup_gear1": None if shifts.lockup_v is None else shifts.lockup_v * M_S_TO_KMH,
+            "upshift": [v * M_S_TO_KMH for v in shifts.upshift_v],
             "upshift_at_range_end": list(shifts.upshift_at_range_end),
         },
-        "top_speed_kmh": slope_speed(d, 0.0, soil.rolling_coefficient, curves=curves).v * 3.6,
+        "top_speed_kmh": slope_speed(d, 0.0, soil.rolling_coefficient, curves=curves).v * M_S_TO_KMH,
         "slope_speeds": slopes,
         "sensitivity": {
             "actual": sens.actual.name,
@@ -131,9 +131,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"Engine {eng!r}; max torque {m_max:.0f} N*m at {w_tmax / RPM_TO_RAD_S:.0f} rpm")
     print(f"Converter {d.converter!r}; full-throttle stall at {w_stall / RPM_TO_RAD_S:.0f} rpm "
           f"({w_stall / eng.omega_rated:.3f} x rated)")
-    lock = "none" if shifts.lockup_v is None else f"{shifts.lockup_v * 3.6:.1f} km/h"
+    lock = "none" if shifts.lockup_v is None else f"{shifts.lockup_v * M_S_TO_KMH:.1f} km/h"
     print(f"Lock-up speed (gear 1): {lock}; upshift speeds [km/h]: "
-          + ", ".join(f"{g}-{g + 1}: {v * 3.6:.1f}" for g, v in enumerate(shifts.upshift_v, start=1)))
+          + ", ".join(f"{g}-{g + 1}: {v * M_S_TO_KMH:.1f}" for g, v in enumerate(shifts.upshift_v, start=1)))
     print(f"Top speed on level {args.soil}: {result['top_speed_kmh']:.1f} km/h\n")
     print("## Minimal-data models against the measured converter (paper Figs. 3-6)\n")
     print(error_table_markdown(sens))

@@ -6,27 +6,30 @@ import argparse
 import json
 from pathlib import Path
 
+from agents.rl.defaults import CHECKPOINT_FREQ, EVAL_FREQ, EVAL_SUITE
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory (default runs/ppo)")
     p.add_argument("--timesteps", type=int, default=None, help="total timesteps (default: the YAML's n_timesteps)")
     p.add_argument("--hyperparams", type=Path, default=None,
-                   help="RL-Zoo-format YAML (default agents/hyperparams/ppo.yml)")
+                   help="RL-Zoo-format YAML (default agents/rl/hyperparams/ppo.yml)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="override the YAML's n_envs")
-    p.add_argument("--eval-suite", default="default", help="fixed evaluation suite (default: default)")
-    p.add_argument("--eval-freq", type=int, default=100_000, help="timesteps between evaluations")
-    p.add_argument("--checkpoint-freq", type=int, default=250_000, help="timesteps between checkpoints")
+    p.add_argument("--eval-suite", default=EVAL_SUITE, help=f"fixed evaluation suite (default: {EVAL_SUITE})")
+    p.add_argument("--eval-freq", type=int, default=EVAL_FREQ, help=f"timesteps between evaluations ({EVAL_FREQ})")
+    p.add_argument("--checkpoint-freq", type=int, default=CHECKPOINT_FREQ,
+                   help=f"timesteps between checkpoints ({CHECKPOINT_FREQ})")
     p.add_argument("--resume", action="store_true", help="continue from the latest checkpoint in --out")
     p.add_argument("--no-progress", action="store_true")
 
 
 def run(args: argparse.Namespace) -> int:
     try:
-        from agents.training import train
+        from agents.rl.training import train
     except ImportError as exc:
         raise SystemExit(f"tcenv train needs the training extra: pip install -e '.[train]' ({exc})") from None
-    from agents.training import reference_times
+    from agents.rl.training import reference_times
     from tcenv.plots.learning import plot_learning_curve
 
     meta = train(args.out, timesteps=args.timesteps, hyperparams=args.hyperparams, seed=args.seed, resume=args.resume,

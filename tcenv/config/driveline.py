@@ -35,7 +35,7 @@ from tcenv.physics.converter import (
 )
 from tcenv.physics.driveline import Driveline, Soil, VehicleBody
 from tcenv.physics.engine import LEIDERMAN_COEFFICIENTS, DieselEngine
-from tcenv.physics.gearbox import Gearbox
+from tcenv.physics.gearbox import N_GEARS, Gearbox
 
 
 def resolve_data_file(name: str, base: Path | None = None) -> Path:
@@ -255,9 +255,10 @@ class GearboxConfig(Config):
     """Powershift gearbox and final drive (ratios input/output speed)."""
 
     section: ClassVar[str] = "gearbox"
-    ratios: tuple[float, ...] = numbers((3.49, 1.86, 1.41, 1.00, 0.75, 0.65), lo=0.1, hi=20.0, min_len=6,
-                                        max_len=6, doc="forward ratios, 1st first (6 gears)")
-    efficiencies: tuple[float, ...] = numbers((0.97,) * 6, lo=0.5, hi=1.0, min_len=6, max_len=6)
+    ratios: tuple[float, ...] = numbers((3.49, 1.86, 1.41, 1.00, 0.75, 0.65), lo=0.1, hi=20.0,
+                                        min_len=N_GEARS, max_len=N_GEARS,
+                                        doc=f"forward ratios, 1st first ({N_GEARS} gears)")
+    efficiencies: tuple[float, ...] = numbers((0.97,) * N_GEARS, lo=0.5, hi=1.0, min_len=N_GEARS, max_len=N_GEARS)
     final_drive: float = number(7.2, lo=0.5, hi=40.0)
     final_drive_efficiency: float = number(0.95, lo=0.5, hi=1.0)
 

@@ -6,6 +6,7 @@ import dataclasses
 from typing import ClassVar
 
 from tcenv.config.fields import Config, ConfigError, integer, number, text
+from tcenv.physics.gearbox import N_GEARS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -32,7 +33,7 @@ class Scenario(Config):
     payload_kg: float = number(0.0, lo=0.0, hi=100000.0, unit="kg")
     start_speed_kmh: float = number(0.0, lo=0.0, hi=150.0, unit="km/h")
     target_speed_kmh: float = number(40.0, lo=1.0, hi=200.0, unit="km/h")
-    start_gear: int = integer(1, lo=1, hi=6)
+    start_gear: int = integer(1, lo=1, hi=N_GEARS)
     time_limit_s: float = number(60.0, lo=1.0, hi=3600.0, unit="s")
     adhesion_scale: float = number(1.0, lo=0.0, hi=2.0)
     rolling_scale: float = number(1.0, lo=0.0, hi=10.0)

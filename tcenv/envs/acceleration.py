@@ -9,9 +9,8 @@ import gymnasium as gym
 import numpy as np
 
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.core import AccelerationCore, observation_space
-from tcenv.sim import layout as L
-from tcenv.units import RPM_TO_RAD_S
+from tcenv.envs.core import AccelerationCore, RewardTerms
+from tcenv.envs.observation import observation_space
 
 
 class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -113,41 +112,22 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = self.core.action_space()
         self.observation_space = observation_space()
         self.scenario = cfg.scenario
-        self._last_reward = 0.0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self.scenario = self.core.pick_scenario(self.np_random, options)
         self.core.reset_rows([0], [self.scenario])
-        self._last_reward = 0.0
-        return self.core.observation_one(), self._info(0.0, 0.0, 0.0)
+        return self.core.observation_one(), self._info(RewardTerms(0.0, 0.0, 0.0))
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, truncated, r_time, r_stall, r_shape = self.core.step_one(action)
+        obs, reward, terminated, truncated, terms = self.core.step_one(action)
         # TimeLimit (max_episode_steps = 600, the default budget) truncates; the env also truncates at
         # its own time_budget_s so that a configured budget and its stall penalty always agree
-        return obs, reward, terminated, truncated, self._info(r_time, r_stall, r_shape)
+        return obs, reward, terminated, truncated, self._info(terms)
 
-    def _info(self, r_time: float, r_stall: float, r_shape: float) -> dict[str, Any]:
-        core = self.core
-        S, I = core.sim.S, core.sim.I
-        s = S[0].tolist()
-        i = I[0].tolist()
-        r = core.sim.P[L.P_R]
-        reached = s[L.S_T_TARGET] == s[L.S_T_TARGET]
-        return {
-            "time_s": s[L.S_T], "speed_kmh": s[L.S_WV] * r * 3.6, "engine_rpm": s[L.S_WE] / RPM_TO_RAD_S,
-            "turbine_rpm": s[L.S_WT] / RPM_TO_RAD_S, "gear": i[L.I_GA], "shifting": i[L.I_GB] > 0,
-            "lockup_fraction": s[L.S_LUF], "throttle": float(core.commands[0, 2]),
-            "engine_torque_nm": s[L.S_M_ENG], "turbine_torque_nm": s[L.S_M_T], "tractive_force_n": s[L.S_F_TRACT],
-            "fuel_kg": s[L.S_FUEL], "shifts": i[L.I_SHIFTS], "rejected_shifts": i[L.I_REJECTED],
-            "queued_shifts": i[L.I_QUEUED], "stalled": i[L.I_STALLED] == 1, "is_success": reached,
-            # None, not NaN, before the target: NaN != NaN would make equal steps look different
-            "target_time_s": s[L.S_T_TARGET] if reached else None,
-            "energy_residual": float(core.sim.energy_residual()[0]),
-            "reward_time": r_time, "reward_stall": r_stall, "reward_shaping": r_shape, "scenario": self.scenario.name,
-        }
+    def _info(self, terms: RewardTerms) -> dict[str, Any]:
+        return {**self.core.info_one(), **terms.info(), "scenario": self.scenario.name}
 
     def action_masks(self) -> np.ndarray:
         """Valid actions for MaskablePPO: a flat boolean array of length 6 + 2 + K."""
@@ -158,8 +138,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from tcenv.envs.dashboard import render_dashboard
 
-        return render_dashboard({k: v[0] for k, v in self.core.info_arrays().items()}, self.scenario,
-                                self.core.sim.driveline.engine.omega_rated)
+        return render_dashboard(self.core.info_one(), self.scenario, self.core.sim.driveline.engine.omega_rated)
 
 
 class AccelerationContinuousEnv(AccelerationEnv):

@@ -8,9 +8,8 @@ observation, the reward and the info. ``AccelerationEnv`` is the core with N = 1
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -19,86 +18,41 @@ from tcenv.analysis.tractive import TopSpeed
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
+from tcenv.envs.actions import action_space, decode_action_one, decode_actions
 from tcenv.envs.config import EnvConfig
+from tcenv.envs.info import info_arrays, info_one
+from tcenv.envs.observation import build_observation, observation_one, observation_scales
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
-from tcenv.units import RPM_TO_RAD_S, grade_percent_to_angle
+from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
-V_REF = 30.0  # m/s, speed scale of the observation
-A_REF = 5.0  # m/s^2, acceleration scale
-
-#: (name, unit, low, high) of each observation entry, in order (normalised values)
-OBSERVATION = (
-    ("speed", "v / 30 m/s", 0.0, 2.0),
-    ("engine_speed", "omega_e / omega_rated", 0.0, 1.5),
-    ("turbine_speed", "omega_t / omega_rated", -0.5, 1.5),
-    ("speed_ratio", "omega_t / omega_e", -1.0, 2.0),
-    ("gear", "(gear - 1) / 5", 0.0, 1.0),
-    ("target_gear", "(oncoming gear - 1) / 5", 0.0, 1.0),
-    ("shifting", "1 while a shift is in progress", 0.0, 1.0),
-    ("lockup_command", "0 / 1", 0.0, 1.0),
-    ("lockup_fraction", "lock-up capacity fraction", 0.0, 1.0),
-    ("lockup_stuck", "1 if engine and turbine turn together", 0.0, 1.0),
-    ("grade", "grade % / 100", -0.3, 1.0),
-    ("target_speed", "v_target / 30 m/s", 0.0, 2.0),
-    ("time", "t / time budget", 0.0, 1.0),
-    ("acceleration", "a / 5 m/s^2", -2.0, 2.0),
-    ("rolling_coefficient", "f / 0.5", 0.0, 1.0),
-    ("adhesion", "phi / 1.5", 0.0, 1.0),
-    ("mass", "m / preset mass / 5", 0.0, 1.0),
-    ("speed_to_target", "v / v_target", 0.0, 1.5),
-)
-OBS_LOW = np.array([o[2] for o in OBSERVATION], dtype=np.float32)
-OBS_HIGH = np.array([o[3] for o in OBSERVATION], dtype=np.float32)
-_LOW64 = OBS_LOW.astype(np.float64)
-_HIGH64 = OBS_HIGH.astype(np.float64)
+ROLLING_START_MIN_RPM = 1200.0  # the start gear of a random rolling start keeps the engine above this
+ROLLING_START_MAX_FRACTION = 0.95  # ... and below this fraction of the over-speed limit
 
 
-def observation_space() -> spaces.Box:
-    return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+class RewardTerms(NamedTuple):
+    """The reward's terms per vehicle (arrays, or floats for one vehicle); ``info`` carries each."""
+
+    time: Any  # minus the time this step took towards the target (s)
+    stall: Any  # minus the unused time budget, once, when the engine stalls (s)
+    shaping: Any  # gamma * Phi(s') - Phi(s), potential-based (0 without shaping)
+
+    @property
+    def total(self) -> Any:
+        return self.time + self.stall + self.shaping
+
+    def info(self) -> dict[str, Any]:
+        """The terms under their ``info`` keys."""
+        return {"reward_time": self.time, "reward_stall": self.stall, "reward_shaping": self.shaping}
 
 
-def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) -> np.ndarray:
-    """Actions (N, 3) -> commands [gear 1..6, lock-up 0/1, throttle 0..1] (N, 3)."""
-    a = np.asarray(actions)
-    if continuous:
-        af = np.clip(a.astype(np.float64), -1.0, 1.0)
-        gear = np.clip(np.floor((af[:, 0] + 1.0) * 3.0), 0, 5) + 1.0
-        return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
-    ai = a.astype(np.int64)
-    if np.any(ai < 0) or np.any(ai >= np.array([6, 2, throttle_levels])):
-        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([6, 2, {throttle_levels}])")
-    return np.column_stack([ai[:, 0] + 1.0, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
+class StepOutcome(NamedTuple):
+    """What one control period gives every vehicle."""
 
-
-def build_observation(sim: Simulator, omega_rated: float, budget_s: float, preset_mass: float) -> np.ndarray:
-    """The (N, 18) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``)."""
-    S, I, X, P = sim.S, sim.I, sim.X, sim.P
-    r = P[L.P_R]
-    w_e = S[:, L.S_WE]
-    shifting = I[:, L.I_GB] > 0
-    target_gear = np.where(shifting, I[:, L.I_GB], I[:, L.I_GA])
-    obs = np.empty((sim.n, len(OBSERVATION)), dtype=np.float64)
-    obs[:, 0] = S[:, L.S_WV] * r / V_REF
-    obs[:, 1] = w_e / omega_rated
-    obs[:, 2] = S[:, L.S_WT] / omega_rated
-    obs[:, 3] = S[:, L.S_WT] / np.maximum(w_e, 1.0)
-    obs[:, 4] = (I[:, L.I_GA] - 1) / 5.0
-    obs[:, 5] = (target_gear - 1) / 5.0
-    obs[:, 6] = shifting
-    obs[:, 7] = I[:, L.I_LU_CMD]
-    obs[:, 8] = S[:, L.S_LUF]
-    obs[:, 9] = (I[:, L.I_STUCK + L.L_LU] == 1) & (S[:, L.S_LUF] > 0.0)
-    obs[:, 10] = np.tan(X[:, L.X_ALPHA])
-    obs[:, 11] = X[:, L.X_VTARGET] / V_REF
-    obs[:, 12] = S[:, L.S_T] / budget_s
-    obs[:, 13] = S[:, L.S_ACC] / A_REF
-    obs[:, 14] = X[:, L.X_FROLL] / 0.5
-    obs[:, 15] = X[:, L.X_PHI] / 1.5
-    obs[:, 16] = X[:, L.X_MASS] / preset_mass / 5.0
-    # the target speed itself is an entry too, but how close the vehicle is to it decides the last lock-up
-    obs[:, 17] = obs[:, 0] / np.maximum(obs[:, 11], 1e-3)
-    return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+    reward: np.ndarray
+    terminated: np.ndarray
+    terms: RewardTerms
 
 
 class AccelerationCore:
@@ -114,7 +68,8 @@ class AccelerationCore:
         self.k = config.throttle_levels
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
-        self.preset_mass = d.body.mass
+        self.obs_scales = observation_scales(self.omega_rated, self.budget)
+        self._obs_scales_list = self.obs_scales.tolist()
         self.suite = load_suite(config.suite).scenarios if config.suite else None
         for where, soil in [("env.scenario.soil", config.scenario.soil),
                             *(("env.random_soils", s) for s in config.random_soils),
@@ -131,9 +86,7 @@ class AccelerationCore:
     # --- spaces ---------------------------------------------------------------------------------
 
     def action_space(self) -> spaces.Space:
-        if self.continuous:
-            return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
-        return spaces.MultiDiscrete([6, 2, self.k])
+        return action_space(self.continuous, self.k)
 
     # --- scenarios ------------------------------------------------------------------------------
 
@@ -187,14 +140,15 @@ class AccelerationCore:
             self._top = TopSpeed(self.sim.driveline)
         d, sl = self.sim.driveline, self.sim.driveline.soil(soil)
         alpha = float(grade_percent_to_angle(grade_pct))
-        return 3.6 * self._top(d.body.mass + payload_kg, alpha, sl.rolling_coefficient, sl.adhesion)
+        return M_S_TO_KMH * self._top(d.body.mass + payload_kg, alpha, sl.rolling_coefficient, sl.adhesion)
 
     def _start_gear(self, v_kmh: float) -> int:
-        """The highest gear that keeps the engine above 1200 rpm at a rolling start (1 at rest)."""
+        """The highest gear that keeps the engine above ``ROLLING_START_MIN_RPM`` at a rolling start (1 at rest)."""
         if v_kmh <= 0.0:
             return 1
-        w_w = v_kmh / 3.6 / self.sim.driveline.body.wheel_radius
-        ok = [g for g in range(1, 7) if 1200 * RPM_TO_RAD_S <= self.ratios[g - 1] * w_w <= 0.95 * self.w_max]
+        w_w = v_kmh / M_S_TO_KMH / self.sim.driveline.body.wheel_radius
+        lo, hi = ROLLING_START_MIN_RPM * RPM_TO_RAD_S, ROLLING_START_MAX_FRACTION * self.w_max
+        ok = [g for g in range(1, N_GEARS + 1) if lo <= self.ratios[g - 1] * w_w <= hi]
         return max(ok) if ok else 1
 
     def reset_rows(self, idx: Sequence[int] | np.ndarray, scenarios: Sequence[Scenario]) -> None:
@@ -210,8 +164,8 @@ class AccelerationCore:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
         return decode_actions(actions, self.continuous, self.k)
 
-    def advance(self, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """One control period; returns (reward, terminated, r_time, r_stall, r_shaping)."""
+    def advance(self, commands: np.ndarray) -> StepOutcome:
+        """One control period of every vehicle."""
         S = self.sim.S
         t0 = S[:, L.S_T].copy()
         self.commands[:] = commands
@@ -228,7 +182,8 @@ class AccelerationCore:
             phi = np.where(terminated, 0.0, self.potential())
             r_shape = self.config.shaping_gamma * phi - self.prev_phi
             self.prev_phi = phi
-        return r_time + r_stall + r_shape, terminated, r_time, r_stall, r_shape
+        terms = RewardTerms(r_time, r_stall, r_shape)
+        return StepOutcome(terms.total, terminated, terms)
 
     def potential(self) -> np.ndarray:
         """Phi(s) = -(v_target - v)/a_ref (s): minus a rough time still needed."""
@@ -240,22 +195,10 @@ class AccelerationCore:
 
     # --- one vehicle, in Python floats (numpy calls cost more than the arithmetic at N = 1) ------
 
-    def step_one(self, action: Any) -> tuple[np.ndarray, float, bool, bool, float, float, float]:
-        """``advance`` + ``observation`` for N = 1; returns (obs, reward, terminated, truncated, terms...)."""
-        a = action.tolist() if isinstance(action, np.ndarray) else list(action)
+    def step_one(self, action: Any) -> tuple[np.ndarray, float, bool, bool, RewardTerms]:
+        """``advance`` + ``observation`` for N = 1; returns (obs, reward, terminated, truncated, terms)."""
         U = self.sim.U
-        if self.continuous:
-            a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
-            U[0, 0] = min(max(int((a0 + 1.0) * 3.0), 0), 5) + 1.0
-            U[0, 1] = 1.0 if a1 > 0.0 else 0.0
-            U[0, 2] = (a2 + 1.0) * 0.5
-        else:
-            g, lu, th = int(a[0]), int(a[1]), int(a[2])
-            if not (0 <= g < 6 and 0 <= lu < 2 and 0 <= th < self.k) or len(a) != 3:
-                raise ValueError(f"action {a} is outside MultiDiscrete([6, 2, {self.k}])")
-            U[0, 0] = g + 1.0
-            U[0, 1] = float(lu)
-            U[0, 2] = th / (self.k - 1.0)
+        decode_action_one(action, self.continuous, self.k, U[0])
         self.commands[0] = U[0]
         S = self.sim.S
         t0 = float(S[0, L.S_T])
@@ -274,61 +217,28 @@ class AccelerationCore:
             r_shape = self.config.shaping_gamma * phi - float(self.prev_phi[0])
             self.prev_phi[0] = phi
         truncated = (not terminated) and self.steps[0] >= self.config.max_episode_steps
-        return self.observation_one(row), r_time + r_stall + r_shape, terminated, bool(truncated), r_time, r_stall, \
-            r_shape
+        terms = RewardTerms(r_time, r_stall, r_shape)
+        return self.observation_one(row), terms.total, terminated, bool(truncated), terms
 
     def observation_one(self, row: list[float] | None = None) -> np.ndarray:
         """The observation of vehicle 0 (same values as ``observation()[0]``)."""
-        S, I, X, P = self.sim.S, self.sim.I, self.sim.X, self.sim.P
-        s = S[0].tolist() if row is None else row
-        i = I[0].tolist()
-        x = X[0].tolist()
-        w_e = s[L.S_WE]
-        shifting = i[L.I_GB] > 0
-        target_gear = i[L.I_GB] if shifting else i[L.I_GA]
-        vals = (
-            s[L.S_WV] * P[L.P_R] / V_REF, w_e / self.omega_rated, s[L.S_WT] / self.omega_rated,
-            s[L.S_WT] / max(w_e, 1.0), (i[L.I_GA] - 1) / 5.0, (target_gear - 1) / 5.0, float(shifting),
-            float(i[L.I_LU_CMD]), s[L.S_LUF], float(i[L.I_STUCK + L.L_LU] == 1 and s[L.S_LUF] > 0.0),
-            math.tan(x[L.X_ALPHA]), x[L.X_VTARGET] / V_REF, s[L.S_T] / self.budget, s[L.S_ACC] / A_REF,
-            x[L.X_FROLL] / 0.5, x[L.X_PHI] / 1.5, x[L.X_MASS] / self.preset_mass / 5.0,
-            (s[L.S_WV] * P[L.P_R] / V_REF) / max(x[L.X_VTARGET] / V_REF, 1e-3),
-        )
-        return np.minimum(np.maximum(np.array(vals), _LOW64), _HIGH64).astype(np.float32)
+        return observation_one(self.sim, self._obs_scales_list, row)
 
     # --- faces ----------------------------------------------------------------------------------
 
     def observation(self) -> np.ndarray:
-        return build_observation(self.sim, self.omega_rated, self.budget, self.preset_mass)
+        return build_observation(self.sim, self.obs_scales)
 
     def info_arrays(self) -> dict[str, np.ndarray]:
-        """Physical readouts of every vehicle (fresh arrays)."""
-        S, I, P = self.sim.S, self.sim.I, self.sim.P
-        r = P[L.P_R]
-        return {
-            "time_s": S[:, L.S_T].copy(),
-            "speed_kmh": S[:, L.S_WV] * r * 3.6,
-            "engine_rpm": S[:, L.S_WE] / RPM_TO_RAD_S,
-            "turbine_rpm": S[:, L.S_WT] / RPM_TO_RAD_S,
-            "gear": I[:, L.I_GA].copy(),
-            "shifting": I[:, L.I_GB] > 0,
-            "lockup_fraction": S[:, L.S_LUF].copy(),
-            "throttle": self.commands[:, 2].copy(),
-            "engine_torque_nm": S[:, L.S_M_ENG].copy(),
-            "turbine_torque_nm": S[:, L.S_M_T].copy(),
-            "tractive_force_n": S[:, L.S_F_TRACT].copy(),
-            "fuel_kg": S[:, L.S_FUEL].copy(),
-            "shifts": I[:, L.I_SHIFTS].copy(),
-            "rejected_shifts": I[:, L.I_REJECTED].copy(),
-            "queued_shifts": I[:, L.I_QUEUED].copy(),
-            "stalled": I[:, L.I_STALLED] == 1,
-            "is_success": np.isfinite(S[:, L.S_T_TARGET]),
-            "target_time_s": S[:, L.S_T_TARGET].copy(),
-            "energy_residual": self.sim.energy_residual(),
-        }
+        """Readouts of every vehicle in the units of ``tcenv.envs.info.INFO`` (fresh arrays)."""
+        return info_arrays(self.sim, self.commands)
+
+    def info_one(self) -> dict[str, Any]:
+        """Readouts of vehicle 0 as Python scalars."""
+        return info_one(self.sim, self.commands)
 
     def action_masks(self) -> np.ndarray:
-        """(N, 6 + 2 + K) booleans for MaskablePPO: gears that would over-speed the engine are invalid."""
+        """(N, N_GEARS + 2 + K) booleans for MaskablePPO: gears that would over-speed the engine are invalid."""
         w_w = self.sim.S[:, L.S_WW]
         gear_ok = self.ratios[None, :] * w_w[:, None] <= self.w_max
         current = self.sim.I[:, L.I_GA]

@@ -10,7 +10,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.core import AccelerationCore, observation_space
+from tcenv.envs.core import AccelerationCore, RewardTerms
+from tcenv.envs.observation import observation_space
 
 
 class AccelerationVectorEnv(VectorEnv):
@@ -71,8 +72,8 @@ class AccelerationVectorEnv(VectorEnv):
             options = {k: v for k, v in options.items() if k != "reset_mask"}
         self._reset_idx(idx, options)
         self.prev_done[idx] = False
-        return self.core.observation(), self._infos(np.zeros(self.num_envs), np.zeros(self.num_envs),
-                                                    np.zeros(self.num_envs))
+        zero = np.zeros(self.num_envs)
+        return self.core.observation(), self._infos(RewardTerms(zero, zero.copy(), zero.copy()))
 
     def _reset_idx(self, idx: np.ndarray, options: Mapping[str, Any] | None = None) -> None:
         if idx.size == 0:
@@ -93,20 +94,21 @@ class AccelerationVectorEnv(VectorEnv):
             commands[just_reset] = self.core.commands[just_reset]
             keep_s, keep_i = sim.S[just_reset].copy(), sim.I[just_reset].copy()
             keep_steps, keep_phi = self.core.steps[just_reset].copy(), self.core.prev_phi[just_reset].copy()
-        reward, terminated, r_time, r_stall, r_shape = self.core.advance(commands)
+        reward, terminated, terms = self.core.advance(commands)
         if just_reset.size:
             # the sub-environments reset at this step return their start, not a stepped state
             sim.S[just_reset], sim.I[just_reset] = keep_s, keep_i
             self.core.steps[just_reset], self.core.prev_phi[just_reset] = keep_steps, keep_phi
             reward[just_reset] = 0.0
             terminated[just_reset] = False
-            r_time[just_reset] = r_stall[just_reset] = r_shape[just_reset] = 0.0
+            for term in terms:
+                term[just_reset] = 0.0
         truncated = self.core.truncated() & ~terminated
         if just_reset.size:
             truncated[just_reset] = False
         done = terminated | truncated
         obs = self.core.observation()
-        infos = self._infos(r_time, r_stall, r_shape)
+        infos = self._infos(terms)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and np.any(done):
             idx = np.nonzero(done)[0]
             infos["final_obs"] = np.array([obs[i] if done[i] else None for i in range(self.num_envs)], dtype=object)
@@ -118,10 +120,10 @@ class AccelerationVectorEnv(VectorEnv):
         self.prev_done = done
         return obs, reward.astype(np.float64), terminated, truncated, infos
 
-    def _infos(self, r_time: np.ndarray, r_stall: np.ndarray, r_shape: np.ndarray) -> dict[str, Any]:
+    def _infos(self, terms: RewardTerms) -> dict[str, Any]:
         infos: dict[str, Any] = self.core.info_arrays()
-        infos.update(reward_time=r_time.copy(), reward_stall=r_stall.copy(), reward_shaping=r_shape.copy(),
-                     scenario=np.array([s.name for s in self.scenarios], dtype=object))
+        infos.update({k: v.copy() for k, v in terms.info().items()})
+        infos["scenario"] = np.array([s.name for s in self.scenarios], dtype=object)
         for k in list(infos):
             infos[f"_{k}"] = np.ones(self.num_envs, dtype=bool)
         return infos

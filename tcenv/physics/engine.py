@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike
 
 from tcenv.physics.interpolation import LINEAR, MODES, MonotoneCurve, interp
 from tcenv.physics.jit import elementwise, jitable
+from tcenv.units import G_PER_KG, J_PER_KWH
 
 LEIDERMAN = 0
 TABLE = 1
@@ -320,7 +321,8 @@ class DieselEngine:
         w = np.asarray(omega, dtype=float)
         p_e = self.torque(w, throttle) * w
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(p_e > 0, self.fuel_rate(w, throttle) * 3.6e9 / np.where(p_e > 0, p_e, 1.0), np.inf)
+            g_per_kwh = self.fuel_rate(w, throttle) * (G_PER_KG * J_PER_KWH) / np.where(p_e > 0, p_e, 1.0)
+            return np.where(p_e > 0, g_per_kwh, np.inf)
 
     def max_torque(self) -> tuple[float, float]:
         """``(omega, M_e)`` of the full-load torque peak."""

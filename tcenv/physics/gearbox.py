@@ -12,6 +12,8 @@ import numpy as np
 
 from tcenv.physics.jit import jitable
 
+N_GEARS = 6  # forward gears of the 6-speed powershift gearbox (the simulator, spaces and policies assume it)
+
 
 @jitable
 def efficiency_factor(m_in, omega_in, efficiency):  # type: ignore[no-untyped-def]

@@ -11,8 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.run import RunResult
-from tcenv.units import RPM_TO_RAD_S
+from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S
 
 
 def plot_gap(summary: list[dict[str, Any]], path: Path, title: str) -> Path:
@@ -47,12 +48,12 @@ def plot_traces(runs: dict[str, RunResult], k: int, scenario: str, path: Path) -
         t = t[:end]
         ls = styles[j % len(styles)]
         label = f"{name} ({res.target_time[k]:.2f} s)" if res.reached[k] else f"{name} ({res.end_reason[k]})"
-        ax[0].plot(t, res.trace["speed"][:end, k] * 3.6, ls=ls, label=label)
+        ax[0].plot(t, res.trace["speed"][:end, k] * M_S_TO_KMH, ls=ls, label=label)
         ax[1].step(t, res.trace["target_gear"][:end, k], where="post", ls=ls, label=name)
         ax[2].plot(t, res.trace["engine_speed"][:end, k] / RPM_TO_RAD_S, ls=ls, label=name)
     ax[0].set_ylabel("vehicle speed [km/h]")
     ax[1].set_ylabel("gear [-]")
-    ax[1].set_yticks(range(1, 7))
+    ax[1].set_yticks(range(1, N_GEARS + 1))
     ax[2].set_ylabel("engine speed [rpm]")
     ax[2].set_xlabel("time [s]")
     ax[0].set_title(f"Scenario {scenario}")

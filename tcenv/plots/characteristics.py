@@ -17,7 +17,7 @@ from tcenv.physics import vehicle as veh
 from tcenv.physics.converter import CubicConverter
 from tcenv.physics.driveline import Driveline
 from tcenv.physics.jit import elementwise
-from tcenv.units import RPM_TO_RAD_S, grade_percent_to_angle
+from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
 GEAR_COLOURS = [f"C{k}" for k in range(10)]  # matplotlib's default cycle
 I_FINE = np.linspace(0.0, 1.0, 501)
@@ -127,7 +127,8 @@ def plot_tractive(driveline: Driveline, curves: list[TractiveCurve], path: Path)
     fig, ax = plt.subplots(figsize=(8.5, 5))
     for c in curves:
         col = GEAR_COLOURS[(c.gear - 1) % 10]
-        ax.plot(c.v * 3.6, c.dynamic_factor, color=col, ls="-" if c.locked else "--", lw=1.4 if c.locked else 1.1,
+        ax.plot(c.v * M_S_TO_KMH, c.dynamic_factor, color=col, ls="-" if c.locked else "--",
+                lw=1.4 if c.locked else 1.1,
                 label=f"gear {c.gear} {'locked' if c.locked else 'converter'}")
     for name, soil in driveline.soils.items():
         ax.axhline(soil.adhesion, color="grey", ls=":", lw=0.8)
@@ -148,8 +149,8 @@ def plot_slope_speed(driveline: Driveline, res: SensitivityResult, curves: dict[
         col, ls = styles[name]
         for c in cs:
             if not c.locked and c.gear <= 2:
-                ax.plot(c.v * 3.6, c.force / 1e3, color=col, ls=ls, label=f"{name} converter, gears 1-2")
-    v = np.linspace(0, 30, 200) / 3.6
+                ax.plot(c.v * M_S_TO_KMH, c.force / 1e3, color=col, ls=ls, label=f"{name} converter, gears 1-2")
+    v = np.linspace(0, 30, 200) / M_S_TO_KMH
     for row in res.slope:
         if row.locked or row.gear > 2:
             continue
@@ -158,9 +159,9 @@ def plot_slope_speed(driveline: Driveline, res: SensitivityResult, curves: dict[
             return float(veh.road_load(x, f_roll, b.mass, b.gravity, a, b.air_density, b.drag_area))
 
         r = elementwise(load, v)
-        ax.plot(v * 3.6, r / 1e3, color="grey", lw=0.8)
+        ax.plot(v * M_S_TO_KMH, r / 1e3, color="grey", lw=0.8)
         ax.text(29.8, r[-1] / 1e3, f"{row.grade_pct:.0f} %", fontsize=7, color="grey", va="bottom", ha="right")
-        ax.plot([row.actual_kmh], [float(np.interp(row.actual_kmh / 3.6, v, r)) / 1e3], "ko", ms=4)
+        ax.plot([row.actual_kmh], [float(np.interp(row.actual_kmh / M_S_TO_KMH, v, r)) / 1e3], "ko", ms=4)
     ax.set(xlabel="vehicle speed [km/h]", ylabel="force [kN]", xlim=(0, 30), ylim=(0, None),
            title="Speed on slopes: converter model vs measured (paper Fig. 8)")
     ax.grid(alpha=0.3)
@@ -178,14 +179,16 @@ def plot_shift_speeds(driveline: Driveline, curves: list[TractiveCurve], shifts:
             continue
         col = GEAR_COLOURS[(c.gear - 1) % 10]
         ok = c.acceleration > -0.5
-        ax.plot(c.v[ok] * 3.6, c.acceleration[ok], color=col, ls="-" if c.locked else "--",
+        ax.plot(c.v[ok] * M_S_TO_KMH, c.acceleration[ok], color=col, ls="-" if c.locked else "--",
                 label=f"gear {c.gear} {'locked' if c.locked else 'converter'}")
     if shifts.lockup_v is not None:
-        ax.axvline(shifts.lockup_v * 3.6, color="k", ls=":", lw=0.9)
-        ax.text(shifts.lockup_v * 3.6, ax.get_ylim()[1] * 0.75, f" lock-up {shifts.lockup_v * 3.6:.1f}", fontsize=7)
+        ax.axvline(shifts.lockup_v * M_S_TO_KMH, color="k", ls=":", lw=0.9)
+        ax.text(shifts.lockup_v * M_S_TO_KMH, ax.get_ylim()[1] * 0.75, f" lock-up {shifts.lockup_v * M_S_TO_KMH:.1f}",
+                fontsize=7)
     for g, v in enumerate(shifts.upshift_v, start=1):
-        ax.axvline(v * 3.6, color="grey", ls=":", lw=0.8)
-        ax.text(v * 3.6, ax.get_ylim()[1] * (0.68 - 0.06 * (g % 2)), f" {g}-{g + 1}: {v * 3.6:.1f}", fontsize=7)
+        ax.axvline(v * M_S_TO_KMH, color="grey", ls=":", lw=0.8)
+        ax.text(v * M_S_TO_KMH, ax.get_ylim()[1] * (0.68 - 0.06 * (g % 2)), f" {g}-{g + 1}: {v * M_S_TO_KMH:.1f}",
+                fontsize=7)
     lock_txt = ", ".join(f"{k} {v:.1f}" for k, v in lockup_kmh.items() if v is not None)
     ax.set(xlabel="vehicle speed [km/h]", ylabel="acceleration on level road [m/s^2]", ylim=(0, None),
            title="Shift speeds from the characteristics (paper Fig. 9)")

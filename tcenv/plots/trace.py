@@ -10,8 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.run import RunResult
-from tcenv.units import RPM_TO_RAD_S
+from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S
 
 
 def plot_run(res: RunResult, path: Path, k: int = 0, title: str = "") -> Path:
@@ -25,7 +26,7 @@ def plot_run(res: RunResult, path: Path, k: int = 0, title: str = "") -> Path:
         return tr[name][:end, k]
 
     fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True, gridspec_kw={"height_ratios": [3, 3, 2, 2]})
-    ax[0].plot(t, col("speed") * 3.6, "k", lw=1.6)
+    ax[0].plot(t, col("speed") * M_S_TO_KMH, "k", lw=1.6)
     for v, tm in res.milestone_times.items():
         if np.isfinite(tm[k]):
             ax[0].plot([tm[k]], [v], "o", color="tab:red", ms=4)
@@ -38,7 +39,7 @@ def plot_run(res: RunResult, path: Path, k: int = 0, title: str = "") -> Path:
     ax[1].legend(fontsize=8, loc="lower right")
     ax[2].step(t, col("target_gear"), where="post", color="tab:green", label="gear (target during a shift)")
     ax[2].set_ylabel("gear [-]")
-    ax[2].set_yticks(range(1, 7))
+    ax[2].set_yticks(range(1, N_GEARS + 1))
     ax2 = ax[2].twinx()
     ax2.plot(t, col("lockup_fraction"), color="tab:purple", lw=1.0, label="lock-up capacity fraction")
     ax2.fill_between(t, 0, col("lockup_stuck").astype(float) * 0.15, color="tab:purple", alpha=0.25, step="post",

@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit, prange
 
 from tcenv.physics.converter_formulas import converter_torques
+from tcenv.physics.driveline import kinetic_energy
 from tcenv.physics.engine import engine_torques, fuel_mass_rate
 from tcenv.physics.gearbox import efficiency_factor
 from tcenv.physics.jit import jitable
@@ -53,6 +54,7 @@ from tcenv.sim.layout import (
     L_HO,
     L_LU,
     L_TY,
+    N_LINKS,
     P_C_ABS,
     P_C_CCPL,
     P_C_ETA1,
@@ -139,13 +141,17 @@ from tcenv.sim.layout import (
     X_MASS,
     X_PHI,
     X_VTARGET,
+    columns,
 )
 
 EPS_SLIP = 1e-3  # rad/s: a slip this small counts as zero (a link may stick)
 # work array layout (per vehicle): node inertia, torque, link ratio, efficiency factor,
 # recursion coefficients, kappa, accelerations, link torques
-W_J, W_TAU, W_RHO, W_E, W_CA, W_CB, W_KAP, W_ACC, W_M = 0, 4, 8, 12, 16, 20, 24, 28, 32
-NW = 40
+N_NODES = 4  # engine + impeller, turbine + gearbox input, wheels, vehicle
+W_FIELDS = (("W_J", N_NODES), ("W_TAU", N_NODES), ("W_RHO", N_NODES), ("W_E", N_NODES), ("W_CA", N_NODES),
+            ("W_CB", N_NODES), ("W_KAP", N_NODES), ("W_ACC", N_NODES), ("W_M", N_LINKS))
+W_INDEX, NW = columns(W_FIELDS)
+W_J, W_TAU, W_RHO, W_E, W_CA, W_CB, W_KAP, W_ACC, W_M = W_INDEX.values()
 
 
 @jitable
@@ -607,9 +613,8 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):  # type: ignore[no-un
 
 @jitable
 def _kinetic(w_e, w_t, w_w, w_v, mass, P):  # type: ignore[no-untyped-def]
-    """Kinetic energy of the four nodes (J)."""
-    r = P[P_R]
-    return 0.5 * (P[P_J_E] * w_e * w_e + P[P_J_T] * w_t * w_t + P[P_J_W] * w_w * w_w + mass * r * r * w_v * w_v)
+    """Kinetic energy of the four nodes (J), with the driveline's inertias from ``P``."""
+    return kinetic_energy(P[P_J_E], P[P_J_T], P[P_J_W], P[P_R], mass, w_e, w_t, w_w, w_v)
 
 
 @njit(cache=True)

@@ -6,6 +6,7 @@ import numpy as np
 
 from tcenv.config.driveline import ClutchConfig
 from tcenv.physics.driveline import Driveline
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.units import RPM_TO_RAD_S
 
@@ -20,8 +21,8 @@ def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float) -> tupl
     c = driveline.converter.params
     gb = driveline.gearbox
     body = driveline.body
-    if gb.n_gears != 6:
-        raise ValueError(f"the simulator needs a 6-speed gearbox, got {gb.n_gears} gears")
+    if gb.n_gears != N_GEARS:
+        raise ValueError(f"the simulator needs a {N_GEARS}-speed gearbox, got {gb.n_gears} gears")
     P = np.zeros(L.NP)
     tables: list[np.ndarray] = []
     offset = 0
@@ -60,8 +61,8 @@ def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float) -> tupl
     P[L.P_J_W] = body.wheel_inertia
     P[L.P_R], P[L.P_CDA], P[L.P_RHO], P[L.P_G] = body.wheel_radius, body.drag_area, body.air_density, body.gravity
     P[L.P_I0], P[L.P_ETA0] = gb.final_drive, gb.final_drive_efficiency
-    P[L.P_RATIO:L.P_RATIO + 6] = gb.ratios
-    P[L.P_ETA:L.P_ETA + 6] = gb.efficiencies
+    P[L.P_RATIO:L.P_RATIO + N_GEARS] = gb.ratios
+    P[L.P_ETA:L.P_ETA + N_GEARS] = gb.efficiencies
     P[L.P_LU_CAP] = clutches.lockup_capacity_nm
     P[L.P_LU_TON], P[L.P_LU_TOFF] = clutches.lockup_engage_s, clutches.lockup_release_s
     P[L.P_SH_CAP], P[L.P_SH_T] = clutches.shift_capacity_nm, clutches.shift_ramp_s

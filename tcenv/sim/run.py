@@ -11,6 +11,7 @@ import numpy as np
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.sim.simulator import Readout, Simulator
+from tcenv.units import M_S_TO_KMH
 
 MILESTONES_KMH = (20.0, 40.0, 60.0)
 TRACE_FIELDS = (
@@ -125,7 +126,7 @@ def accelerate(
     end = rows[-1]
     reasons = ["target" if np.isfinite(end.target_time[k]) else "stall" if end.stalled[k] else "time_limit"
                for k in range(n)]
-    t, v = trace["time"], trace["speed"] * 3.6
+    t, v = trace["time"], trace["speed"] * M_S_TO_KMH
     milestones = {m: np.array([_crossing_times(t[:, k], v[:, k], m) for k in range(n)]) for m in MILESTONES_KMH}
     return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), end.target_time, reasons, milestones,
                      sim.energy_audit(), end.shifts, end.fuel, end.rejected, end.queued)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -25,12 +26,15 @@ from tcenv.analysis.matching import match_point
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.presets import load_preset
 from tcenv.config.scenario import Scenario
+from tcenv.physics.driveline import kinetic_energy
 from tcenv.sim import kernel
 from tcenv.sim import layout as L
 from tcenv.sim.params import pack
-from tcenv.units import KMH_TO_M_S, RPM_TO_RAD_S, grade_percent_to_angle
+from tcenv.units import KMH_TO_M_S, M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
-PARALLEL_FROM = 256  # batches at least this large run on all cores
+# batches at least this large run on all cores (measured on 2 cores: the parallel kernel is 4x faster per
+# vehicle than the serial one from N = 32 on, where the oracle's populations lie; results are identical)
+PARALLEL_FROM = 32
 
 
 class CommandError(ValueError):
@@ -71,7 +75,7 @@ class Readout:
 
     @property
     def speed_kmh(self) -> np.ndarray:
-        return self.speed * 3.6
+        return self.speed * M_S_TO_KMH
 
     @property
     def engine_rpm(self) -> np.ndarray:
@@ -87,6 +91,15 @@ class Readout:
         return Readout(**{f.name: getattr(self, f.name)[k:k + 1] for f in dataclasses.fields(self)})
 
 
+class Conditions(NamedTuple):
+    """What a vehicle drives against in its scenario, as the simulator holds it (SI)."""
+
+    mass_kg: float  # total vehicle mass with payload
+    slope_rad: float  # road slope angle
+    rolling_coefficient: float  # rolling-resistance coefficient of the soil, scaled
+    adhesion: float  # tyre adhesion coefficient of the soil, scaled
+
+
 class Simulator:
     """N vehicles of one preset.
 
@@ -94,7 +107,7 @@ class Simulator:
         preset: preset name, TOML path or a ``DrivelineConfig``.
         n: number of vehicles.
         substep_s: fixed integration sub-step h (default 5 ms).
-        parallel: run the kernel on all cores (default: when ``n >= 256``).
+        parallel: run the kernel on all cores (default: when ``n >= PARALLEL_FROM``).
     """
 
     def __init__(self, preset: str | DrivelineConfig = "paper-14t", n: int = 1, substep_s: float = 0.005,
@@ -187,14 +200,9 @@ class Simulator:
             i[L.I_STUCK + L.L_LU] = 1 if lockup else 0
             i[L.I_STUCK + L.L_HO] = 1 if v0 == 0 else 0
             i[L.I_DIR:L.I_DIR + L.N_LINKS] = 1
-            s[L.S_E0] = self._kinetic(k)
             self.U[k] = (sc.start_gear, 1.0 if lockup else 0.0, 0.0)
+        self.S[idx, L.S_E0] = self.kinetic_energy()[idx]
 
-    def _kinetic(self, k: int) -> float:
-        s, P, m = self.S[k], self.P, self.X[k, L.X_MASS]
-        r = P[L.P_R]
-        return float(0.5 * (P[L.P_J_E] * s[L.S_WE] ** 2 + P[L.P_J_T] * s[L.S_WT] ** 2 + P[L.P_J_W] * s[L.S_WW] ** 2
-                            + m * r * r * s[L.S_WV] ** 2))
 
     # --- stepping -------------------------------------------------------------------------------
 
@@ -233,6 +241,11 @@ class Simulator:
 
     # --- readouts -------------------------------------------------------------------------------
 
+    def conditions(self, k: int) -> Conditions:
+        """The driving conditions of vehicle ``k`` (its scenario's mass, slope, soil)."""
+        x = self.X[k]
+        return Conditions(float(x[L.X_MASS]), float(x[L.X_ALPHA]), float(x[L.X_FROLL]), float(x[L.X_PHI]))
+
     def readout(self) -> Readout:
         """A snapshot (copies) of every vehicle's physical state."""
         S, I, r = self.S, self.I, self.P[L.P_R]
@@ -255,8 +268,8 @@ class Simulator:
     def kinetic_energy(self) -> np.ndarray:
         """Kinetic energy of every vehicle's four nodes (J)."""
         S, X, P = self.S, self.X, self.P
-        return 0.5 * (P[L.P_J_E] * S[:, L.S_WE] ** 2 + P[L.P_J_T] * S[:, L.S_WT] ** 2 + P[L.P_J_W] * S[:, L.S_WW] ** 2
-                      + X[:, L.X_MASS] * P[L.P_R] ** 2 * S[:, L.S_WV] ** 2)
+        return np.asarray(kinetic_energy(P[L.P_J_E], P[L.P_J_T], P[L.P_J_W], P[L.P_R], X[:, L.X_MASS], S[:, L.S_WE],
+                                         S[:, L.S_WT], S[:, L.S_WW], S[:, L.S_WV]))
 
     def energy_audit(self) -> dict[str, np.ndarray]:
         """Energy terms (J) since reset and the residual of the balance

@@ -5,11 +5,11 @@ import textwrap
 import numpy as np
 import pytest
 
-from agents.oracle import OraclePolicy
-from agents.paper import PaperPolicy
-from agents.registry import make_policy, schedule_type_policies
+from agents.baselines.paper import PaperPolicy
+from agents.baselines.shift_map import ShiftMapPolicy
+from agents.registry import make_policy
 from agents.schedule import SchedulePolicy
-from agents.shift_map import ShiftMapPolicy
+from agents.search.oracle import SEED_POLICIES, OraclePolicy
 from tcenv.config import ConfigError, load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.sim.run import accelerate
@@ -71,7 +71,7 @@ def test_oracle_is_never_slower_than_the_schedule_policies(tmp_path, monkeypatch
     monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path))
     oracle = OraclePolicy(popsize=5, maxiter=4, progress=False)
     res_o = accelerate(oracle, SMALL)
-    for make in schedule_type_policies():
+    for make in SEED_POLICIES:
         res = accelerate(make(), SMALL)
         for k in range(len(SMALL)):
             assert res_o.reached[k]
@@ -121,8 +121,8 @@ def test_user_shift_map_from_file(tmp_path):
 @pytest.mark.parametrize("spec,match", [
     ("papr", "unknown"),
     ("no_such_module_xyz:Policy", "cannot import"),
-    ("agents.paper:NoSuchThing", "no attribute"),
-    ("agents.paper:np", "not a policy"),
+    ("agents.baselines.paper:NoSuchThing", "no attribute"),
+    ("agents.baselines.paper:np", "not a policy"),
     ("missing_map.toml", "not found"),
 ])
 def test_bad_policy_specs(spec, match):

@@ -2,8 +2,9 @@
 
 import numpy as np
 
-from agents.pretrain import Demonstrator
+from agents.rl.pretrain import Demonstrator
 from tcenv.envs.config import EnvConfig
+from tcenv.units import M_S_TO_KMH
 
 CONFIG = EnvConfig.from_mapping({"randomize": True, "random_grade_pct": [0.0, 5.0], "random_soils": ["road"],
                                  "random_payload_kg": [0.0, 0.0], "random_target_speed_kmh": [40.0, 60.0],
@@ -34,10 +35,10 @@ def test_dagger_labels_are_the_teachers_rule_in_the_students_states():
     demo = Demonstrator("paper", CONFIG, 3, seed=0)
 
     def first_gear_only(o):
-        return np.column_stack([np.ones(len(o)), o[:, 0] * 30 * 3.6 >= 20.0, np.full(len(o), 10)]).astype(int)
+        return np.column_stack([np.ones(len(o)), o[:, 0] * 30 * M_S_TO_KMH >= 20.0, np.full(len(o), 10)]).astype(int)
 
     obs, act = demo.rollout(first_gear_only)
-    v_kmh = obs[:, 0] * 30 * 3.6
+    v_kmh = obs[:, 0] * 30 * M_S_TO_KMH
     in_first = (obs[:, 5] == 0.0) & (obs[:, 6] == 0.0)
     locked_at_rated = in_first & (obs[:, 8] >= 1.0) & (obs[:, 1] >= 1.0 + 1e-6)
     assert np.any(locked_at_rated) and np.all(act[locked_at_rated, 0] == 2)

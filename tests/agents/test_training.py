@@ -9,8 +9,8 @@ import shutil
 import numpy as np
 import pytest
 
-from agents.ppo import SHIPPED, ModelMismatchError, PPOPolicy, check_metadata, load_ppo
-from agents.training import HYPERPARAMS, load_hyperparams, train
+from agents.rl.ppo import SHIPPED, ModelMismatchError, PPOPolicy, check_metadata, load_ppo
+from agents.rl.training import HYPERPARAMS, load_hyperparams, train
 from tcenv.config.scenario import Scenario
 from tcenv.envs.config import EnvConfig
 from tcenv.sim.run import accelerate
@@ -61,7 +61,7 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
     # PPO kept the observation statistics the clone was fitted to (the teacher's demonstrations)
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.sb3_vec_env import NativeVecEnv
+    from agents.rl.sb3_vec_env import NativeVecEnv
 
     vn = VecNormalize.load(str(run / "vecnormalize.pkl"), NativeVecEnv(1, relative_gear=True))
     assert vn.obs_rms.count == pre["teacher_samples"] < pre["samples"]
@@ -72,8 +72,8 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
 def test_critic_warmup_leaves_the_policy_alone():
     from stable_baselines3 import PPO
 
-    from agents.sb3_vec_env import NativeVecEnv
-    from agents.training import _frozen_actor
+    from agents.rl.sb3_vec_env import NativeVecEnv
+    from agents.rl.training import _frozen_actor
 
     model = PPO("MlpPolicy", NativeVecEnv(4, relative_gear=True), n_steps=64, batch_size=64, n_epochs=2, seed=0,
                 device="cpu")
@@ -102,7 +102,7 @@ def test_resume_continues_the_timestep_count(trained, hyperparams, tmp_path):
 
 
 def test_shipped_model_loads_and_acts_deterministically():
-    assert (SHIPPED / "model.zip").is_file(), "the shipped PPO model is missing from agents/models"
+    assert (SHIPPED / "model.zip").is_file(), "the shipped PPO model is missing from agents/rl/models"
     a = accelerate(PPOPolicy(), Scenario(target_speed_kmh=40.0))
     b = accelerate(PPOPolicy(), Scenario(target_speed_kmh=40.0))
     np.testing.assert_array_equal(a.commands, b.commands)

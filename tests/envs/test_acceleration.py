@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 import tcenv  # noqa: F401
-from agents.paper import PaperPolicy
+from agents.baselines.paper import PaperPolicy
 from tcenv.config import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.sim.run import accelerate
+from tcenv.units import M_S_TO_KMH
 
 
 def paper_actions(env):
@@ -74,7 +75,7 @@ def test_shaping_telescopes_and_keeps_the_ordering():
     plain, _, _ = paper_episode({"shaping": False})
     shaped, _, env = paper_episode({"shaping": True})
     # gamma = 1 and Phi = 0 at the end: the shaping adds -Phi(s0) = +(v_target - v0)/a_ref
-    assert shaped - plain == pytest.approx(60.0 / 3.6 / env.unwrapped.config.shaping_accel_m_s2, abs=1e-9)
+    assert shaped - plain == pytest.approx(60.0 / M_S_TO_KMH / env.unwrapped.config.shaping_accel_m_s2, abs=1e-9)
 
 
 def test_reset_options_pick_a_scenario_and_keep_spaces():
@@ -107,7 +108,7 @@ def test_random_targets_are_reachable():
     for sc in drawn[:12]:
         soil = d.soil(sc.soil)
         top = slope_speed(d.with_mass(d.body.mass + sc.payload_kg), float(grade_percent_to_angle(sc.grade_pct)),
-                          soil.rolling_coefficient, soil.adhesion).v * 3.6
+                          soil.rolling_coefficient, soil.adhesion).v * M_S_TO_KMH
         assert sc.start_speed_kmh + 10.0 - 1e-9 <= sc.target_speed_kmh <= 0.95 * top + 1e-6
     standing = np.mean([sc.start_speed_kmh == 0.0 for sc in drawn])
     assert 0.3 < standing < 0.7

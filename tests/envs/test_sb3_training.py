@@ -9,7 +9,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import tcenv  # noqa: F401
-from agents.sb3_vec_env import NativeVecEnv
+from agents.rl.sb3_vec_env import NativeVecEnv
 
 FAST = {"random_target_speed_kmh": [10.0, 20.0], "randomize": True}
 
@@ -74,7 +74,7 @@ def test_native_vec_env_spaces(continuous):
 
 
 def test_relative_gear_actions():
-    from agents.sb3_vec_env import relative_to_absolute
+    from tcenv.envs.actions import relative_to_absolute
 
     a = relative_to_absolute(np.array([[0, 1, 5], [1, 0, 10], [2, 1, 0], [2, 0, 3]]), np.array([1, 3, 6, 2]))
     np.testing.assert_array_equal(a, [[0, 1, 5], [2, 0, 10], [5, 1, 0], [2, 0, 3]])  # clipped at 1 and 6

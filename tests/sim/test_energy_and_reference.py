@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from agents.paper import PaperPolicy
+from agents.baselines.paper import PaperPolicy
 from tcenv.analysis.tractive import converter_curve, locked_curve, slope_speed
 from tcenv.config import load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.sim.reference import reference_run
 from tcenv.sim.run import accelerate
 from tcenv.sim.simulator import Simulator
-from tcenv.units import grade_percent_to_angle
+from tcenv.units import M_S_TO_KMH, grade_percent_to_angle
 
 
 def replay(commands):
@@ -81,7 +81,7 @@ def test_steady_state_speed_matches_analysis(grade, gear, locked):
     curve = (locked_curve if locked else converter_curve)(d, gear, alpha, f, n=800)
     v_ss = slope_speed(d, alpha, f, curves=[curve]).v
     sim = Simulator(preset, n=1)
-    v0 = 0.9 * v_ss * 3.6
+    v0 = 0.9 * v_ss * M_S_TO_KMH
     sim.reset(Scenario(grade_pct=grade, start_speed_kmh=v0, start_gear=gear, target_speed_kmh=150.0), lockup=locked)
     u = np.array([gear, 1.0 if locked else 0.0, 1.0])
     for _ in range(900):

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from agents.paper import PaperPolicy
+from agents.baselines.paper import PaperPolicy
 from tcenv.config.scenario import Scenario
 from tcenv.sim import layout as L
 from tcenv.sim.run import accelerate
 from tcenv.sim.simulator import CommandError, Simulator
+from tcenv.units import M_S_TO_KMH
 
 
 def finite_state(sim):
@@ -109,7 +110,7 @@ def test_top_gear_from_rest_and_steep_grade_and_no_adhesion():
         v_min = np.minimum(v_min, sim.readout().speed)
     ro = sim.readout()
     assert finite_state(sim)
-    assert ro.speed[0] > 5.0 / 3.6  # 6th gear pulls away through the converter
+    assert ro.speed[0] > 5.0 / M_S_TO_KMH  # 6th gear pulls away through the converter
     assert np.all(v_min >= 0.0)  # never rolls back, not even on 60 %
     assert ro.speed[2] == 0.0 and ro.wheel_speed[2] > 1.0  # no adhesion: the wheels spin, the vehicle stands
 

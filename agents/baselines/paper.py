@@ -11,9 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from agents.base import Policy
+from agents.conditions_cache import ConditionsCache
 from tcenv.analysis.tractive import shift_speeds
-from tcenv.sim import layout as L
-from tcenv.sim.simulator import Readout, Simulator
+from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim.simulator import Conditions, Readout, Simulator
+from tcenv.units import RPM_TO_RAD_S
 
 
 class PaperPolicy(Policy):
@@ -25,19 +27,19 @@ class PaperPolicy(Policy):
         self.upshift_rpm = upshift_rpm
         self._lockup_v = np.zeros(0)
         self._upshift_w = 0.0
+        self._lockup_speeds = ConditionsCache(self._lockup_speed)
 
     def reset(self, sim: Simulator) -> None:
         d = sim.driveline
-        self._upshift_w = (self.upshift_rpm * np.pi / 30.0) if self.upshift_rpm else d.engine.omega_rated
-        cache: dict[tuple[float, float], float] = {}
-        lock = []
-        for k in range(sim.n):
-            key = (float(sim.X[k, L.X_ALPHA]), float(sim.X[k, L.X_FROLL]))
-            if key not in cache:
-                v = shift_speeds(d, key[0], key[1]).lockup_v
-                cache[key] = float(v) if v is not None else 0.0
-            lock.append(cache[key])
-        self._lockup_v = np.array(lock)
+        self._upshift_w = (self.upshift_rpm * RPM_TO_RAD_S) if self.upshift_rpm else d.engine.omega_rated
+        self._lockup_v = np.array(self._lockup_speeds(sim))
+
+    @staticmethod
+    def _lockup_speed(sim: Simulator, c: Conditions) -> float:
+        """1st-gear lock-up speed (m/s) where the characteristics cross, for the preset's own mass (the
+        paper's sequence is one vehicle's; 0 where the locked gear always pulls harder)."""
+        v = shift_speeds(sim.driveline, c.slope_rad, c.rolling_coefficient).lockup_v
+        return float(v) if v is not None else 0.0
 
     def act(self, readout: Readout) -> np.ndarray:
         n = readout.speed.size
@@ -45,6 +47,6 @@ class PaperPolicy(Policy):
         gear = readout.target_gear.astype(float).copy()
         # upshift once the lock-up clutch is fully engaged and the engine reaches its nominal speed
         engaged = readout.lockup_fraction >= 1.0
-        up = lock & engaged & ~readout.shifting & (readout.engine_speed >= self._upshift_w) & (gear < 6)
+        up = lock & engaged & ~readout.shifting & (readout.engine_speed >= self._upshift_w) & (gear < N_GEARS)
         gear[up] += 1
         return np.column_stack([gear, lock.astype(float), np.ones(n)])

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from agents.base import Policy
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.simulator import Readout, Simulator
 
 
 class RandomPolicy(Policy):
-    """Every ``period_s`` a random gear (1..6) and lock-up state; full throttle. Deterministic per seed."""
+    """Every ``period_s`` a random gear (1..N_GEARS) and lock-up state; full throttle. Deterministic per seed."""
 
     name = "random"
 
@@ -33,7 +34,7 @@ class RandomPolicy(Policy):
         due = readout.time >= self._next - 1e-9
         k = int(due.sum())
         if k:
-            self._cmd[due, 0] = self._rng.integers(1, 7, k)
+            self._cmd[due, 0] = self._rng.integers(1, N_GEARS + 1, k)
             self._cmd[due, 1] = self._rng.integers(0, 2, k)
             self._next[due] = readout.time[due] + self.period_s
         return self._cmd.copy()

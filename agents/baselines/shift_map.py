@@ -1,6 +1,6 @@
 """Shift-map policy: throttle x vehicle-speed lines per gear, read from a TOML file.
 
-File format (``agents/maps/default.toml`` is the shipped example): ``throttle`` = the throttle points
+File format (``agents/baselines/maps/default.toml`` is the shipped example): ``throttle`` = the throttle points
 of every line; ``[upshift]`` ``"g-(g+1)"`` = speeds (km/h) for g = 1..5; ``[downshift]``
 ``"(g+1)-g"`` = speeds, each below its upshift line (hysteresis); ``[lockup.engage]`` and
 ``[lockup.release]`` ``"g"`` = speeds for g = 1..6, release below engage. Lines are interpolated
@@ -16,6 +16,7 @@ import numpy as np
 from agents.base import Policy
 from tcenv.config.fields import ConfigError, reject_unknown
 from tcenv.config.presets import read_toml
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.simulator import Readout
 
 MAPS_DIR = Path(__file__).resolve().parent / "maps"
@@ -61,12 +62,12 @@ class ShiftMapPolicy(Policy):
         for sec in ("upshift", "downshift", "lockup"):
             if not isinstance(data.get(sec), dict):
                 raise ConfigError(f"{where}: missing table [{sec}]")
-        up_keys = [f"{g}-{g + 1}" for g in range(1, 6)]
-        down_keys = [f"{g + 1}-{g}" for g in range(1, 6)]
+        up_keys = [f"{g}-{g + 1}" for g in range(1, N_GEARS)]
+        down_keys = [f"{g + 1}-{g}" for g in range(1, N_GEARS)]
         check_keys(data["upshift"], up_keys, "upshift")
         check_keys(data["downshift"], down_keys, "downshift")
         check_keys(data["lockup"], ["engage", "release"], "lockup")
-        gears = [str(g) for g in range(1, 7)]
+        gears = [str(g) for g in range(1, N_GEARS + 1)]
         for sec in ("engage", "release"):
             if not isinstance(data["lockup"].get(sec), dict):
                 raise ConfigError(f"{where}: missing table [lockup.{sec}]")
@@ -75,7 +76,7 @@ class ShiftMapPolicy(Policy):
         down = np.array([_line(data["downshift"], k, f"{where}.downshift", n) for k in down_keys])
         eng = np.array([_line(data["lockup"]["engage"], g, f"{where}.lockup.engage", n) for g in gears])
         rel = np.array([_line(data["lockup"]["release"], g, f"{where}.lockup.release", n) for g in gears])
-        for g in range(5):
+        for g in range(N_GEARS - 1):
             if np.any(down[g] >= up[g]):
                 raise ConfigError(f"{where}: downshift line {down_keys[g]!r} must lie below upshift line "
                                   f"{up_keys[g]!r} at every throttle point (hysteresis)")
@@ -100,10 +101,10 @@ class ShiftMapPolicy(Policy):
         v = readout.speed_kmh
         gear = readout.target_gear.astype(int)
         idle = ~readout.shifting
-        up = idle & (gear < 6) & (v >= self.up_kmh[np.clip(gear - 1, 0, 4)])
-        down = idle & (gear > 1) & (v < self.down_kmh[np.clip(gear - 2, 0, 4)]) & ~up
+        up = idle & (gear < N_GEARS) & (v >= self.up_kmh[np.clip(gear - 1, 0, N_GEARS - 2)])
+        down = idle & (gear > 1) & (v < self.down_kmh[np.clip(gear - 2, 0, N_GEARS - 2)]) & ~up
         new = gear + up - down
-        g0 = np.clip(new - 1, 0, 5)
+        g0 = np.clip(new - 1, 0, N_GEARS - 1)
         on = readout.lockup_command == 1
         lock = np.where(on, v >= self.release_kmh[g0], v >= self.engage_kmh[g0])
         return np.column_stack([new.astype(float), lock.astype(float), np.full(n, self.throttle)])

@@ -1,5 +1,5 @@
 # PPO hyperparameters for tcenv, in the RL Zoo format, usable as
-#   python -m rl_zoo3.train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/hyperparams/ppo.yml
+#   python -m rl_zoo3.train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/rl/hyperparams/ppo.yml
 # (run with rl_zoo3 2.9.2 for 8192 steps). RL Zoo reads only the env-id entry, so it trains plain PPO from
 # scratch with absolute gear actions; the warm start and relative gear actions of the `tcenv:` entry are
 # applied by `tcenv train`, which reads the same file (env_kwargs.config is the EnvConfig of training).
@@ -40,7 +40,7 @@ tcenv/Acceleration-v0:
       shaping_accel_m_s2: 1.0
 
 # tcenv's own settings (RL Zoo reads only the env-id entry above): the agent acts down/hold/up on the gear
-# instead of choosing an absolute gear (see agents.sb3_vec_env.NativeVecEnv)
+# instead of choosing an absolute gear (see agents.rl.sb3_vec_env.NativeVecEnv)
 tcenv:
   relative_gear: true
   # warm start (agents/pretrain.py): behaviour clone of the envelope-search policy (the tractive envelope's

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from agents.base import Policy
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.simulator import Readout, Simulator
 from tcenv.units import RPM_TO_RAD_S
 
@@ -46,7 +47,7 @@ class RpmThresholdPolicy(Policy):
         w = readout.engine_speed
         # in 1st gear with the converter working the engine runs near its stall speed: shift on the locked speed
         locked_w = np.where(self._lock, w, readout.turbine_speed)
-        up = free & (gear < 6) & (locked_w >= self.up_w)
+        up = free & (gear < N_GEARS) & (locked_w >= self.up_w)
         down = free & (gear > 1) & (w <= self.down_w) & ~up
         new = gear + up - down
         self._last_shift = np.where(up | down, readout.time, self._last_shift)

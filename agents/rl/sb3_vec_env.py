@@ -10,15 +10,9 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
+from tcenv.envs.actions import N_RELATIVE, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.vector import AccelerationContinuousVectorEnv, AccelerationVectorEnv
-
-
-def relative_to_absolute(actions: np.ndarray, target_gear: np.ndarray) -> np.ndarray:
-    """[down/hold/up, lock-up, throttle level] -> the env's [gear index 0..5, lock-up, throttle level]."""
-    a = np.asarray(actions).reshape(-1, 3).astype(np.int64)
-    gear = np.clip(target_gear + a[:, 0] - 1, 1, 6)
-    return np.column_stack([gear - 1, a[:, 1], a[:, 2]])
 
 
 class NativeVecEnv(VecEnv):
@@ -41,7 +35,7 @@ class NativeVecEnv(VecEnv):
         self.relative_gear = relative_gear
         space = self.venv.single_action_space
         if relative_gear:
-            space = gym.spaces.MultiDiscrete([3, 2, self.venv.core.k])
+            space = gym.spaces.MultiDiscrete([N_RELATIVE, 2, self.venv.core.k])
         super().__init__(num_envs, self.venv.single_observation_space, space)
         self._actions: np.ndarray | None = None
         self.render_mode = None

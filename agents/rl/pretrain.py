@@ -22,8 +22,9 @@ from typing import Any
 import numpy as np
 
 from agents.registry import make_policy
+from tcenv.envs.actions import absolute_to_relative_gear, relative_to_absolute_gear
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.core import AccelerationCore, build_observation
+from tcenv.envs.core import AccelerationCore
 
 #: observations (N, 18) float32 -> relative actions (N, 3) = [down/hold/up, lock-up, throttle level]
 Student = Callable[[np.ndarray], np.ndarray]
@@ -32,7 +33,7 @@ Student = Callable[[np.ndarray], np.ndarray]
 def make_teacher(teacher: str, options: dict[str, Any] | None = None) -> Any:
     """A teacher policy; ``oracle`` takes its search settings from ``options`` (popsize, maxiter)."""
     if teacher == "oracle":
-        from agents.oracle import OraclePolicy
+        from agents.search.oracle import OraclePolicy
 
         return OraclePolicy(**{"progress": False, **(options or {})})
     if options:
@@ -63,7 +64,6 @@ class Demonstrator:
         """Observations (M, 18) and the teacher's relative actions (M, 3) along one run of every scenario."""
         sim = self.core.sim
         sim.reset(self.scenarios)
-        d = sim.driveline
         k = self.config.throttle_levels
         obs_list, act_list = [], []
         for _ in range(self.config.max_episode_steps):
@@ -71,15 +71,15 @@ class Demonstrator:
             active = ~(ro.stalled | np.isfinite(ro.target_time))
             if not np.any(active):
                 break
-            obs = build_observation(sim, d.engine.omega_rated, self.config.time_budget_s, d.body.mass)
+            obs = self.core.observation()
             u = self.teacher.act(ro)
-            rel = np.clip(u[:, 0] - ro.target_gear + 1, 0, 2)
+            rel = absolute_to_relative_gear(u[:, 0], ro.target_gear)
             act = np.column_stack([rel, u[:, 1], np.round(u[:, 2] * (k - 1))]).astype(np.int64)
             obs_list.append(obs[active])
             act_list.append(act[active])
             if student is not None:
                 a = np.asarray(student(obs)).reshape(-1, 3)
-                gear = np.clip(ro.target_gear + a[:, 0] - 1, 1, 6)
+                gear = relative_to_absolute_gear(a[:, 0], ro.target_gear)
                 u = np.column_stack([gear, a[:, 1], a[:, 2] / (k - 1.0)]).astype(np.float64)
             sim.advance(u, self.config.control_period_s)
         self.times_s = sim.readout().target_time.copy()

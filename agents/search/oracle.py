@@ -28,14 +28,29 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 from agents.base import Policy
+from agents.baselines.paper import PaperPolicy
+from agents.baselines.rpm_threshold import RpmThresholdPolicy
+from agents.baselines.shift_map import ShiftMapPolicy
+from agents.baselines.tractive_envelope import TractiveEnvelopePolicy
+from agents.baselines.tractive_optimal import TractiveOptimalPolicy
 from agents.schedule import SchedulePolicy
+from agents.search.envelope_search import EnvelopeSearchPolicy
 from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.run import RunResult, accelerate
 from tcenv.sim.simulator import Simulator
+from tcenv.units import M_S_TO_KMH
 
-N_PARAMS = 12  # six lock-up speeds, five upshift increments, release flag
+N_PARAMS = 2 * N_GEARS  # a lock-up speed per gear, an increment per upshift, the release flag
+
+#: the full-throttle schedules the oracle is seeded with (and so is never slower than): the rule-based
+#: ones and the envelope search
+SEED_POLICIES: tuple[Callable[[], Policy], ...] = (
+    PaperPolicy, RpmThresholdPolicy, ShiftMapPolicy, TractiveOptimalPolicy, TractiveEnvelopePolicy,
+    EnvelopeSearchPolicy,
+)
 
 
 def cache_dir() -> Path:
@@ -45,7 +60,7 @@ def cache_dir() -> Path:
 def decode(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(S, 12) search vectors -> lock-up speeds (S, 6), upshift speeds (S, 5), release flags (S,)."""
     x = np.atleast_2d(x)
-    return x[:, 0:6], np.cumsum(x[:, 6:11], axis=1), x[:, 11] > 0.5
+    return x[:, 0:N_GEARS], np.cumsum(x[:, N_GEARS:2 * N_GEARS - 1], axis=1), x[:, 2 * N_GEARS - 1] > 0.5
 
 
 def encode(lockup_kmh: Sequence[float], upshift_kmh: Sequence[float], release: bool, cap: float) -> np.ndarray:
@@ -58,14 +73,14 @@ def encode(lockup_kmh: Sequence[float], upshift_kmh: Sequence[float], release: b
 def schedule_from_run(res: RunResult, k: int = 0) -> tuple[list[float], list[float], bool]:
     """The speeds at which a run engaged the lock-up in each gear and commanded each upshift
     (inf where never)."""
-    v = res.trace["speed"][:-1, k] * 3.6
+    v = res.trace["speed"][:-1, k] * M_S_TO_KMH
     cmd = res.commands[:, k, :]
     lockups = []
-    for g in range(1, 7):
+    for g in range(1, N_GEARS + 1):
         hit = np.nonzero((cmd[:, 0] == g) & (cmd[:, 1] > 0.5))[0]
         lockups.append(float(v[hit[0]]) if hit.size else float("inf"))
     ups = []
-    for g in range(1, 6):
+    for g in range(1, N_GEARS):
         hit = np.nonzero(cmd[:, 0] > g)[0]
         ups.append(float(v[hit[0]]) if hit.size else float("inf"))
     shifting = res.trace["shifting"][:-1, k]
@@ -99,18 +114,14 @@ class OraclePolicy(SchedulePolicy):
     def __init__(self, popsize: int = 8, maxiter: int = 40, seed: int = 0,
                  seed_policies: Sequence[Callable[[], Policy]] | None = None, use_cache: bool = True,
                  progress: bool | None = None) -> None:
-        super().__init__(0.0, np.full(5, np.inf), False, "oracle")
+        super().__init__(0.0, np.full(N_GEARS - 1, np.inf), False, "oracle")
         self.popsize = popsize
         self.maxiter = maxiter
         self.seed = seed
         self.use_cache = use_cache
         # a progress bar per scenario when someone watches (a terminal), none in logs and CI
         self.progress = sys.stderr.isatty() if progress is None else progress
-        if seed_policies is None:
-            from agents.registry import schedule_type_policies
-
-            seed_policies = schedule_type_policies()
-        self.seed_policies = list(seed_policies)
+        self.seed_policies = list(SEED_POLICIES if seed_policies is None else seed_policies)
         self.results: list[OracleResult] = []
 
     def settings(self) -> dict[str, Any]:
@@ -163,14 +174,14 @@ class OraclePolicy(SchedulePolicy):
             evaluations += n
             lk, ups, rel = decode(pop)
             if n not in sims:
-                sims[n] = Simulator(config, n=n, substep_s=substep_s, parallel=n >= 32)
+                sims[n] = Simulator(config, n=n, substep_s=substep_s)
             res = accelerate(SchedulePolicy(lk, ups, rel), [trial] * n, sim=sims[n])
-            v_end = res.trace["speed"][-1] * 3.6
+            v_end = res.trace["speed"][-1] * M_S_TO_KMH
             # not reached: the limit plus the speed still missing, so that the search sees the way
-            gap = np.maximum(scenario.target_speed_kmh - v_end, 0.0) / 3.6
+            gap = np.maximum(scenario.target_speed_kmh - v_end, 0.0) / M_S_TO_KMH
             return np.where(res.reached, res.target_time, limit + gap)
 
-        bounds = [(0.0, cap)] * 6 + [(1.0, cap)] + [(0.0, cap)] * 4 + [(0.0, 1.0)]
+        bounds = [(0.0, cap)] * N_GEARS + [(1.0, cap)] + [(0.0, cap)] * (N_GEARS - 2) + [(0.0, 1.0)]
         rng = np.random.default_rng(self.seed)
         size = self.popsize * N_PARAMS
         lo = np.array([b[0] for b in bounds])

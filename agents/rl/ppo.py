@@ -15,13 +15,24 @@ import numpy as np
 
 from agents.base import Policy
 from tcenv import __version__
+from tcenv.envs.actions import decode_actions, relative_to_absolute
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.core import OBSERVATION, build_observation, decode_actions
+from tcenv.envs.observation import OBSERVATION, build_observation, observation_scales
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 SHIPPED = MODELS_DIR / "ppo_acceleration"
 ENV_ID = "tcenv/Acceleration-v0"
+
+
+CLIP_OBS = 10.0  # VecNormalize's default clip of normalised observations
+NORM_EPS = 1e-8  # VecNormalize's default epsilon
+
+
+def normalise_observation(obs: np.ndarray, obs_rms: Any, clip_obs: float = CLIP_OBS,
+                          epsilon: float = NORM_EPS) -> np.ndarray:
+    """What ``VecNormalize`` does to an observation: ``clip((obs - mean) / sqrt(var + eps), -clip, clip)``."""
+    return np.clip((obs - obs_rms.mean) / np.sqrt(obs_rms.var + epsilon), -clip_obs, clip_obs)
 
 
 class ModelMismatchError(ValueError):
@@ -83,12 +94,10 @@ class PPOPolicy(Policy):
         self._sim = sim
 
     def observe(self, sim: Simulator) -> np.ndarray:
-        d = sim.driveline
-        obs = build_observation(sim, d.engine.omega_rated, self.env_config.time_budget_s, d.body.mass)
+        scales = observation_scales(sim.driveline.engine.omega_rated, self.env_config.time_budget_s)
+        obs = build_observation(sim, scales)
         if self.obs_rms is not None:
-            eps = 1e-8
-            clip = float(self.meta.get("clip_obs", 10.0))
-            obs = np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + eps), -clip, clip)
+            obs = normalise_observation(obs, self.obs_rms, float(self.meta.get("clip_obs", CLIP_OBS)))
         return obs.astype(np.float32)
 
     def act(self, readout: Readout) -> np.ndarray:
@@ -97,8 +106,6 @@ class PPOPolicy(Policy):
         action, _ = self.model.predict(self.observe(self._sim), deterministic=True)
         a = np.asarray(action).reshape(-1, 3)
         if self.meta.get("relative_gear", False):
-            from agents.sb3_vec_env import relative_to_absolute
-
             a = relative_to_absolute(a, readout.target_gear)
         return decode_actions(a, False, self.env_config.throttle_levels)
 

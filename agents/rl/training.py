@@ -23,12 +23,13 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.ppo import ENV_ID
-from agents.sb3_vec_env import NativeVecEnv
+from agents.rl.defaults import CHECKPOINT_FREQ, EVAL_FREQ, EVAL_SUITE
+from agents.rl.ppo import ENV_ID, normalise_observation
+from agents.rl.sb3_vec_env import NativeVecEnv
 from tcenv import __version__
 from tcenv.config.suites import load_suite
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.core import OBSERVATION
+from tcenv.envs.observation import OBSERVATION
 
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "ent_coef", "clip_range",
@@ -111,7 +112,7 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, suite_nam
                       relative_gear: bool = False) -> tuple[float, np.ndarray, np.ndarray]:
     """Deterministic run of ``model`` on every scenario of a suite: (mean time with failures as the
     time limit, times (NaN = not reached), reached)."""
-    from agents.ppo import PPOPolicy
+    from agents.rl.ppo import PPOPolicy
     from tcenv.sim.run import accelerate
 
     pol = PPOPolicy.__new__(PPOPolicy)
@@ -137,10 +138,10 @@ def _latest_checkpoint(ckpt_dir: Path) -> tuple[Path, Path, int] | None:
 
 
 def _pretrain(model: Any, env: Any, pre: dict[str, Any], env_config: EnvConfig, seed: int, run: Path) -> None:
-    """Behaviour clone of the teacher, then DAgger rounds (``agents.pretrain``); writes ``pretrain.json``."""
+    """Behaviour clone of the teacher, then DAgger rounds (``agents.rl.pretrain``); writes ``pretrain.json``."""
     from stable_baselines3.common.running_mean_std import RunningMeanStd
 
-    from agents.pretrain import Demonstrator, behaviour_clone
+    from agents.rl.pretrain import Demonstrator, behaviour_clone
 
     t0 = time.perf_counter()
     demo = Demonstrator(pre["pretrain_teacher"], env_config, int(pre.get("pretrain_scenarios", 256)), seed,
@@ -156,7 +157,7 @@ def _pretrain(model: Any, env: Any, pre: dict[str, Any], env_config: EnvConfig, 
     rms.count = float(len(obs))
 
     def normalise(o: np.ndarray) -> np.ndarray:
-        return np.clip((o - rms.mean) / np.sqrt(rms.var + env.epsilon), -env.clip_obs, env.clip_obs)
+        return normalise_observation(o, rms, env.clip_obs, env.epsilon)
 
     def student(o: np.ndarray) -> np.ndarray:
         return model.predict(normalise(o).astype(np.float32), deterministic=True)[0]
@@ -200,7 +201,8 @@ def _frozen_actor(model: Any) -> Iterator[None]:
 
 
 def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | Path | None = None, seed: int = 0,
-          resume: bool = False, eval_suite: str = "default", eval_freq: int = 100_000, checkpoint_freq: int = 100_000,
+          resume: bool = False, eval_suite: str = EVAL_SUITE, eval_freq: int = EVAL_FREQ,
+          checkpoint_freq: int = CHECKPOINT_FREQ,
           progress_bar: bool = True, n_envs: int | None = None, verbose: int = 0) -> dict[str, Any]:
     """Train (or resume) a PPO policy; returns the metadata written to ``run_dir/metadata.json``."""
     from stable_baselines3 import PPO

@@ -11,32 +11,31 @@ from __future__ import annotations
 
 import numpy as np
 
+from agents.conditions_cache import ConditionsCache
 from agents.schedule import SchedulePolicy
 from tcenv.analysis.tractive import envelope_schedule
-from tcenv.sim import layout as L
-from tcenv.sim.simulator import Readout, Simulator
+from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim.simulator import Conditions, Readout, Simulator
+from tcenv.units import M_S_TO_KMH
 
 
 class TractiveEnvelopePolicy(SchedulePolicy):
     name = "tractive-envelope"
 
     def __init__(self) -> None:
-        super().__init__(np.full(6, np.inf), np.full(5, np.inf), False, "tractive-envelope")
-        self._cache: dict[tuple[float, float, float, float], tuple[np.ndarray, np.ndarray]] = {}
+        super().__init__(np.full(N_GEARS, np.inf), np.full(N_GEARS - 1, np.inf), False, "tractive-envelope")
+        self._speeds = ConditionsCache(self._speeds_kmh)
+
+    @staticmethod
+    def _speeds_kmh(sim: Simulator, c: Conditions) -> tuple[np.ndarray, np.ndarray]:
+        """Lock-up speeds per gear and upshift speeds (km/h) of the envelope for these conditions."""
+        env = envelope_schedule(sim.driveline.with_mass(c.mass_kg), c.slope_rad, c.rolling_coefficient, c.adhesion)
+        return np.array(env.lockup_v) * M_S_TO_KMH, np.array(env.upshift_v) * M_S_TO_KMH
 
     def schedule(self, sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
-        """Lock-up speeds (N, 6) and upshift speeds (N, 5) in km/h of every vehicle of ``sim``."""
-        lock, ups = [], []
-        for k in range(sim.n):
-            key = (float(sim.X[k, L.X_MASS]), float(sim.X[k, L.X_ALPHA]), float(sim.X[k, L.X_FROLL]),
-                   float(sim.X[k, L.X_PHI]))
-            if key not in self._cache:
-                env = envelope_schedule(sim.driveline.with_mass(key[0]), key[1], key[2], key[3])
-                self._cache[key] = (np.array(env.lockup_v) * 3.6, np.array(env.upshift_v) * 3.6)
-            lk, up = self._cache[key]
-            lock.append(lk)
-            ups.append(up)
-        return np.array(lock), np.array(ups)
+        """Lock-up speeds (N, N_GEARS) and upshift speeds (N, N_GEARS - 1) in km/h of every vehicle of ``sim``."""
+        speeds = self._speeds(sim)
+        return np.array([lk for lk, _ in speeds]), np.array([up for _, up in speeds])
 
     def reset(self, sim: Simulator) -> None:
         self.lockup_kmh, self.upshift_kmh = self.schedule(sim)

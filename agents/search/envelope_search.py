@@ -24,9 +24,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from agents.baselines.tractive_envelope import TractiveEnvelopePolicy
 from agents.schedule import SchedulePolicy
-from agents.tractive_envelope import TractiveEnvelopePolicy
 from tcenv.config.scenario import Scenario
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.run import accelerate
 from tcenv.sim.simulator import Readout, Simulator
 
@@ -45,7 +46,7 @@ class EnvelopeSearchPolicy(SchedulePolicy):
                  upshift_factors: Sequence[float] = (0.9, 0.95, 1.0, 1.05),
                  first_gear_factors: Sequence[float] = (0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95),
                  final_lockup_fractions: Sequence[float] = (0.96, 0.97, 0.98, 0.99)) -> None:
-        super().__init__(np.full(6, np.inf), np.full(5, np.inf), False, "envelope-search")
+        super().__init__(np.full(N_GEARS, np.inf), np.full(N_GEARS - 1, np.inf), False, "envelope-search")
         self.lockup_factors = tuple(float(f) for f in lockup_factors)
         self.upshift_factors = tuple(float(f) for f in upshift_factors)
         self.first_gear_factors = tuple(float(f) for f in first_gear_factors)
@@ -59,13 +60,13 @@ class EnvelopeSearchPolicy(SchedulePolicy):
     def _schedules(lk0: np.ndarray, up0: np.ndarray, v_target: np.ndarray, f: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray]:
         """Lock-up (M, 6) and upshift (M, 5) speeds of candidate factors ``f`` (M, 4) on envelopes (M, ...)."""
-        scale = np.column_stack([f[:, 0], np.repeat(f[:, 1:2], 5, axis=1)])
+        scale = np.column_stack([f[:, 0], np.repeat(f[:, 1:2], N_GEARS - 1, axis=1)])
         lk = np.minimum(lk0 * scale, (f[:, 3] * v_target)[:, None])
         return lk, up0 * f[:, 2:3]
 
     def _run(self, sim: Simulator, scenarios: list[Scenario], lk: np.ndarray, up: np.ndarray) -> np.ndarray:
         n = len(scenarios)
-        search = Simulator(sim.config, n=n, substep_s=sim.substep_s, parallel=n >= 256)
+        search = Simulator(sim.config, n=n, substep_s=sim.substep_s)
         res = accelerate(SchedulePolicy(lk, up, False), scenarios, sim=search)
         return np.where(res.reached, res.target_time, np.inf)
 

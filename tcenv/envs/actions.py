@@ -1,0 +1,72 @@
+"""Action spaces and their decoding into simulator commands ``[gear 1..6, lock-up 0/1, throttle 0..1]``.
+
+Also the one home of the relative gear action (down / hold / up from the current target gear), which
+the Stable-Baselines3 adapter and the imitation warm start use.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from tcenv.physics.gearbox import N_GEARS
+
+GEAR_DOWN, GEAR_HOLD, GEAR_UP = 0, 1, 2  # relative gear actions
+N_RELATIVE = 3
+
+
+def action_space(continuous: bool, throttle_levels: int) -> spaces.Space:
+    """``MultiDiscrete([6, 2, K])`` (gear index, lock-up, throttle level) or ``Box(-1, 1, (3,))``."""
+    if continuous:
+        return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+    return spaces.MultiDiscrete([N_GEARS, 2, throttle_levels])
+
+
+def relative_to_absolute_gear(relative: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
+    """Relative gear actions (0 down, 1 hold, 2 up) -> gears 1..6 from ``current_gear``; a step past an
+    end holds."""
+    return np.clip(np.asarray(current_gear) + np.asarray(relative) - 1, 1, N_GEARS)
+
+
+def absolute_to_relative_gear(gear: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
+    """Gears 1..6 -> the relative action that moves towards them from ``current_gear`` (0, 1 or 2)."""
+    return np.clip(np.asarray(gear) - np.asarray(current_gear) + 1, GEAR_DOWN, GEAR_UP)
+
+
+def relative_to_absolute(actions: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
+    """``[down/hold/up, lock-up, throttle level]`` rows -> ``[gear index 0..5, lock-up, throttle level]``."""
+    a = np.asarray(actions).reshape(-1, 3).astype(np.int64)
+    gear = relative_to_absolute_gear(a[:, 0], current_gear)
+    return np.column_stack([gear - 1, a[:, 1], a[:, 2]])
+
+
+def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) -> np.ndarray:
+    """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3)."""
+    a = np.asarray(actions)
+    if continuous:
+        af = np.clip(a.astype(np.float64), -1.0, 1.0)
+        gear = np.clip(np.floor((af[:, 0] + 1.0) * (N_GEARS / 2.0)), 0, N_GEARS - 1) + 1.0
+        return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
+    ai = a.astype(np.int64)
+    if np.any(ai < 0) or np.any(ai >= np.array([N_GEARS, 2, throttle_levels])):
+        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
+    return np.column_stack([ai[:, 0] + 1.0, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
+
+
+def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray) -> None:
+    """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
+    a = action.tolist() if isinstance(action, np.ndarray) else list(action)
+    if continuous:
+        a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
+        out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
+        out[1] = 1.0 if a1 > 0.0 else 0.0
+        out[2] = (a2 + 1.0) * 0.5
+        return
+    g, lu, th = int(a[0]), int(a[1]), int(a[2])
+    if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels) or len(a) != 3:
+        raise ValueError(f"action {a} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
+    out[0] = g + 1.0
+    out[1] = float(lu)
+    out[2] = th / (throttle_levels - 1.0)
