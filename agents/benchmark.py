@@ -51,6 +51,16 @@ RESULTS_SCHEMA: dict[str, Any] = {
 
 @dataclasses.dataclass
 class BenchmarkResult:
+    """Outcome of ``run_benchmark``.
+
+    Attributes:
+        suite: the suite that was run.
+        preset: the preset the vehicles were built from.
+        policies: the policy specs, in the order given.
+        records: one record per policy and scenario, with the ``RECORD_FIELDS``.
+        runs: the ``RunResult`` of each policy spec.
+    """
+
     suite: Suite
     preset: str
     policies: list[str]
@@ -117,8 +127,10 @@ class BenchmarkResult:
 
 def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = None, substep_s: float = 0.005,
                   progress: Callable[[str], None] | None = None) -> BenchmarkResult:
-    """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run);
-    ``progress(name)`` is called after each policy."""
+    """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run).
+
+    ``progress(name)`` is called after each policy.
+    """
     preset_name = preset or suite.preset
     records: list[dict[str, Any]] = []
     runs: dict[str, RunResult] = {}

@@ -25,8 +25,11 @@ def preset_key(config: DrivelineConfig) -> str:
 
 
 class ConditionsCache(Generic[T]):
-    """``cache(sim)``: ``compute(sim, conditions)`` for every vehicle of ``sim``, each distinct
-    ``(preset_key, Conditions)`` once."""
+    """A memo of ``compute(sim, conditions)`` per distinct ``(preset_key, Conditions)``.
+
+    ``cache(sim)``: ``compute(sim, conditions)`` for every vehicle of ``sim``, each distinct
+    ``(preset_key, Conditions)`` once.
+    """
 
     def __init__(self, compute: Callable[[Simulator, Conditions], T]) -> None:
         self.compute = compute

@@ -18,7 +18,7 @@ from tcenv.sim.simulator import Readout
 class SchedulePolicy(Policy):
     """Full throttle; lock-up by speed per gear; upshift g -> g+1 at ``upshift_kmh[g-1]``.
 
-    Arguments:
+    Args:
         lockup_kmh: per gear, (N, 6) or (6,): in gear g the lock-up clutch is engaged at and above
             ``lockup_kmh[g-1]`` (inf: the converter works in that gear). A scalar or (N,) gives the
             paper's form: lock-up from that speed in 1st gear and in every higher gear.

@@ -18,6 +18,7 @@ import numpy as np
 
 
 def rate(fn, seconds: float, units_per_call: float) -> float:
+    """Units per second: calls of ``fn`` (after one warm-up call) over ``seconds``, times ``units_per_call``."""
     fn()
     n = 0
     t0 = time.perf_counter()
@@ -28,6 +29,7 @@ def rate(fn, seconds: float, units_per_call: float) -> float:
 
 
 def main() -> None:
+    """Measure and print the throughput figures (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=2.0, help="measuring time per figure")
     args = ap.parse_args()

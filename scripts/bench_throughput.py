@@ -20,6 +20,7 @@ import numpy as np
 
 
 def steps_per_s(env, actions: np.ndarray, seconds: float, per_call: int, vector: bool) -> float:
+    """Env steps per second of ``env`` over ``seconds`` (``per_call`` a call; a single env resets at episode end)."""
     env.reset(seed=0)
     k, n = 0, 0
     t0 = time.perf_counter()
@@ -33,6 +34,7 @@ def steps_per_s(env, actions: np.ndarray, seconds: float, per_call: int, vector:
 
 
 def main() -> None:
+    """Measure and print the throughput figures (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=2.0)
     ap.add_argument("--ppo-steps", type=int, default=20000)

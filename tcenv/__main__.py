@@ -1,3 +1,5 @@
+"""``python -m tcenv``: the ``tcenv`` command line."""
+
 import sys
 
 from tcenv.cli import main

@@ -25,6 +25,7 @@ def _presets(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``tcenv`` argument parser with its subcommands."""
     from tcenv.commands import bench, characteristics, simulate, train
 
     parser = argparse.ArgumentParser(prog="tcenv", description=__doc__)
@@ -69,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); returns the exit status (2 on a bad input)."""
     from tcenv.config import ConfigError
 
     args = build_parser().parse_args(argv)

@@ -1,7 +1,7 @@
 """Unit conversions at the edges of the package.
 
 Inside tcenv everything is SI: angular speed in rad/s, torque in N*m, speed in m/s.
-The torque-converter capacity conventions of ``shared/data/README.md`` are bridged here to the
+The torque-converter capacity conventions of ``docs/design.md`` (section 5) are bridged here to the
 seed paper's absorption coefficient ``K = omega^2 / M_impeller`` (omega in rad/s, M in N*m).
 Every function works on floats and on numpy arrays.
 """

@@ -36,8 +36,10 @@ class PaperPolicy(Policy):
 
     @staticmethod
     def _lockup_speed(sim: Simulator, c: Conditions) -> float:
-        """1st-gear lock-up speed (m/s) where the characteristics cross, for the preset's own mass (the
-        paper's sequence is one vehicle's; 0 where the locked gear always pulls harder)."""
+        """1st-gear lock-up speed (m/s) where the characteristics cross, for the preset's own mass.
+
+        The paper's sequence is one vehicle's; 0 where the locked gear always pulls harder.
+        """
         v = shift_speeds(sim.driveline, c.slope_rad, c.rolling_coefficient).lockup_v
         return float(v) if v is not None else 0.0
 

@@ -11,7 +11,9 @@ from tcenv.units import RPM_TO_RAD_S
 
 
 class RpmThresholdPolicy(Policy):
-    """Full throttle; upshift when the engine reaches ``upshift_rpm``, downshift below ``downshift_rpm``;
+    """Full throttle with engine-speed shift thresholds and a speed-ratio lock-up.
+
+    Upshift when the engine reaches ``upshift_rpm``, downshift below ``downshift_rpm``;
     the lock-up clutch engages at a converter speed ratio of ``lockup_ratio`` and opens when the
     engine falls below ``unlock_rpm``. ``hold_s`` after each shift no other shift starts (hysteresis
     in time, against hunting).

@@ -20,6 +20,8 @@ from tcenv.units import M_S_TO_KMH
 
 
 class TractiveEnvelopePolicy(SchedulePolicy):
+    """Full throttle with the tractive envelope's lock-up and upshift speeds per scenario (see the module docstring)."""
+
     name = "tractive-envelope"
 
     def __init__(self) -> None:

@@ -18,6 +18,8 @@ from tcenv.units import M_S_TO_KMH
 
 
 class TractiveOptimalPolicy(SchedulePolicy):
+    """Full throttle; 1st-gear lock-up and upshifts where the steady accelerations cross (see the module docstring)."""
+
     name = "tractive-optimal"
 
     def __init__(self) -> None:

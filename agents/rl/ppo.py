@@ -1,5 +1,7 @@
-"""The PPO shift policy: load a trained model (with its VecNormalize statistics and metadata) and
-drive the simulator with it through the same observation and action decoding as the environment.
+"""The PPO shift policy: a trained model driving the simulator.
+
+Loads a trained model (with its VecNormalize statistics and metadata) and drives the simulator with it
+through the same observation and action decoding as the environment.
 
 Needs the training extra (``pip install -e '.[train]'``: stable-baselines3 and torch).
 """

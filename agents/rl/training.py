@@ -98,6 +98,7 @@ def _parse_dict_call(text: str) -> dict[str, Any]:
 
 
 def library_versions() -> dict[str, str]:
+    """Versions of Python, numpy, gymnasium, stable_baselines3, torch, numba and tcenv, for the run metadata."""
     import gymnasium
     import numba
     import stable_baselines3
@@ -110,8 +111,11 @@ def library_versions() -> dict[str, str]:
 
 def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, suite_name: str, clip_obs: float = 10.0,
                       relative_gear: bool = False) -> tuple[float, np.ndarray, np.ndarray]:
-    """Deterministic run of ``model`` on every scenario of a suite: (mean time with failures as the
-    time limit, times (NaN = not reached), reached)."""
+    """Deterministic run of ``model`` on every scenario of a suite.
+
+    Returns:
+        (mean time with failures as the time limit, times (NaN = not reached), reached).
+    """
     from agents.rl.ppo import PPOPolicy
     from tcenv.sim.run import accelerate
 

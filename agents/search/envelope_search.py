@@ -33,7 +33,9 @@ from tcenv.sim.simulator import Readout, Simulator
 
 
 class EnvelopeSearchPolicy(SchedulePolicy):
-    """Arguments:
+    """The tractive envelope's schedule, tuned per scenario by a batched search (see the module docstring).
+
+    Args:
         lockup_factors: factors on the envelope's lock-up speeds (groups 1 and 3).
         upshift_factors: factors on the envelope's upshift speeds (group 1).
         first_gear_factors: factors on the 1st gear's lock-up speed (group 2).

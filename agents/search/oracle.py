@@ -54,6 +54,7 @@ SEED_POLICIES: tuple[Callable[[], Policy], ...] = (
 
 
 def cache_dir() -> Path:
+    """Directory of the oracle's JSON cache: ``$TCENV_CACHE_DIR``, default ``~/.cache/tcenv``."""
     return Path(os.environ.get("TCENV_CACHE_DIR", Path.home() / ".cache" / "tcenv"))
 
 
@@ -64,6 +65,7 @@ def decode(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def encode(lockup_kmh: Sequence[float], upshift_kmh: Sequence[float], release: bool, cap: float) -> np.ndarray:
+    """Lock-up speeds (6,), upshift speeds (5,) (km/h, capped at ``cap``) and release flag -> a (12,) search vector."""
     ups = np.minimum(np.asarray(upshift_kmh, dtype=float), cap)
     inc = np.diff(np.concatenate([[0.0], ups]))
     lk = np.minimum(np.asarray(lockup_kmh, dtype=float), cap)
@@ -71,8 +73,10 @@ def encode(lockup_kmh: Sequence[float], upshift_kmh: Sequence[float], release: b
 
 
 def schedule_from_run(res: RunResult, k: int = 0) -> tuple[list[float], list[float], bool]:
-    """The speeds at which a run engaged the lock-up in each gear and commanded each upshift
-    (inf where never)."""
+    """The speeds at which a run engaged the lock-up in each gear and commanded each upshift.
+
+    Speeds in km/h, inf where never; also whether the lock-up clutch was opened during a shift.
+    """
     v = res.trace["speed"][:-1, k] * M_S_TO_KMH
     cmd = res.commands[:, k, :]
     lockups = []
@@ -91,6 +95,16 @@ def schedule_from_run(res: RunResult, k: int = 0) -> tuple[list[float], list[flo
 
 @dataclasses.dataclass
 class OracleResult:
+    """The oracle's schedule for one scenario, as cached.
+
+    Attributes:
+        time_s: its time to the target speed (s), None where not reached.
+        lockup_kmh, upshift_kmh: lock-up speed per gear and upshift speeds (km/h).
+        release_lockup_in_shift: whether the lock-up clutch opens during shifts.
+        evaluations: simulated candidates of the search.
+        seeds: time (s, None where not reached) of each seeding policy, by name.
+    """
+
     time_s: float | None
     lockup_kmh: list[float]
     upshift_kmh: list[float]
@@ -102,7 +116,7 @@ class OracleResult:
 class OraclePolicy(SchedulePolicy):
     """Per-scenario optimised schedules (see the module docstring).
 
-    Arguments:
+    Args:
         popsize, maxiter, seed: differential-evolution settings (population = popsize x 12).
         seed_policies: factories of the schedule-type policies whose runs seed the population.
         use_cache: read and write the JSON cache.

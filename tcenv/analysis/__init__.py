@@ -1,0 +1,1 @@
+"""Steady-state analysis: engine-converter matching, tractive characteristics and the sensitivity study."""

@@ -36,8 +36,10 @@ def lambda_reference_converter() -> TabulatedConverter:
 
 
 def scaled_to_engine(table: TabulatedConverter, driveline: Driveline) -> TabulatedConverter:
-    """``table`` resized (K scaled, K ~ D^-5) so that it stalls the preset's engine where the preset's
-    converter does at full throttle."""
+    """``table`` resized (K scaled, K ~ D^-5) to the preset's stall speed.
+
+    The resized table stalls the preset's engine where the preset's converter does at full throttle.
+    """
     target = stall_speed(driveline.engine, driveline.converter)
     m_e = float(driveline.engine.full_load_torque(target))
     factor = target**2 / m_e / table.stall_absorption
@@ -58,6 +60,17 @@ class SlopeRow:
 
 @dataclasses.dataclass(frozen=True)
 class SensitivityResult:
+    """Outcome of ``sensitivity``.
+
+    Attributes:
+        actual: the measured converter, scaled to the preset's engine.
+        quadratic, cubic: the 2nd- and 3rd-order models fitted to its minimal data.
+        eta1, i1, kh0, k0: the minimal data read off the table (SI).
+        errors_quadratic, errors_cubic: the models' characteristic errors against it.
+        slope: the slope speeds per grade.
+        lockup_kmh: 1st-gear lock-up speed (km/h, None where there is none) with each converter, by name.
+    """
+
     actual: TabulatedConverter
     quadratic: Converter
     cubic: Converter

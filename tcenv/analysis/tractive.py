@@ -1,5 +1,7 @@
-"""Tractive characteristics (paper Figures 7-9): tractive force and dynamic factor per gear with
-the converter working and locked, the highest speed on a grade, and the shift speeds.
+"""Tractive characteristics (paper Figures 7-9).
+
+Tractive force and dynamic factor per gear with the converter working and locked, the highest
+speed on a grade, and the shift speeds.
 
 All SI: speeds in m/s, forces in N, slope angles in rad. The tractive (dynamic) factor, the
 paper's "tractive coefficient", is ``D = (F_wheel - F_aero) / (m*g)``; the steady acceleration
@@ -77,8 +79,11 @@ def full_throttle_matching(driveline: Driveline, converter: Converter | None = N
 def converter_curve(driveline: Driveline, gear: int, alpha: float = 0.0, f_roll: float = 0.0,
                     converter: Converter | None = None, n: int = 160,
                     matching: MatchingResult | None = None, *, adhesion: float | None = None) -> TractiveCurve:
-    """Full-throttle curve of ``gear`` with the converter working (``converter`` overrides the preset's;
-    ``matching`` from ``full_throttle_matching`` saves solving the matching again for each gear)."""
+    """Full-throttle curve of ``gear`` with the converter working.
+
+    ``converter`` overrides the preset's; ``matching`` from ``full_throttle_matching`` saves solving
+    the matching again for each gear.
+    """
     m = matching if matching is not None else full_throttle_matching(driveline, converter, n)
     ratio = driveline.gearbox.overall_ratio(gear)
     eta = driveline.gearbox.overall_efficiency(gear)
@@ -126,8 +131,10 @@ class SlopeSpeed:
 
 
 def _highest_crossing(v: np.ndarray, surplus: np.ndarray) -> float | None:
-    """Highest speed where ``surplus`` goes from >= 0 to < 0 (linear between grid points);
-    the curve end if it stays >= 0 there; None if it is never >= 0."""
+    """Highest speed where ``surplus`` goes from >= 0 to < 0 (linear between grid points).
+
+    The curve end if it stays >= 0 there; None if it is never >= 0.
+    """
     pos = surplus >= 0.0
     if not np.any(pos):
         return None
@@ -167,8 +174,9 @@ def slope_speed(driveline: Driveline, alpha: float, f_roll: float, adhesion: flo
 
 
 class TopSpeed:
-    """The highest steady full-throttle speed (m/s) for any vehicle mass, grade, soil and adhesion of one
-    driveline, cheaply: the wheel-force curves depend on the driveline only and are computed once,
+    """The highest steady full-throttle speed (m/s) for any vehicle mass, grade, soil and adhesion.
+
+    One driveline, cheaply: the wheel-force curves depend on the driveline only and are computed once,
     so a call is a few array operations (the environment draws reachable random targets with it).
     Equal to ``slope_speed(driveline.with_mass(mass), alpha, f_roll, adhesion).v``.
     """

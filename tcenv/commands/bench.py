@@ -10,6 +10,7 @@ DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,tractive-enve
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``tcenv bench`` to ``p``."""
     p.add_argument("--suite", default="default", help="suite name or TOML path (default: default)")
     p.add_argument("--policies", default=DEFAULT_POLICIES,
                    help="comma-separated policies: names, package.module:attr or shift-map .toml paths "
@@ -21,6 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``tcenv bench`` with the parsed ``args`` (see the module docstring); returns the exit status."""
     from tqdm import tqdm
 
     from agents.benchmark import run_benchmark

@@ -20,6 +20,7 @@ DEFAULT_GRADES = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.0)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``tcenv characteristics`` to ``p``."""
     p.add_argument("--preset", default="paper-14t", help="preset name or TOML path (default: paper-14t)")
     p.add_argument("--out", type=Path, default=Path("out/characteristics"), help="output directory")
     p.add_argument("--soil", default="road", help="soil for slope speeds and shift speeds (default: road)")
@@ -40,6 +41,7 @@ def _clean(x: Any) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``tcenv characteristics`` with the parsed ``args`` (see the module docstring); returns the exit status."""
     from tcenv.plots import characteristics as figs
 
     cfg = load_preset(args.preset)

@@ -10,6 +10,7 @@ from tcenv.config.scenario import Scenario
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``tcenv simulate`` to ``p``."""
     p.add_argument("--preset", default="paper-14t", help="preset name or TOML path (default: paper-14t)")
     p.add_argument("--schedule", default="paper", help="shift schedule / policy (default: paper)")
     p.add_argument("--grade", type=float, default=0.0, help="road grade in %% (default 0)")
@@ -21,6 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``tcenv simulate`` with the parsed ``args`` (see the module docstring); returns the exit status."""
     from agents.registry import make_policy
     from tcenv.plots.trace import plot_run
     from tcenv.sim.run import accelerate

@@ -10,6 +10,7 @@ from agents.rl.defaults import CHECKPOINT_FREQ, EVAL_FREQ, EVAL_SUITE
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``tcenv train`` to ``p``."""
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory (default runs/ppo)")
     p.add_argument("--timesteps", type=int, default=None, help="total timesteps (default: the YAML's n_timesteps)")
     p.add_argument("--hyperparams", type=Path, default=None,
@@ -25,6 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``tcenv train`` with the parsed ``args`` (see the module docstring); returns the exit status."""
     try:
         from agents.rl.training import train
     except ImportError as exc:

@@ -42,6 +42,7 @@ def preset_path(name_or_path: str | Path) -> Path:
 
 
 def read_toml(path: Path) -> dict[str, Any]:
+    """The parsed TOML file ``path``; malformed TOML raises ``ConfigError``."""
     try:
         with path.open("rb") as fh:
             return tomllib.load(fh)

@@ -32,6 +32,7 @@ class Suite:
 
 
 def available_suites() -> list[str]:
+    """Names of the shipped suites, sorted."""
     return sorted(p.stem for p in SUITES_DIR.glob("*.toml"))
 
 

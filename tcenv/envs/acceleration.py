@@ -14,7 +14,8 @@ from tcenv.envs.observation import observation_space
 
 
 class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
-    """
+    """Reach a target speed as fast as possible, commanding gear, lock-up clutch and throttle.
+
     ## Description
 
     A heavy off-road vehicle (the seed paper's 14 t 6x6 by default: 195 kW Diesel, hydrodynamic torque
@@ -141,6 +142,6 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         return render_dashboard(self.core.info_one(), self.scenario, self.core.sim.driveline.engine.omega_rated)
 
 
-class AccelerationContinuousEnv(AccelerationEnv):
+class AccelerationContinuousEnv(AccelerationEnv):  # noqa: D101 (its docstring is AccelerationEnv's, assigned below)
     __doc__ = AccelerationEnv.__doc__
     continuous = True

@@ -25,8 +25,10 @@ def action_space(continuous: bool, throttle_levels: int) -> spaces.Space:
 
 
 def relative_to_absolute_gear(relative: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
-    """Relative gear actions (0 down, 1 hold, 2 up) -> gears 1..6 from ``current_gear``; a step past an
-    end holds."""
+    """Relative gear actions (0 down, 1 hold, 2 up) -> gears 1..6 from ``current_gear``.
+
+    A step past an end holds.
+    """
     return np.clip(np.asarray(current_gear) + np.asarray(relative) - 1, 1, N_GEARS)
 
 

@@ -91,8 +91,11 @@ class AccelerationCore:
     # --- scenarios ------------------------------------------------------------------------------
 
     def pick_scenario(self, rng: np.random.Generator, options: Mapping[str, Any] | None) -> Scenario:
-        """The scenario of a new episode: from ``options["scenario"]`` (a Scenario, mapping or suite
-        name), else the suite, else randomised ranges, else the configured scenario."""
+        """The scenario of a new episode.
+
+        From ``options["scenario"]`` (a Scenario, mapping or suite name), else the suite, else
+        randomised ranges, else the configured scenario.
+        """
         if options and "scenario" in options:
             s = options["scenario"]
             if isinstance(s, Scenario):

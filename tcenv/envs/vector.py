@@ -141,6 +141,6 @@ class AccelerationVectorEnv(VectorEnv):
         return render_dashboard(info, self.scenarios[0], self.core.sim.driveline.engine.omega_rated)
 
 
-class AccelerationContinuousVectorEnv(AccelerationVectorEnv):
+class AccelerationContinuousVectorEnv(AccelerationVectorEnv):  # noqa: D101 (docstring assigned below)
     __doc__ = AccelerationVectorEnv.__doc__
     continuous = True

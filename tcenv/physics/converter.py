@@ -4,9 +4,9 @@ Public classes (one interface):
 
 - ``QuadraticConverter(eta1, i1, k0, absorption="paper", c_cpl=0.95)``: paper eq. (10), (13), (15).
 - ``CubicConverter(eta1, i1, kh0, k0, absorption="paper", c_cpl=0.95)``: paper eq. (11), (14), (16)
-  with the erratum of DESIGN.md corrected (see ``converter_formulas.efficiency_cubic``).
+  with the erratum of docs/design.md corrected (see ``converter_formulas.efficiency_cubic``).
 - ``TabulatedConverter``: speed ratio -> torque ratio and -> absorption, from arrays or CSV in any
-  capacity convention of ``shared/data/README.md``.
+  capacity convention of ``docs/design.md`` (section 5).
 
 Methods ``efficiency(i)``, ``torque_ratio(i)``, ``absorption(i)`` (``K = omega^2/M_impeller`` in SI)
 take and return numpy arrays; they describe the drive characteristic on ``0 <= i <= 1``
@@ -17,7 +17,7 @@ take and return numpy arrays; they describe the drive characteristic on ``0 <= i
 Absorption variants of eq. (18): ``"paper"`` as printed, ``K = K0 + e^i/(1-i)``, which gives
 ``K(0) = K0 + 1``; ``"paper_normalised"``, ``K = K0 - 1 + e^i/(1-i)``, which gives ``K(0) = K0``
 as the paper claims. The default is ``"paper"``: it is the formula behind the paper's Figure 6 and
-reproduces the FMTV data (DESIGN.md); the +1 offset is 2-7 % of K0 for heavy converters.
+reproduces the FMTV data (docs/design.md); the +1 offset is 2-7 % of K0 for heavy converters.
 """
 
 from __future__ import annotations
@@ -217,7 +217,7 @@ class _ModelConverter(Converter):
 class QuadraticConverter(_ModelConverter):
     """The paper's 2nd-order minimal-data model (eq. 10, 13, 15) with absorption eq. (17), (18).
 
-    Arguments:
+    Args:
         eta1: peak efficiency, 0 < eta1 < 1 (paper: 0.84..0.88).
         i1: speed ratio of the peak, 0 < i1 < 1 (paper: 0.80..0.86).
         k0: stall absorption coefficient K0 = omega^2/M at i = 0, SI, > 0.
@@ -248,7 +248,7 @@ class QuadraticConverter(_ModelConverter):
 class CubicConverter(_ModelConverter):
     """The paper's 3rd-order minimal-data model (eq. 11, 14, 16, erratum corrected), absorption eq. (17, 18).
 
-    Arguments:
+    Args:
         eta1: peak efficiency, 0 < eta1 < 1.
         i1: speed ratio of the peak, 0 < i1 < 1.
         kh0: stall torque ratio; ``eta1/i1 < kh0 < 3*eta1/i1`` (else ``i1`` is no maximum of eta).
@@ -327,7 +327,7 @@ def capacity_to_k(
 class TabulatedConverter(Converter):
     """A measured converter: torque ratio and absorption vs speed ratio, interpolated monotonically.
 
-    Arguments:
+    Args:
         speed_ratio: strictly increasing speed ratios in [0, 1] (at least 2 points).
         torque_ratio: torque ratio at each speed ratio (> 0).
         absorption_k: absorption coefficient ``K = omega^2/M`` (SI, > 0) at each speed ratio, or at

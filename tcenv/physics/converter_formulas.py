@@ -1,6 +1,6 @@
 """Torque-converter formulas, each written once (see ``tcenv.physics.jit``).
 
-Notation (paper and DESIGN.md section 1): speed ratio ``i = omega_turbine / omega_impeller``,
+Notation (paper and docs/design.md section 1): speed ratio ``i = omega_turbine / omega_impeller``,
 ``eta1`` peak efficiency at ``i1``, ``kh0`` stall torque ratio, ``k0`` stall absorption coefficient,
 ``c_cpl`` slope of the coupling line (0.95 in the paper, eq. 12). SI units: omega in rad/s,
 torque in N*m, absorption coefficient ``K = omega^2 / M_impeller`` in (rad/s)^2/(N*m).
@@ -30,21 +30,25 @@ ABSORPTION_VARIANTS = {"paper": ABSORPTION_PAPER, "paper_normalised": ABSORPTION
 
 
 @jitable
-def efficiency_quadratic(i, eta1, i1):  # type: ignore[no-untyped-def]
-    """Converter-branch efficiency of the 2nd-order model, paper eq. (10):
-    ``eta = eta1/i1 * i * (2 - i/i1)``."""
+def efficiency_quadratic(i, eta1, i1):
+    """Converter-branch efficiency of the 2nd-order model, paper eq. (10).
+
+    ``eta = eta1/i1 * i * (2 - i/i1)``.
+    """
     return eta1 / i1 * i * (2.0 - i / i1)
 
 
 @jitable
-def torque_ratio_quadratic(i, eta1, i1):  # type: ignore[no-untyped-def]
-    """Converter-branch torque ratio of the 2nd-order model, paper eq. (15):
-    ``Kh = eta1/i1 * (2 - i/i1)``; ``Kh(0) = 2*eta1/i1``."""
+def torque_ratio_quadratic(i, eta1, i1):
+    """Converter-branch torque ratio of the 2nd-order model, paper eq. (15).
+
+    ``Kh = eta1/i1 * (2 - i/i1)``; ``Kh(0) = 2*eta1/i1``.
+    """
     return eta1 / i1 * (2.0 - i / i1)
 
 
 @jitable
-def efficiency_cubic(i, eta1, i1, kh0):  # type: ignore[no-untyped-def]
+def efficiency_cubic(i, eta1, i1, kh0):
     """Converter-branch efficiency of the 3rd-order model, paper eq. (11) **corrected**.
 
     With ``x = i/i1``: ``eta = (kh0*i1 - 2*eta1)*x^3 + (3*eta1 - 2*kh0*i1)*x^2 + kh0*i1*x``.
@@ -57,24 +61,28 @@ def efficiency_cubic(i, eta1, i1, kh0):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def efficiency_cubic_as_printed(i, eta1, i1, kh0):  # type: ignore[no-untyped-def]
+def efficiency_cubic_as_printed(i, eta1, i1, kh0):
     """Paper eq. (11) exactly as printed (last term ``kh0*i/i1``). Wrong; kept to show the erratum."""
     x = i / i1
     return (kh0 * i1 - 2.0 * eta1) * x**3 + (3.0 * eta1 - 2.0 * kh0 * i1) * x**2 + kh0 * x
 
 
 @jitable
-def torque_ratio_cubic(i, eta1, i1, kh0):  # type: ignore[no-untyped-def]
-    """Converter-branch torque ratio of the corrected 3rd-order model, eq. (16) = eq. (11)/i,
-    written without the division so that it holds at i = 0 (value ``kh0``)."""
+def torque_ratio_cubic(i, eta1, i1, kh0):
+    """Converter-branch torque ratio of the corrected 3rd-order model, eq. (16) = eq. (11)/i.
+
+    Written without the division so that it holds at i = 0 (value ``kh0``).
+    """
     x = i / i1
     return (kh0 * i1 - 2.0 * eta1) * x * x / i1 + (3.0 * eta1 - 2.0 * kh0 * i1) * x / i1 + kh0
 
 
 @jitable
-def model_torque_ratio(i, kind, eta1, i1, kh0, c_cpl):  # type: ignore[no-untyped-def]
-    """Torque ratio of the paper's model including the coupling line, eq. (13)/(14) divided by i:
-    ``Kh = max(Kh_branch(i), c_cpl)``. ``kind`` is QUADRATIC or CUBIC. ``i`` in [0, 1]."""
+def model_torque_ratio(i, kind, eta1, i1, kh0, c_cpl):
+    """Torque ratio of the paper's model including the coupling line, eq. (13)/(14) divided by i.
+
+    ``Kh = max(Kh_branch(i), c_cpl)``. ``kind`` is QUADRATIC or CUBIC. ``i`` in [0, 1].
+    """
     if kind == QUADRATIC:
         kh = torque_ratio_quadratic(i, eta1, i1)
     else:
@@ -83,16 +91,18 @@ def model_torque_ratio(i, kind, eta1, i1, kh0, c_cpl):  # type: ignore[no-untype
 
 
 @jitable
-def inverse_absorption_paper(i, k0, variant):  # type: ignore[no-untyped-def]
-    """``1/K(i)`` of the paper's eq. (18), evaluated without dividing by zero at i -> 1:
+def inverse_absorption_paper(i, k0, variant):
+    """``1/K(i)`` of the paper's eq. (18), evaluated without dividing by zero at i -> 1.
+
     ``1/K = (1 - i) / (K0'*(1 - i) + e^i)`` with ``K0' = K0`` ("paper", as printed) or
-    ``K0 - 1`` ("paper_normalised", so that K(0) = K0). Valid for 0 <= i <= 1; 0 at i = 1."""
+    ``K0 - 1`` ("paper_normalised", so that K(0) = K0). Valid for 0 <= i <= 1; 0 at i = 1.
+    """
     k0_eff = k0 if variant == ABSORPTION_PAPER else k0 - 1.0
     return (1.0 - i) / (k0_eff * (1.0 - i) + np.exp(i))
 
 
 @jitable
-def torque_ratio_at(i, kind, eta1, i1, kh0, c_cpl, tab_kh_i, tab_kh, tab_kh_d, kh_mode):  # type: ignore[no-untyped-def]
+def torque_ratio_at(i, kind, eta1, i1, kh0, c_cpl, tab_kh_i, tab_kh, tab_kh_d, kh_mode):
     """Torque ratio ``M_turbine/M_impeller`` at speed ratio ``i`` (float) for any model kind.
 
     ``i < 0`` holds the ``i = 0`` value (counter-rotation); ``i > 1`` clamps to ``i = 1``.
@@ -104,9 +114,11 @@ def torque_ratio_at(i, kind, eta1, i1, kh0, c_cpl, tab_kh_i, tab_kh, tab_kh_d, k
 
 
 @jitable
-def inverse_absorption_at(i, absorption, k0, tab_k_i, tab_invk, tab_invk_d, k_mode):  # type: ignore[no-untyped-def]
-    """``1/K`` at speed ratio ``i`` (float), clamped to [0, 1]; tables are interpolated in 1/K,
-    which stays finite (-> 0) towards the coupling point i = 1."""
+def inverse_absorption_at(i, absorption, k0, tab_k_i, tab_invk, tab_invk_d, k_mode):
+    """``1/K`` at speed ratio ``i`` (float), clamped to [0, 1].
+
+    Tables are interpolated in 1/K, which stays finite (-> 0) towards the coupling point i = 1.
+    """
     ic = min(max(i, 0.0), 1.0)
     if absorption == ABSORPTION_TABLE:
         return max(interp(ic, tab_k_i, tab_invk, tab_invk_d, k_mode), 0.0)
@@ -114,7 +126,7 @@ def inverse_absorption_at(i, absorption, k0, tab_k_i, tab_invk, tab_invk_d, k_mo
 
 
 @jitable
-def converter_torques(  # type: ignore[no-untyped-def]
+def converter_torques(
     omega_p, omega_t, kind, eta1, i1, kh0, c_cpl, absorption, k0,
     tab_kh_i, tab_kh, tab_kh_d, kh_mode, tab_k_i, tab_invk, tab_invk_d, k_mode,
 ):
@@ -132,7 +144,7 @@ def converter_torques(  # type: ignore[no-untyped-def]
     - ``omega_p <= 0`` and ``omega_t <= omega_p``, or ``omega_t <= 0`` in overrun: no torque.
 
     Every region tends to zero torque at ``omega_p = omega_t`` (K -> inf at i -> 1), so the
-    torques are continuous in both speeds. Departure from DESIGN.md's "impeller speed <= 0: no
+    torques are continuous in both speeds. Departure from the design brief's "impeller speed <= 0: no
     torque": in overrun with a forward-turning turbine the torque is kept (j clamped to 0), since
     zeroing it would make the torque jump at omega_p = 0; the engine is stalled there anyway.
     """

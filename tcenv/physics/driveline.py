@@ -15,10 +15,13 @@ from tcenv.physics.jit import jitable
 
 
 @jitable
-def kinetic_energy(j_engine, j_turbine, j_wheels, wheel_radius, mass, w_e, w_t, w_w, w_v):  # type: ignore[no-untyped-def]
-    """Kinetic energy (J) of the four nodes: engine + impeller, turbine + gearbox input, wheels, and the
-    vehicle mass as ``m r^2`` at its equivalent wheel speed ``w_v`` (inertias kg*m^2, radius m, mass kg,
-    speeds rad/s). Floats in the kernel, arrays in the energy audit: the same operations, the same bits."""
+def kinetic_energy(j_engine, j_turbine, j_wheels, wheel_radius, mass, w_e, w_t, w_w, w_v):
+    """Kinetic energy (J) of the four nodes.
+
+    Engine + impeller, turbine + gearbox input, wheels, and the vehicle mass as ``m r^2`` at its
+    equivalent wheel speed ``w_v`` (inertias kg*m^2, radius m, mass kg, speeds rad/s). Floats in the
+    kernel, arrays in the energy audit: the same operations, the same bits.
+    """
     r = wheel_radius
     return 0.5 * (j_engine * w_e * w_e + j_turbine * w_t * w_t + j_wheels * w_w * w_w + mass * r * r * w_v * w_v)
 

@@ -35,7 +35,7 @@ TABLE = 1
 
 #: Named Leiderman coefficient sets (a, b, c); each has a + b - c = 1.
 LEIDERMAN_COEFFICIENTS: dict[str, tuple[float, float, float]] = {
-    # DESIGN.md: direct-injection Diesel.
+    # docs/design.md: direct-injection Diesel.
     "di-diesel": (0.53, 1.56, 1.09),
     # Textbook values of the Leiderman formula (e.g. Wong-style vehicle texts, Russian literature).
     "di-diesel-classic": (0.5, 1.5, 1.0),
@@ -46,21 +46,23 @@ LEIDERMAN_COEFFICIENTS: dict[str, tuple[float, float, float]] = {
 
 
 @jitable
-def friction_torque(omega, fr_w, fr_m):  # type: ignore[no-untyped-def]
+def friction_torque(omega, fr_w, fr_m):
     """Friction/motoring torque (N*m, >= 0) at ``omega`` (rad/s) from its table (linear)."""
     return interp(max(omega, 0.0), fr_w, fr_m, fr_m, LINEAR)
 
 
 @jitable
-def leiderman_torque(omega, p_max, omega_rated, a, b, c):  # type: ignore[no-untyped-def]
-    """Effective torque of Leiderman's curve, ``P/omega`` written without the division:
-    ``M = Pmax/omega_P * (a + b*x - c*x^2)``, ``x = omega/omega_P``."""
+def leiderman_torque(omega, p_max, omega_rated, a, b, c):
+    """Effective torque of Leiderman's curve, ``P/omega`` written without the division.
+
+    ``M = Pmax/omega_P * (a + b*x - c*x^2)``, ``x = omega/omega_P``.
+    """
     x = omega / omega_rated
     return p_max / omega_rated * (a + b * x - c * x * x)
 
 
 @jitable
-def fuelled_full_torque(  # type: ignore[no-untyped-def]
+def fuelled_full_torque(
     omega, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode, fr_w, fr_m
 ):
     """Fuelled torque at full fuel (N*m) at ``omega`` (rad/s); see the module docstring."""
@@ -76,7 +78,7 @@ def fuelled_full_torque(  # type: ignore[no-untyped-def]
 
 
 @jitable
-def fuel_fraction(omega, throttle, omega_idle, idle_band):  # type: ignore[no-untyped-def]
+def fuel_fraction(omega, throttle, omega_idle, idle_band):
     """Fuel fraction: the throttle, raised by the proportional idle governor below idle speed."""
     gov = (omega_idle - omega) / idle_band
     gov = min(max(gov, 0.0), 1.0)
@@ -84,7 +86,7 @@ def fuel_fraction(omega, throttle, omega_idle, idle_band):  # type: ignore[no-un
 
 
 @jitable
-def engine_torques(  # type: ignore[no-untyped-def]
+def engine_torques(
     omega, throttle, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode,
     fr_w, fr_m, omega_idle, idle_band,
 ):
@@ -97,7 +99,7 @@ def engine_torques(  # type: ignore[no-untyped-def]
 
 
 @jitable
-def fuel_mass_rate(m_fuelled, omega, eta_indicated, lhv_j_per_kg):  # type: ignore[no-untyped-def]
+def fuel_mass_rate(m_fuelled, omega, eta_indicated, lhv_j_per_kg):
     """Fuel mass flow in kg/s: fuelled (indicated) power / (indicated efficiency * heating value)."""
     return max(m_fuelled * omega, 0.0) / (eta_indicated * lhv_j_per_kg)
 

@@ -16,7 +16,7 @@ N_GEARS = 6  # forward gears of the 6-speed powershift gearbox (the simulator, s
 
 
 @jitable
-def efficiency_factor(m_in, omega_in, efficiency):  # type: ignore[no-untyped-def]
+def efficiency_factor(m_in, omega_in, efficiency):
     """Factor between ratio-scaled input torque and output torque of a gear stage.
 
     Power flowing in -> out (``m_in*omega_in >= 0``): ``eta``; flowing back (engine braking):
@@ -28,16 +28,18 @@ def efficiency_factor(m_in, omega_in, efficiency):  # type: ignore[no-untyped-de
 
 
 @jitable
-def gear_output_torque(m_in, omega_in, ratio, efficiency):  # type: ignore[no-untyped-def]
-    """Output torque (N*m) of a gear stage for input torque ``m_in`` at input speed ``omega_in``:
-    ``M_out = M_in * ratio * efficiency_factor``."""
+def gear_output_torque(m_in, omega_in, ratio, efficiency):
+    """Output torque (N*m) of a gear stage for input torque ``m_in`` at input speed ``omega_in``.
+
+    ``M_out = M_in * ratio * efficiency_factor``.
+    """
     return m_in * ratio * efficiency_factor(m_in, omega_in, efficiency)
 
 
 class Gearbox:
     """Forward ratios with their efficiencies, and the final drive.
 
-    Arguments:
+    Args:
         ratios: forward gear ratios (input/output), first gear first, each > 0, decreasing.
         efficiencies: mesh efficiency of each gear (0 < eta <= 1).
         final_drive: final drive ratio i0 (> 0, includes hub reductions).

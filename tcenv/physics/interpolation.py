@@ -97,7 +97,7 @@ def interp(x: float, xs: np.ndarray, ys: np.ndarray, ds: np.ndarray, mode: int) 
 class MonotoneCurve:
     """A tabulated curve ``y(x)`` with monotone interpolation; call it with floats or arrays.
 
-    Arguments:
+    Args:
         xs: strictly increasing abscissae.
         ys: ordinates, same length, finite.
         mode: ``"pchip"`` (default) or ``"linear"``.

@@ -1,0 +1,1 @@
+"""Figures drawn headless with matplotlib: characteristics, benchmark, learning curve and run traces."""

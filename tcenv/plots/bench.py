@@ -17,6 +17,7 @@ from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S
 
 
 def plot_gap(summary: list[dict[str, Any]], path: Path, title: str) -> Path:
+    """Bars of every policy's gap to the oracle (mean time, failures as the time limit)."""
     rows = [r for r in summary if r["gap_to_oracle_pct"] is not None and r["policy"] != "oracle"]
     rows.sort(key=lambda r: r["gap_to_oracle_pct"])
     fig, ax = plt.subplots(figsize=(8, 0.55 * len(rows) + 1.6))
@@ -39,8 +40,12 @@ def plot_gap(summary: list[dict[str, Any]], path: Path, title: str) -> Path:
 
 
 def plot_traces(runs: dict[str, RunResult], k: int, scenario: str, path: Path) -> Path:
-    """Speed, gear and engine speed vs time of the given policies on scenario index ``k``."""
-    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    """Speed, gear, lock-up engaged fraction and engine speed vs time of the policies on scenario index ``k``.
+
+    Lock-up timing is where policies differ most on climbs (the converter working again after an
+    upshift, a last lock-up just below the target), so it has its own panel beside the gear.
+    """
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True, gridspec_kw={"height_ratios": [3, 2, 2, 3]})
     styles = ["-", "--", "-.", ":"]
     for j, (name, res) in enumerate(runs.items()):
         t = res.trace["time"][:, k]
@@ -50,14 +55,18 @@ def plot_traces(runs: dict[str, RunResult], k: int, scenario: str, path: Path) -
         label = f"{name} ({res.target_time[k]:.2f} s)" if res.reached[k] else f"{name} ({res.end_reason[k]})"
         ax[0].plot(t, res.trace["speed"][:end, k] * M_S_TO_KMH, ls=ls, label=label)
         ax[1].step(t, res.trace["target_gear"][:end, k], where="post", ls=ls, label=name)
-        ax[2].plot(t, res.trace["engine_speed"][:end, k] / RPM_TO_RAD_S, ls=ls, label=name)
+        ax[2].plot(t, res.trace["lockup_fraction"][:end, k], ls=ls, label=name)
+        ax[3].plot(t, res.trace["engine_speed"][:end, k] / RPM_TO_RAD_S, ls=ls, label=name)
     ax[0].set_ylabel("vehicle speed [km/h]")
     ax[1].set_ylabel("gear [-]")
     ax[1].set_yticks(range(1, N_GEARS + 1))
-    ax[2].set_ylabel("engine speed [rpm]")
-    ax[2].set_xlabel("time [s]")
+    ax[2].set_ylabel("lock-up engaged\n(capacity fraction) [-]")
+    ax[2].set_ylim(-0.05, 1.05)
+    ax[3].set_ylabel("engine speed [rpm]")
+    ax[3].set_xlabel("time [s]")
     ax[0].set_title(f"Scenario {scenario}")
     ax[0].legend(fontsize=8, loc="lower right")
+    ax[2].legend(fontsize=8, loc="upper left")
     for a in ax:
         a.grid(alpha=0.3)
     fig.tight_layout()

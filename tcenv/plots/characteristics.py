@@ -41,6 +41,7 @@ def _table_and_models(ax: plt.Axes, res: SensitivityResult, what: str) -> None:
 
 
 def plot_efficiency(res: SensitivityResult, path: Path) -> Path:
+    """Converter efficiency vs speed ratio, measured and both models (paper Fig. 3), saved to ``path``."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     _table_and_models(ax, res, "eta")
     ax.plot(I_FINE, 0.95 * I_FINE, color="grey", lw=0.8, ls=":", label="coupling line 0.95 i (eq. 12)")
@@ -55,6 +56,7 @@ def plot_efficiency(res: SensitivityResult, path: Path) -> Path:
 
 
 def plot_torque_ratio(res: SensitivityResult, path: Path) -> Path:
+    """Torque ratio vs speed ratio, measured and both models (paper Fig. 4), saved to ``path``."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     _table_and_models(ax, res, "kh")
     ax.set(xlabel="speed ratio i [-]", ylabel="torque ratio Kh = M_turbine / M_impeller [-]", xlim=(0, 1),
@@ -65,6 +67,7 @@ def plot_torque_ratio(res: SensitivityResult, path: Path) -> Path:
 
 
 def plot_model_errors(res: SensitivityResult, path: Path) -> Path:
+    """Efficiency and torque-ratio errors of both models vs speed ratio (paper Fig. 5), saved to ``path``."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     for err, colour, label in ((res.errors_quadratic, "tab:blue", "2nd order"),
                                (res.errors_cubic, "tab:red", "3rd order")):
@@ -82,6 +85,7 @@ def plot_model_errors(res: SensitivityResult, path: Path) -> Path:
 
 
 def plot_absorption(res: SensitivityResult, path: Path) -> Path:
+    """Absorption K vs speed ratio, measured and eq. (18), with its error (paper Fig. 6), saved to ``path``."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     a = res.actual
     i = np.linspace(0.0, 0.97, 400)
@@ -105,6 +109,7 @@ def plot_absorption(res: SensitivityResult, path: Path) -> Path:
 
 
 def plot_matching(driveline: Driveline, m: MatchingResult, path: Path) -> Path:
+    """Engine full-load torque, impeller load curves and full-throttle matching points, saved to ``path``."""
     eng = driveline.engine
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     w = np.linspace(eng.omega_idle * 0.8, eng.omega_high_idle * 1.02, 300)
@@ -124,6 +129,7 @@ def plot_matching(driveline: Driveline, m: MatchingResult, path: Path) -> Path:
 
 
 def plot_tractive(driveline: Driveline, curves: list[TractiveCurve], path: Path) -> Path:
+    """Dynamic factor vs speed (km/h) per gear and mode, with the adhesion limits (paper Fig. 7), saved to ``path``."""
     fig, ax = plt.subplots(figsize=(8.5, 5))
     for c in curves:
         col = GEAR_COLOURS[(c.gear - 1) % 10]
@@ -142,6 +148,7 @@ def plot_tractive(driveline: Driveline, curves: list[TractiveCurve], path: Path)
 
 def plot_slope_speed(driveline: Driveline, res: SensitivityResult, curves: dict[str, list[TractiveCurve]],
                      f_roll: float, path: Path) -> Path:
+    """Gears 1-2 converter force vs road load on the grades, measured and models (paper Fig. 8), saved to ``path``."""
     b = driveline.body
     fig, ax = plt.subplots(figsize=(8, 5))
     styles = {"actual": ("k", "-"), "quadratic": ("tab:blue", "--"), "cubic": ("tab:red", "-.")}
@@ -173,6 +180,7 @@ def plot_slope_speed(driveline: Driveline, res: SensitivityResult, curves: dict[
 
 def plot_shift_speeds(driveline: Driveline, curves: list[TractiveCurve], shifts: ShiftSpeeds,
                       lockup_kmh: dict[str, float | None], path: Path) -> Path:
+    """Level-road acceleration per gear with the lock-up and upshift speeds (paper Fig. 9), saved to ``path``."""
     fig, ax = plt.subplots(figsize=(8.5, 5))
     for c in curves:
         if not c.locked and c.gear > 1:
@@ -201,6 +209,7 @@ def plot_shift_speeds(driveline: Driveline, curves: list[TractiveCurve], shifts:
 
 
 def plot_engine(driveline: Driveline, path: Path) -> Path:
+    """Engine full-load torque, friction torque and full-load power vs speed (rpm), saved to ``path``."""
     eng = driveline.engine
     w = np.linspace(eng.omega_stall, eng.omega_high_idle * 1.03, 300)
     rpm = w / RPM_TO_RAD_S

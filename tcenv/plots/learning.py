@@ -13,6 +13,7 @@ import numpy as np
 
 def plot_learning_curve(timesteps: np.ndarray, mean_time_s: np.ndarray, references: dict[str, float],
                         path: Path, title: str) -> Path:
+    """Mean evaluation time (s) vs timesteps with the reference times as lines, saved to ``path``."""
     fig, ax = plt.subplots(figsize=(8, 4.8))
     steps = np.asarray(timesteps, dtype=float)
     ax.plot(steps / 1e6, mean_time_s, "o-", ms=3, color="tab:purple", label="PPO (deterministic)")

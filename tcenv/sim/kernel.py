@@ -155,13 +155,13 @@ W_J, W_TAU, W_RHO, W_E, W_CA, W_CB, W_KAP, W_ACC, W_M = W_INDEX.values()
 
 
 @jitable
-def _tab(T, P, k):  # type: ignore[no-untyped-def]
+def _tab(T, P, k):
     off = int(P[k])
     return T[off:off + int(P[k + 1])]
 
 
 @jitable
-def _engine(w_e, thr, P, T):  # type: ignore[no-untyped-def]
+def _engine(w_e, thr, P, T):
     return engine_torques(
         w_e, thr, int(P[P_E_KIND]), P[P_E_PMAX], P[P_E_WR], P[P_E_A], P[P_E_B], P[P_E_C], P[P_E_WCUT],
         _tab(T, P, P_T_EW), _tab(T, P, P_T_EM), _tab(T, P, P_T_ED), int(P[P_E_TABMODE]),
@@ -170,7 +170,7 @@ def _engine(w_e, thr, P, T):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def _converter(w_e, w_t, P, T):  # type: ignore[no-untyped-def]
+def _converter(w_e, w_t, P, T):
     return converter_torques(
         w_e, w_t, int(P[P_C_KIND]), P[P_C_ETA1], P[P_C_I1], P[P_C_KH0], P[P_C_CCPL], int(P[P_C_ABS]), P[P_C_K0],
         _tab(T, P, P_T_CKHI), _tab(T, P, P_T_CKH), _tab(T, P, P_T_CKHD), int(P[P_C_KHMODE]),
@@ -179,22 +179,22 @@ def _converter(w_e, w_t, P, T):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def _sgn(x):  # type: ignore[no-untyped-def]
+def _sgn(x):
     return 1.0 if x >= 0.0 else -1.0
 
 
 @jitable
-def _ratio(P, g):  # type: ignore[no-untyped-def]
+def _ratio(P, g):
     return P[P_RATIO + g - 1] * P[P_I0]
 
 
 @jitable
-def _eta(P, g):  # type: ignore[no-untyped-def]
+def _eta(P, g):
     return P[P_ETA + g - 1] * P[P_ETA0]
 
 
 @jitable
-def _solve(w_e, w_t, w_w, w_v, thr, c_lu, c_a, c_b, c_y, c_h, g_a, g_b, Irow, X, P, T, wk):  # type: ignore[no-untyped-def]
+def _solve(w_e, w_t, w_w, w_v, thr, c_lu, c_a, c_b, c_y, c_h, g_a, g_b, Irow, X, P, T, wk):
     """Node accelerations and link torques for fixed link states (stuck flags in ``Irow``).
 
     Fills ``wk[W_ACC:W_ACC+4]`` (rad/s^2) and ``wk[W_M:W_M+5]`` (link torques, N*m, from the upper
@@ -346,7 +346,7 @@ def _solve(w_e, w_t, w_w, w_v, thr, c_lu, c_a, c_b, c_y, c_h, g_a, g_b, Irow, X,
 
 
 @jitable
-def _capacities(luf, af, bf, X, P):  # type: ignore[no-untyped-def]
+def _capacities(luf, af, bf, X, P):
     g = P[P_G]
     r = P[P_R]
     mass = X[X_MASS]
@@ -357,14 +357,14 @@ def _capacities(luf, af, bf, X, P):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def _settle(w_e, w_t, w_w, w_v, thr, caps, g_a, g_b, Irow, X, P, T, wk):  # type: ignore[no-untyped-def]
+def _settle(w_e, w_t, w_w, w_v, thr, caps, g_a, g_b, Irow, X, P, T, wk):
     """Solve; release the most overloaded stuck link and solve again until every stuck link holds."""
     c_lu, c_a, c_b, c_y, c_h = caps
     out = _solve(w_e, w_t, w_w, w_v, thr, c_lu, c_a, c_b, c_y, c_h, g_a, g_b, Irow, X, P, T, wk)
-    for _ in range(6):
+    for _ in range(N_LINKS + 1):  # each pass releases one link; one more finds them all holding
         worst = -1
         worst_ratio = 1.0 + 1e-9
-        for link in range(5):
+        for link in range(N_LINKS):
             if Irow[I_STUCK + link] == 0:
                 continue
             m = wk[W_M + link]
@@ -388,13 +388,13 @@ def _settle(w_e, w_t, w_w, w_v, thr, caps, g_a, g_b, Irow, X, P, T, wk):  # type
 
 
 @jitable
-def _slips(w_e, w_t, w_w, w_v, g_a, g_b, P):  # type: ignore[no-untyped-def]
+def _slips(w_e, w_t, w_w, w_v, g_a, g_b, P):
     r_b = _ratio(P, g_b) if g_b > 0 else 0.0
     return w_e - w_t, w_t - _ratio(P, g_a) * w_w, w_t - r_b * w_w, w_w - w_v, w_v
 
 
 @jitable
-def _may_stick(link, luf, af, g_b, Irow):  # type: ignore[no-untyped-def]
+def _may_stick(link, luf, af, g_b, Irow):
     if link == L_LU:
         return luf > 0.0
     if link == L_A:
@@ -405,7 +405,7 @@ def _may_stick(link, luf, af, g_b, Irow):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def _ramp(luf, af, bf, lu_cmd, g_b, h, P):  # type: ignore[no-untyped-def]
+def _ramp(luf, af, bf, lu_cmd, g_b, h, P):
     if lu_cmd == 1:
         luf = min(luf + h / P[P_LU_TON], 1.0)
     else:
@@ -419,7 +419,7 @@ def _ramp(luf, af, bf, lu_cmd, g_b, h, P):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def _start_shift_if_wanted(Srow, Irow, P):  # type: ignore[no-untyped-def]
+def _start_shift_if_wanted(Srow, Irow, P):
     g_a = Irow[I_GA]
     if Irow[I_GB] != 0 or Irow[I_PENDING] == g_a:
         return
@@ -436,7 +436,7 @@ def _start_shift_if_wanted(Srow, Irow, P):  # type: ignore[no-untyped-def]
 
 
 @jitable
-def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):  # type: ignore[no-untyped-def]
+def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):
     """Advance one vehicle by ``duration`` seconds under the commands ``Urow``."""
     if Irow[I_STALLED] != 0:
         return
@@ -470,13 +470,13 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):  # type: ignore[no-un
             Irow[I_A_RELEASED] = 1
         # slipping links take the direction of their slip; links whose slip is zero are tested for sticking
         sl = _slips(w_e, w_t, w_w, w_v, g_a, g_b, P)
-        for link in range(5):
+        for link in range(N_LINKS):
             if Irow[I_STUCK + link] == 0:
                 if sl[link] > EPS_SLIP:
                     Irow[I_DIR + link] = 1
                 elif sl[link] < -EPS_SLIP:
                     Irow[I_DIR + link] = -1
-        for link in range(5):
+        for link in range(N_LINKS):
             if Irow[I_STUCK + link] == 0 and abs(sl[link]) <= EPS_SLIP and _may_stick(link, luf, af, g_b, Irow):
                 if link == L_B and Irow[I_STUCK + L_A] == 1:
                     continue
@@ -542,7 +542,7 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):  # type: ignore[no-un
                 break
             # a slipping link whose slip passed zero (against its direction): cut at the crossing
             best = 1.0
-            for link in range(5):
+            for link in range(N_LINKS):
                 if Irow[I_STUCK + link] == 1 or not _may_stick(link, luf1, af1, g_b, Irow):
                     continue
                 d = float(Irow[I_DIR + link])
@@ -612,13 +612,13 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):  # type: ignore[no-un
 
 
 @jitable
-def _kinetic(w_e, w_t, w_w, w_v, mass, P):  # type: ignore[no-untyped-def]
+def _kinetic(w_e, w_t, w_w, w_v, mass, P):
     """Kinetic energy of the four nodes (J), with the driveline's inertias from ``P``."""
     return kinetic_energy(P[P_J_E], P[P_J_T], P[P_J_W], P[P_R], mass, w_e, w_t, w_w, w_v)
 
 
 @njit(cache=True)
-def advance_serial(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def]
+def advance_serial(S, I, U, X, P, T, duration):
     """Advance every vehicle (rows of S, I, U, X) by ``duration`` seconds, one core."""
     wk = np.zeros(NW)
     for k in range(S.shape[0]):
@@ -628,7 +628,7 @@ def advance_serial(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def]
 
 # a separate function (not the same one compiled twice): numba's cache keys on the function
 @njit(cache=True, parallel=True)
-def advance_parallel(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def]
+def advance_parallel(S, I, U, X, P, T, duration):
     """As ``advance_serial``, the vehicles spread over all cores (results are identical)."""
     for k in prange(S.shape[0]):
         wk = np.zeros(NW)
@@ -637,16 +637,18 @@ def advance_parallel(S, I, U, X, P, T, duration):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True)
-def solve_row(w_e, w_t, w_w, w_v, luf, af, bf, thr, Irow, X, P, T, out):  # type: ignore[no-untyped-def]
-    """Accelerations (out[0:4], rad/s^2) and link torques (out[4:9], N*m) of one vehicle for its
-    link states in ``Irow``: the dynamics the reference integrator hands to scipy."""
+def solve_row(w_e, w_t, w_w, w_v, luf, af, bf, thr, Irow, X, P, T, out):
+    """Accelerations (out[0:4], rad/s^2) and link torques (out[4:9], N*m) of one vehicle.
+
+    For its link states in ``Irow``: the dynamics the reference integrator hands to scipy.
+    """
     wk = np.zeros(NW)
     caps = _capacities(luf, af, bf, X, P)
     _solve(w_e, w_t, w_w, w_v, thr, caps[0], caps[1], caps[2], caps[3], caps[4], Irow[I_GA], Irow[I_GB], Irow, X,
            P, T, wk)
-    for j in range(4):
+    for j in range(N_NODES):
         out[j] = wk[W_ACC + j]
-    for j in range(5):
-        out[4 + j] = wk[W_M + j]
-    for j in range(5):
-        out[9 + j] = caps[j]
+    for j in range(N_LINKS):
+        out[N_NODES + j] = wk[W_M + j]
+    for j in range(N_LINKS):
+        out[N_NODES + N_LINKS + j] = caps[j]

@@ -28,8 +28,11 @@ EV_SLIP, EV_OVERLOAD, EV_RAMP, EV_STALL = 0, 1, 2, 3
 
 @dataclasses.dataclass
 class ReferenceResult:
-    """Time to the target speed (s, NaN if not reached), whether the engine stalled, the event log
-    ``[(t, kind, detail)]`` and the final state ``(w_e, w_t, w_w, w_v)``."""
+    """Outcome of ``reference_run``.
+
+    Time to the target speed (s, NaN if not reached), whether the engine stalled, the event log
+    ``[(t, kind, detail)]`` and the final state ``(w_e, w_t, w_w, w_v)``.
+    """
 
     target_time: float
     stalled: bool

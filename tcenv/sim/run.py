@@ -22,8 +22,11 @@ TRACE_FIELDS = (
 
 
 class SimPolicy(Protocol):
-    """What ``accelerate`` drives a simulator with: ``act(readout) -> (N, 3)`` commands
-    ``[gear 1..6, lock-up 0/1, throttle 0..1]``; ``reset(sim)`` (optional) is called once before."""
+    """What ``accelerate`` drives a simulator with.
+
+    ``act(readout) -> (N, 3)`` commands ``[gear 1..6, lock-up 0/1, throttle 0..1]``; ``reset(sim)``
+    (optional) is called once before.
+    """
 
     def act(self, readout: Readout) -> np.ndarray: ...
 

@@ -27,6 +27,7 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.presets import load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.physics.driveline import kinetic_energy
+from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import kernel
 from tcenv.sim import layout as L
 from tcenv.sim.params import pack
@@ -103,7 +104,7 @@ class Conditions(NamedTuple):
 class Simulator:
     """N vehicles of one preset.
 
-    Arguments:
+    Args:
         preset: preset name, TOML path or a ``DrivelineConfig``.
         n: number of vehicles.
         substep_s: fixed integration sub-step h (default 5 ms).
@@ -215,13 +216,13 @@ class Simulator:
             raise CommandError(f"commands must have shape ({self.n}, 3) [gear, lock-up, throttle], got {u.shape}")
         gear, lu, thr = u[:, L.U_GEAR], u[:, L.U_LOCKUP], u[:, L.U_THROTTLE]
         # one combined test on the fast path; the slow path says what is wrong
-        ok = (gear >= 1.0) & (gear <= 6.0) & (gear == np.floor(gear)) & ((lu == 0.0) | (lu == 1.0)) \
+        ok = (gear >= 1.0) & (gear <= N_GEARS) & (gear == np.floor(gear)) & ((lu == 0.0) | (lu == 1.0)) \
             & (thr >= 0.0) & (thr <= 1.0)
         if not ok.all():
             if not np.all(np.isfinite(u)):
                 raise CommandError("commands contain NaN or infinity")
-            if np.any(gear != np.round(gear)) or np.any(gear < 1) or np.any(gear > 6):
-                raise CommandError(f"gear = {gear.tolist()} is out of range: allowed integers 1..6")
+            if np.any(gear != np.round(gear)) or np.any(gear < 1) or np.any(gear > N_GEARS):
+                raise CommandError(f"gear = {gear.tolist()} is out of range: allowed integers 1..{N_GEARS}")
             if np.any((lu != 0.0) & (lu != 1.0)):
                 raise CommandError(f"lock-up = {lu.tolist()} is out of range: allowed 0 or 1")
             raise CommandError(f"throttle = {thr.tolist()} is out of range: allowed 0 <= throttle <= 1")
@@ -235,8 +236,10 @@ class Simulator:
         self._kernel(self.S, self.I, self.U, self.X, self.P, self.T, float(duration))
 
     def advance_valid(self, commands: np.ndarray, duration: float) -> None:
-        """``advance`` without the checks, for callers whose commands are valid by construction
-        (an environment decoding its own action space). ``commands``: float (N, 3), C-contiguous."""
+        """``advance`` without the checks, for callers whose commands are valid by construction.
+
+        Such as an environment decoding its own action space. ``commands``: float (N, 3), C-contiguous.
+        """
         self._kernel(self.S, self.I, commands, self.X, self.P, self.T, duration)
 
     # --- readouts -------------------------------------------------------------------------------
@@ -272,8 +275,10 @@ class Simulator:
                                          S[:, L.S_WT], S[:, L.S_WW], S[:, L.S_WV]))
 
     def energy_audit(self) -> dict[str, np.ndarray]:
-        """Energy terms (J) since reset and the residual of the balance
-        ``engine work = dKE + PE + losses``, absolute (J) and relative to the engine work."""
+        """Energy terms (J) since reset and the residual of the balance ``engine work = dKE + PE + losses``.
+
+        The residual is absolute (J) and relative to the engine work.
+        """
         S, X, P = self.S, self.X, self.P
         pe = X[:, L.X_MASS] * P[L.P_G] * np.sin(X[:, L.X_ALPHA]) * S[:, L.S_DIST]
         terms = {

@@ -84,7 +84,7 @@ def test_slope_speed_is_a_force_balance(paper):
         f = float(np.interp(s.v, c.v, c.force))
         load = veh.road_load(s.v, 0.015, b.mass, b.gravity, alpha, b.air_density, b.drag_area)
         assert f == pytest.approx(load, rel=2e-3)
-    assert 90 < slope_speed(paper, 0.0, 0.015).v * M_S_TO_KMH < 115  # top speed near 100 km/h (DESIGN.md)
+    assert 90 < slope_speed(paper, 0.0, 0.015).v * M_S_TO_KMH < 115  # top speed near 100 km/h (docs/design.md)
 
 
 def test_upshift_speeds_are_where_accelerations_cross(paper):

@@ -1,4 +1,4 @@
-"""Converter models against their defining conditions (paper eq. 4-7), DESIGN.md checks and data."""
+"""Converter models against their defining conditions (paper eq. 4-7), docs/design.md checks and data."""
 
 import math
 
@@ -36,7 +36,7 @@ def test_quadratic_defining_conditions(eta1, i1):
     assert abs(f(0.0)) <= 1e-12
     assert abs(f(i1) - eta1) <= 1e-12
     assert abs(complex_step(f, i1)) <= 1e-12
-    # it cannot honour a catalogue Kh0: its stall torque ratio is 2*eta1/i1 (DESIGN.md)
+    # it cannot honour a catalogue Kh0: its stall torque ratio is 2*eta1/i1 (docs/design.md)
     assert abs(QuadraticConverter(eta1, i1, K0).stall_torque_ratio - 2 * eta1 / i1) <= 1e-12
 
 
@@ -75,7 +75,7 @@ def test_coupling_line_and_torque_ratio(model):
 
 
 def test_absorption_variants_and_design_check():
-    # DESIGN.md: FMTV K0 = 6.962^2 = 48.5, model K(0.8) = 59.6, data 7.689^2 = 59.1
+    # docs/design.md: FMTV K0 = 6.962^2 = 48.5, model K(0.8) = 59.6, data 7.689^2 = 59.1
     k0 = 6.962**2
     paper = CubicConverter(ETA1, I1, KH0, k0, absorption="paper")
     norm = CubicConverter(ETA1, I1, KH0, k0, absorption="paper_normalised")

@@ -33,7 +33,7 @@ def test_lambda_table_gives_design_k():
     # by hand: M = rho*g*lambda*n^2*D^5, n in rpm -> K = omega^2/M
     k_hand = 1.0 / (860 * 9.8 * 6.23e-6 * 0.43**5 * (30 / math.pi) ** 2)
     assert conv.stall_absorption == pytest.approx(k_hand, rel=1e-12)
-    assert 14.0 < conv.stall_absorption < 14.5  # DESIGN.md: heavy converters have K0 of about 14..50
+    assert 14.0 < conv.stall_absorption < 14.5  # docs/design.md: heavy converters have K0 of about 14..50
     # the table's own efficiency column agrees with eta = Kh*i (eq. 3) within its rounding
     _header, rows = read_csv_table(LAMBDA)
     i, kh, eff = rows[:, 0], rows[:, 1], rows[:, 2] / 100
@@ -64,7 +64,7 @@ def test_lambda_bridge_round_trips():
 
 
 def test_unit_bridges_by_hand():
-    # SAE: C_SI = K_SAE*(pi/30)/sqrt(1.35582) (shared/data/README.md)
+    # SAE: C_SI = K_SAE*(pi/30)/sqrt(1.35582) (docs/design.md, section 5)
     assert math.sqrt(units.sae_k_factor_to_k(100.0)) == pytest.approx(100 * (math.pi / 30) / math.sqrt(1.35582),
                                                                       rel=1e-5)
     # MP1000: impeller torque at 1000 rpm; K = omega(1000 rpm)^2 / M
