@@ -22,12 +22,30 @@ RECORD_FIELDS = ("policy", "scenario", "time_s", "reached", "end_reason", "shift
 #: JSON schema of results.json (draft 2020-12); tests validate against it
 RESULTS_SCHEMA: dict[str, Any] = {
     "type": "object",
-    "required": ["suite", "suite_version", "tcenv_version", "preset", "records"],
+    "required": ["suite", "suite_version", "tcenv_version", "preset", "summary", "records"],
     "properties": {
         "suite": {"type": "string"},
         "suite_version": {"type": "string"},
         "tcenv_version": {"type": "string"},
         "preset": {"type": "string"},
+        "summary": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["policy", "mean_time_s", "reached", "failed", "gap_to_oracle_pct",
+                             "mean_scenario_gap_pct"],
+                "properties": {
+                    "policy": {"type": "string"},
+                    "mean_time_s": {"type": "number", "minimum": 0},
+                    "reached": {"type": "integer", "minimum": 0},
+                    "failed": {"type": "integer", "minimum": 0},
+                    "mean_shifts": {"type": "number", "minimum": 0},
+                    "mean_fuel_kg": {"type": "number", "minimum": 0},
+                    "gap_to_oracle_pct": {"type": ["number", "null"]},
+                    "mean_scenario_gap_pct": {"type": ["number", "null"]},
+                },
+            },
+        },
         "records": {
             "type": "array",
             "items": {
@@ -74,19 +92,34 @@ class BenchmarkResult:
         raise KeyError((policy, scenario))
 
     def summary(self) -> list[dict[str, Any]]:
-        """Per policy: mean time (a failure counts as the scenario's time limit), gap to the oracle."""
+        """Per policy: mean time and the gaps to the oracle, in two figures.
+
+        A failure counts as the scenario's time limit. ``gap_to_oracle_pct`` is the gap of the mean time
+        (long scenarios weigh most); ``mean_scenario_gap_pct`` the mean of the per-scenario gaps, in
+        which every scenario counts equally (short climbs hide inside the mean time).
+        """
         limits = {s.name: s.time_limit_s for s in self.suite.scenarios}
+
+        def times(policy: str) -> dict[str, float]:
+            return {r["scenario"]: r["time_s"] if r["reached"] else limits[r["scenario"]]
+                    for r in self.records if r["policy"] == policy}
+
+        oracle = times("oracle") if "oracle" in self.policies else None
+        oracle_mean = float(np.mean(list(oracle.values()))) if oracle else None
         rows = []
         for p in self.policies:
             rec = [r for r in self.records if r["policy"] == p]
-            times = [r["time_s"] if r["reached"] else limits[r["scenario"]] for r in rec]
-            rows.append({"policy": p, "mean_time_s": float(np.mean(times)),
-                         "reached": sum(r["reached"] for r in rec), "failed": sum(not r["reached"] for r in rec),
-                         "mean_shifts": float(np.mean([r["shifts"] for r in rec])),
-                         "mean_fuel_kg": float(np.mean([r["fuel_kg"] for r in rec]))})
-        oracle = next((r for r in rows if r["policy"] == "oracle"), None)
-        for r in rows:
-            r["gap_to_oracle_pct"] = (100.0 * (r["mean_time_s"] / oracle["mean_time_s"] - 1.0)) if oracle else None
+            t = times(p)
+            mean = float(np.mean(list(t.values())))
+            rows.append({
+                "policy": p, "mean_time_s": mean,
+                "reached": sum(r["reached"] for r in rec), "failed": sum(not r["reached"] for r in rec),
+                "mean_shifts": float(np.mean([r["shifts"] for r in rec])),
+                "mean_fuel_kg": float(np.mean([r["fuel_kg"] for r in rec])),
+                "gap_to_oracle_pct": 100.0 * (mean / oracle_mean - 1.0) if oracle_mean else None,
+                "mean_scenario_gap_pct": 100.0 * float(np.mean([t[s] / oracle[s] - 1.0 for s in t])) if oracle
+                else None,
+            })
         return rows
 
     def to_json(self) -> dict[str, Any]:
@@ -107,11 +140,13 @@ class BenchmarkResult:
     def leaderboard(self) -> str:
         names = [s.name for s in self.suite.scenarios]
         lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}", "",
-                 "| policy | mean time s | gap to oracle | reached | failed | shifts | fuel kg |",
-                 "|---|---|---|---|---|---|---|"]
+                 "| policy | mean time s | gap to oracle (mean time) | mean per-scenario gap | reached | failed | "
+                 "shifts | fuel kg |",
+                 "|---|---|---|---|---|---|---|---|"]
         for r in sorted(self.summary(), key=lambda r: r["mean_time_s"]):
             gap = "n/a" if r["gap_to_oracle_pct"] is None else f"{r['gap_to_oracle_pct']:+.2f} %"
-            lines.append(f"| {r['policy']} | {r['mean_time_s']:.2f} | {gap} | {r['reached']} | {r['failed']} | "
+            per = "n/a" if r["mean_scenario_gap_pct"] is None else f"{r['mean_scenario_gap_pct']:+.2f} %"
+            lines.append(f"| {r['policy']} | {r['mean_time_s']:.2f} | {gap} | {per} | {r['reached']} | {r['failed']} | "
                          f"{r['mean_shifts']:.1f} | {r['mean_fuel_kg']:.3f} |")
         lines += ["", "Time to target speed per scenario, s (failures: the end reason); a failure counts as the "
                   "scenario's time limit in the mean.", "",

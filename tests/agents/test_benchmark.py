@@ -45,13 +45,16 @@ def test_results_json_validates_against_schema(tiny, tmp_path):
     assert {r["policy"] for r in rows} == {"paper", "tractive-optimal", "random"}
     assert len(files) == 3
     md = res.leaderboard()
-    assert "| policy | mean time s | gap to oracle |" in md and "flat-0-25" in md
+    assert "| policy | mean time s | gap to oracle (mean time) | mean per-scenario gap |" in md and "flat-0-25" in md
 
 
 def test_schema_rejects_a_broken_record():
-    bad = {"suite": "x", "suite_version": "1", "tcenv_version": "0", "preset": "p",
-           "records": [{"policy": "a", "scenario": "b", "time_s": -1, "reached": True, "shifts": 0, "fuel_kg": 0}]}
-    with pytest.raises(jsonschema.ValidationError):
+    good = {"suite": "x", "suite_version": "1", "tcenv_version": "0", "preset": "p", "summary": [],
+            "records": [{"policy": "a", "scenario": "b", "time_s": 1.0, "reached": True, "shifts": 0, "fuel_kg": 0}]}
+    jsonschema.validate(good, RESULTS_SCHEMA)
+    bad = json.loads(json.dumps(good))
+    bad["records"][0]["time_s"] = -1
+    with pytest.raises(jsonschema.ValidationError, match="-1"):
         jsonschema.validate(bad, RESULTS_SCHEMA)
 
 
@@ -82,3 +85,28 @@ def test_suites_load_and_bad_suites_are_clear(tmp_path):
         load_suite(tmp_path / "bad.toml")
     with pytest.raises(ConfigError, match="not found"):
         load_suite("nope")
+
+
+def test_both_gap_figures_by_hand(tiny):
+    from agents.benchmark import BenchmarkResult
+
+    suite = load_suite(tiny)
+    limit = {s.name: s.time_limit_s for s in suite.scenarios}["hill-0-12"]
+
+    def rec(policy, scenario, t):
+        return {"policy": policy, "scenario": scenario, "time_s": t, "reached": t is not None,
+                "end_reason": "target" if t is not None else "stall", "shifts": 1, "fuel_kg": 0.1,
+                "energy_residual": 0.0}
+
+    # oracle 20 s and 4 s; "a" is 1 s slower on each; "b" fails the short climb
+    records = [rec("oracle", "flat-0-25", 20.0), rec("oracle", "hill-0-12", 4.0),
+               rec("a", "flat-0-25", 21.0), rec("a", "hill-0-12", 5.0),
+               rec("b", "flat-0-25", 20.0), rec("b", "hill-0-12", None)]
+    rows = {r["policy"]: r for r in BenchmarkResult(suite, "paper-14t", ["oracle", "a", "b"], records, {}).summary()}
+    # gap of the mean time: (26/2) / (24/2) - 1 = 8.33 %; mean of the gaps: (5 % + 25 %) / 2 = 15 %
+    assert rows["a"]["gap_to_oracle_pct"] == pytest.approx(100 * (13.0 / 12.0 - 1))
+    assert rows["a"]["mean_scenario_gap_pct"] == pytest.approx(15.0)
+    # a failure counts as the time limit in both figures, and is counted
+    assert rows["b"]["mean_time_s"] == pytest.approx((20.0 + limit) / 2)
+    assert rows["b"]["mean_scenario_gap_pct"] == pytest.approx(100 * (limit / 4.0 - 1) / 2)
+    assert rows["b"]["failed"] == 1 and rows["oracle"]["mean_scenario_gap_pct"] == 0.0
