@@ -6,7 +6,7 @@ formulas and the same link rules); what differs is the integration: an adaptive 
 (DOP853 by default, ``rtol = 1e-9``) that stops exactly at every event — a slip reaching zero, a
 stuck link reaching its capacity, a capacity ramp reaching its end, a stall — instead of the fixed
 sub-step with crossings located by linear interpolation. Agreement between the two on the time to
-a target speed measures the fixed-step error (tests/sim/test_reference.py).
+a target speed measures the fixed-step error (tests/sim/test_energy_and_reference.py).
 """
 
 from __future__ import annotations
