@@ -1,9 +1,8 @@
-# PPO hyperparameters for tcenv, in the RL Zoo format, usable as
+# PPO hyperparameters for tcenv in the RL Zoo format, read by `tcenv train` (agents/rl/training.py):
 #   python -m rl_zoo3.train --algo ppo --env tcenv/Acceleration-v0 --gym-packages tcenv -conf agents/rl/hyperparams/ppo.yml
-# (run with rl_zoo3 2.9.2 for 8192 steps). RL Zoo reads only the env-id entry, so it trains plain PPO from
-# scratch with absolute gear actions; the warm start and relative gear actions of the `tcenv:` entry are
-# applied by `tcenv train`, which reads the same file (env_kwargs.config is the EnvConfig of training).
-# These settings produced the shipped model (scripts/train_ppo.py, seed 0).
+# also runs with it, but RL Zoo reads only the env-id entry: it trains plain PPO with absolute gear
+# actions, without the warm start of the `tcenv:` entry. env_kwargs.config is the EnvConfig of training.
+# These settings produced the shipped model (scripts/train_ppo.py, seed 0); docs/results.md has its record.
 tcenv/Acceleration-v0:
   n_envs: 64
   n_timesteps: !!float 1.0e6
@@ -43,11 +42,10 @@ tcenv/Acceleration-v0:
 # instead of choosing an absolute gear (see agents.rl.sb3_vec_env.NativeVecEnv)
 tcenv:
   relative_gear: true
-  # warm start (agents/pretrain.py): behaviour clone of the envelope-search policy (the tractive envelope's
-  # schedule tuned per scenario in the simulator, ~40 runs a scenario) on scenarios drawn from the training
-  # ranges above, then DAgger rounds in which the clone drives and the teacher labels what it reaches.
-  # (Cloning tractive-optimal, which never lets the converter work above 1st gear, left PPO 3.8 % from
-  # the oracle; the oracle itself as teacher costs ~10-20 s a scenario.)
+  # warm start (agents/rl/pretrain.py): behaviour clone of the envelope-search policy (the tractive
+  # envelope's schedule tuned per scenario in the simulator, ~50 runs a scenario) on scenarios drawn from
+  # the training ranges above, then DAgger rounds in which the clone drives and the teacher labels what
+  # it reaches
   pretrain_teacher: "envelope-search"
   pretrain_scenarios: 256
   pretrain_epochs: 30
