@@ -61,6 +61,10 @@ RESULTS_SCHEMA: dict[str, Any] = {
                     "fuel_kg": {"type": "number", "minimum": 0},
                     "energy_residual": {"type": "number"},
                 },
+                # a reached target has a time and ends at the target; a failure has no time and another end
+                "if": {"properties": {"reached": {"const": True}}, "required": ["reached"]},
+                "then": {"properties": {"time_s": {"type": "number"}, "end_reason": {"const": "target"}}},
+                "else": {"properties": {"time_s": {"type": "null"}, "end_reason": {"enum": ["stall", "time_limit"]}}},
             },
         },
     },

@@ -33,6 +33,11 @@ def run(args: argparse.Namespace) -> int:
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
     if not policies:
         raise SystemExit("tcenv bench: --policies is empty")
+    # checked before anything runs: a typo here must not cost a whole benchmark
+    names = [s.name for s in suite.scenarios]
+    sc = args.trace_scenario or names[0]
+    if sc not in names:
+        raise SystemExit(f"tcenv bench: --trace-scenario {sc!r} is not in suite {suite.name!r}: allowed {names}")
     with tqdm(total=len(policies), desc="bench", unit="policy", disable=args.no_progress, file=sys.stderr) as bar:
 
         def done(name: str) -> None:
@@ -42,10 +47,6 @@ def run(args: argparse.Namespace) -> int:
         result = run_benchmark(suite, policies, preset=args.preset, progress=done)
     out: Path = args.out
     files = result.write(out)
-    names = [s.name for s in suite.scenarios]
-    sc = args.trace_scenario or names[0]
-    if sc not in names:
-        raise SystemExit(f"tcenv bench: --trace-scenario {sc!r} is not in suite {suite.name!r}: allowed {names}")
     k = names.index(sc)
     reached = [p for p in policies if result.runs[p].reached[k]]
     best = min(reached, key=lambda p: result.runs[p].target_time[k]) if reached else policies[0]

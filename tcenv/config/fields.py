@@ -226,6 +226,12 @@ class Config:
             kwargs[f.name] = value
         try:
             return cls(**kwargs)
+        except ConfigError as exc:
+            # a section met under another name (one soil of [soils]) names its own key, not the class's
+            msg = str(exc)
+            if where and cls.section and where != cls.section and msg.startswith(cls.section + "."):
+                raise ConfigError(where + msg[len(cls.section):]) from None
+            raise
         except TypeError as exc:  # a required field missing
             missing = [f.name for f in dataclasses.fields(cls)
                        if f.name not in kwargs and f.default is dataclasses.MISSING

@@ -6,6 +6,7 @@ the Stable-Baselines3 adapter and the imitation warm start use.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -44,13 +45,32 @@ def relative_to_absolute(actions: np.ndarray, current_gear: np.ndarray) -> np.nd
     return np.column_stack([gear - 1, a[:, 1], a[:, 2]])
 
 
+def _space_text(continuous: bool, throttle_levels: int) -> str:
+    return "Box(-1, 1, (3,)), finite" if continuous else f"MultiDiscrete([{N_GEARS}, 2, {throttle_levels}]), integers"
+
+
 def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) -> np.ndarray:
-    """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3)."""
+    """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3).
+
+    Raises ``ValueError`` naming the action and the space for a wrong shape, NaN, or (discrete) a value
+    that is not an integer of the space. Continuous actions outside [-1, 1] are clipped to the box.
+    """
     a = np.asarray(actions)
+    if a.ndim != 2 or a.shape[1] != 3 or not np.issubdtype(a.dtype, np.number):
+        raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one row of 3 numbers per env, "
+                         f"each in {_space_text(continuous, throttle_levels)}")
     if continuous:
-        af = np.clip(a.astype(np.float64), -1.0, 1.0)
+        af = a.astype(np.float64)
+        if np.isnan(af).any():
+            raise ValueError(f"action {a.tolist()} contains NaN: allowed {_space_text(True, throttle_levels)}")
+        af = np.clip(af, -1.0, 1.0)
         gear = np.clip(np.floor((af[:, 0] + 1.0) * (N_GEARS / 2.0)), 0, N_GEARS - 1) + 1.0
         return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
+    if not np.issubdtype(a.dtype, np.integer):
+        with np.errstate(invalid="ignore"):
+            whole = np.isfinite(a).all() and bool(np.all(a == np.floor(a)))
+        if not whole:
+            raise ValueError(f"action {a.tolist()} is not integer: allowed {_space_text(False, throttle_levels)}")
     ai = a.astype(np.int64)
     if np.any(ai < 0) or np.any(ai >= np.array([N_GEARS, 2, throttle_levels])):
         raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
@@ -60,14 +80,20 @@ def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) 
 def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray) -> None:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
     a = action.tolist() if isinstance(action, np.ndarray) else list(action)
+    if len(a) != 3 or not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
+        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
     if continuous:
+        if a[0] != a[0] or a[1] != a[1] or a[2] != a[2]:
+            raise ValueError(f"action {a} contains NaN: allowed {_space_text(True, throttle_levels)}")
         a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
         out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
         out[1] = 1.0 if a1 > 0.0 else 0.0
         out[2] = (a2 + 1.0) * 0.5
         return
+    if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
+        raise ValueError(f"action {a} is not integer: allowed {_space_text(False, throttle_levels)}")
     g, lu, th = int(a[0]), int(a[1]), int(a[2])
-    if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels) or len(a) != 3:
+    if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels):
         raise ValueError(f"action {a} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
     out[0] = g + 1.0
     out[1] = float(lu)

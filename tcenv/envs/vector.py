@@ -84,7 +84,11 @@ class AccelerationVectorEnv(VectorEnv):
         self.core.reset_rows(idx, scen)
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        a = np.asarray(actions).reshape(self.num_envs, 3)
+        a = np.asarray(actions)
+        if a.shape == (self.num_envs * 3,):
+            a = a.reshape(self.num_envs, 3)
+        if a.shape != (self.num_envs, 3):
+            raise ValueError(f"actions of shape {a.shape}: allowed ({self.num_envs}, 3), one action per env")
         commands = self.core.decode(a)
         sim = self.core.sim
         just_reset = np.nonzero(self.prev_done)[0] if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
@@ -117,6 +121,12 @@ class AccelerationVectorEnv(VectorEnv):
             infos["_final_info"] = done.copy()
             self._reset_idx(idx)
             obs = self.core.observation()
+            # the rows just reset carry their reset info, as Gymnasium's SyncVectorEnv does
+            zero = np.zeros(self.num_envs)
+            fresh = self._infos(RewardTerms(zero, zero.copy(), zero.copy()))
+            for key, value in fresh.items():
+                if not key.startswith("_"):
+                    infos[key][idx] = value[idx]
         self.prev_done = done
         return obs, reward.astype(np.float64), terminated, truncated, infos
 

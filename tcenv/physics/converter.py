@@ -251,7 +251,8 @@ class CubicConverter(_ModelConverter):
     Args:
         eta1: peak efficiency, 0 < eta1 < 1.
         i1: speed ratio of the peak, 0 < i1 < 1.
-        kh0: stall torque ratio; ``eta1/i1 < kh0 < 3*eta1/i1`` (else ``i1`` is no maximum of eta).
+        kh0: stall torque ratio; ``eta1/i1 < kh0 < 3*eta1/i1`` (else ``i1`` is no maximum of eta), and
+            small enough that the efficiency stays at most 1 up to ``i = 1``.
         k0: stall absorption coefficient, SI, > 0.
         absorption: ``"paper"`` (default) or ``"paper_normalised"``.
         c_cpl: slope of the coupling line (default 0.95); needs ``eta1 > c_cpl*i1``.
@@ -266,6 +267,13 @@ class CubicConverter(_ModelConverter):
         eta1_f, i1_f, kh0_f = _finite("eta1", eta1), _finite("i1", i1), _finite("kh0", kh0)
         super().__init__(eta1_f, i1_f, kh0_f, k0, absorption, c_cpl)
         lo, hi = eta1_f / i1_f, 3.0 * eta1_f / i1_f
+        # past i1 the cubic falls to a minimum and rises again; it must not pass 1 before i = 1 (a converter
+        # that creates power). eta_c(1) = kh0*i1*x(x-1)^2 + eta1*x^2(3-2x) with x = 1/i1, linear in kh0:
+        x = 1.0 / i1_f
+        power_cap = (1.0 - eta1_f * x * x * (3.0 - 2.0 * x)) / (i1_f * x * (x - 1.0) ** 2)
+        if power_cap < hi:
+            _require(lo < kh0_f <= power_cap, "kh0", kh0, f"eta1/i1 = {lo:.4g} < kh0 <= {power_cap:.4g} "
+                     "(the efficiency must stay at most 1 up to i = 1)")
         _require(lo < kh0_f < hi, "kh0", kh0, f"eta1/i1 = {lo:.4g} < kh0 < 3*eta1/i1 = {hi:.4g}")
 
     def branch_efficiency(self, i: ArrayLike) -> np.ndarray:

@@ -116,9 +116,18 @@ def accelerate(
     limit = np.array([s.time_limit_s for s in scen])
     rows: list[Readout] = [sim.readout()]
     cmds: list[np.ndarray] = []
+    # a vehicle's outcome is read when it finishes, not when the batch does: it keeps being stepped while
+    # others run, and what it does then must not depend on which scenarios share its batch
+    done_at = np.full(n, -1)
+    energy: dict[str, np.ndarray] = {}
     while True:
         ro = rows[-1]
         active = ~(ro.stalled | np.isfinite(ro.target_time) | (ro.time >= limit - 1e-9))
+        newly = ~active & (done_at < 0)
+        if np.any(newly):
+            done_at[newly] = len(rows) - 1
+            for name, values in sim.energy_audit().items():
+                energy.setdefault(name, np.zeros(n))[newly] = values[newly]
         if not np.any(active):
             break
         u = np.asarray(act(ro), dtype=float).reshape(n, 3)
@@ -126,10 +135,15 @@ def accelerate(
         cmds.append(u.copy())
         rows.append(sim.readout())
     trace = {name: np.stack([getattr(r, name) for r in rows]) for name in TRACE_FIELDS}
-    end = rows[-1]
-    reasons = ["target" if np.isfinite(end.target_time[k]) else "stall" if end.stalled[k] else "time_limit"
+    vehicles = np.arange(n)
+
+    def at_end(name: str) -> np.ndarray:
+        return np.stack([getattr(rows[j], name) for j in range(len(rows))])[done_at, vehicles]
+
+    target_time, stalled = at_end("target_time"), at_end("stalled")
+    reasons = ["target" if np.isfinite(target_time[k]) else "stall" if stalled[k] else "time_limit"
                for k in range(n)]
     t, v = trace["time"], trace["speed"] * M_S_TO_KMH
     milestones = {m: np.array([_crossing_times(t[:, k], v[:, k], m) for k in range(n)]) for m in MILESTONES_KMH}
-    return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), end.target_time, reasons, milestones,
-                     sim.energy_audit(), end.shifts, end.fuel, end.rejected, end.queued)
+    return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), target_time, reasons, milestones, energy,
+                     at_end("shifts"), at_end("fuel"), at_end("rejected"), at_end("queued"))

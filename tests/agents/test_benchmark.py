@@ -2,14 +2,20 @@
 
 import csv
 import json
+from pathlib import Path
 
 import jsonschema
 import pytest
 
 from agents.benchmark import RESULTS_SCHEMA, run_benchmark
+from agents.registry import make_policy
 from tcenv.cli import main
 from tcenv.config import ConfigError
 from tcenv.config.suites import available_suites, load_suite
+from tcenv.sim.run import accelerate
+
+#: the stored copy of the results.json schema: a change to the module's schema has to be made here too, on purpose
+SCHEMA_COPY = Path(__file__).resolve().parent / "data" / "results_schema.json"
 
 SUITE = """
 name = "tiny"
@@ -58,18 +64,101 @@ def test_schema_rejects_a_broken_record():
         jsonschema.validate(bad, RESULTS_SCHEMA)
 
 
+def _doc(**record):
+    base = {"policy": "a", "scenario": "b", "shifts": 0, "fuel_kg": 0.0}
+    return {"suite": "x", "suite_version": "1", "tcenv_version": "0", "preset": "p", "summary": [],
+            "records": [{**base, **record}]}
+
+
+@pytest.mark.parametrize("record", [
+    {"reached": True, "time_s": 3.5, "end_reason": "target"},
+    {"reached": True, "time_s": 3.5},
+    {"reached": False, "time_s": None, "end_reason": "stall"},
+    {"reached": False, "time_s": None, "end_reason": "time_limit"},
+])
+def test_schema_accepts_consistent_reached_time_and_end(record):
+    jsonschema.validate(_doc(**record), RESULTS_SCHEMA)
+
+
+@pytest.mark.parametrize(("record", "why"), [
+    ({"reached": True, "time_s": None, "end_reason": "target"}, "reached without a time"),
+    ({"reached": False, "time_s": 3.5, "end_reason": "stall"}, "a time without reaching"),
+    ({"reached": False, "time_s": 3.5, "end_reason": "time_limit"}, "a time without reaching"),
+    ({"reached": True, "time_s": 3.5, "end_reason": "stall"}, "reached, but ended in a stall"),
+    ({"reached": True, "time_s": 3.5, "end_reason": "time_limit"}, "reached, but ended at the time limit"),
+    ({"reached": False, "time_s": None, "end_reason": "target"}, "ended at the target without reaching it"),
+])
+def test_schema_ties_reached_to_time_and_end_reason(record, why):
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(_doc(**record), RESULTS_SCHEMA)
+
+
+def test_schema_equals_its_stored_copy():
+    jsonschema.Draft202012Validator.check_schema(RESULTS_SCHEMA)
+    assert json.loads(SCHEMA_COPY.read_text()) == RESULTS_SCHEMA, (
+        f"RESULTS_SCHEMA changed: if on purpose, update {SCHEMA_COPY} (and the readers of results.json)")
+
+
 def test_bench_cli_writes_everything(tiny, tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path / "cache"))
     out = tmp_path / "bench"
-    assert main(["bench", "--suite", str(tiny), "--policies", "paper,shift-map,oracle", "--out", str(out),
-                 "--no-progress"]) == 0
+    policies = ["paper", "shift-map", "oracle"]
+    assert main(["bench", "--suite", str(tiny), "--policies", ",".join(policies), "--out", str(out),
+                 "--trace-scenario", "hill-0-12", "--no-progress"]) == 0
     text = capsys.readouterr().out
     assert "## Leaderboard: suite tiny v3" in text
-    for name in ("results.json", "results.csv", "leaderboard.md", "gap_to_oracle.png", "traces_flat-0-25.png"):
+    for name in ("results.json", "results.csv", "leaderboard.md", "gap_to_oracle.png", "traces_hill-0-12.png"):
         assert (out / name).is_file(), name
+    assert not (out / "traces_flat-0-25.png").exists()  # the trace plot is of the scenario asked for
+    assert (out / "leaderboard.md").read_text() in text
     data = json.loads((out / "results.json").read_text())
-    gaps = {r["policy"]: r["gap_to_oracle_pct"] for r in data["summary"]}
-    assert gaps["oracle"] == 0.0 and gaps["paper"] >= 0.0 and gaps["shift-map"] >= 0.0
+    jsonschema.validate(data, RESULTS_SCHEMA)
+    suite = load_suite(tiny)
+    names = [sc.name for sc in suite.scenarios]
+    records = {(r["policy"], r["scenario"]): r for r in data["records"]}
+    assert len(records) == len(data["records"]) == len(policies) * len(names)
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert [(r["policy"], r["scenario"]) for r in rows] == [(r["policy"], r["scenario"]) for r in data["records"]]
+    assert [float(r["time_s"]) for r in rows] == [r["time_s"] for r in data["records"]]
+
+    # each record is that of a separate run of its policy on its scenario alone; the oracle searches afresh,
+    # with an empty cache, so that none of the benchmark's results is reused
+    monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path / "cache_direct"))
+    limits = {sc.name: sc.time_limit_s for sc in suite.scenarios}
+    t = {}
+    for p in policies:
+        for sc in suite.scenarios:
+            res = accelerate(make_policy(p), sc, preset=suite.preset)
+            r = records[p, sc.name]
+            assert r["reached"] == bool(res.reached[0]) and r["end_reason"] == res.end_reason[0], (p, sc.name)
+            assert r["time_s"] == (float(res.target_time[0]) if res.reached[0] else None), (p, sc.name)  # bitwise
+            t[p, sc.name] = r["time_s"] if r["reached"] else limits[sc.name]
+
+    # both gap figures by hand from the records, in the summary and in the printed leaderboard
+    summary = {r["policy"]: r for r in data["summary"]}
+    oracle_mean = sum(t["oracle", s] for s in names) / len(names)
+    for p in ("paper", "shift-map"):
+        mean = sum(t[p, s] for s in names) / len(names)
+        gap = 100.0 * (mean / oracle_mean - 1.0)
+        per = 100.0 * sum(t[p, s] / t["oracle", s] - 1.0 for s in names) / len(names)
+        assert summary[p]["mean_time_s"] == pytest.approx(mean, rel=1e-12)
+        assert summary[p]["gap_to_oracle_pct"] == pytest.approx(gap, rel=1e-9)
+        assert summary[p]["mean_scenario_gap_pct"] == pytest.approx(per, rel=1e-9)
+        assert f"| {p} | {mean:.2f} | {gap:+.2f} % | {per:+.2f} % |" in text
+    # the two figures differ here (the short climb weighs more in the mean of the gaps), so neither stands in
+    # for the other unnoticed
+    assert summary["paper"]["gap_to_oracle_pct"] != pytest.approx(summary["paper"]["mean_scenario_gap_pct"], abs=0.1)
+
+
+def test_bench_fuel_and_shifts_are_those_of_each_scenarios_own_run(tiny):
+    suite = load_suite(tiny)
+    res = run_benchmark(suite, ["paper"])
+    for sc in suite.scenarios:
+        alone = accelerate(make_policy("paper"), sc, preset=suite.preset)
+        r = next(r for r in res.records if r["scenario"] == sc.name)
+        assert r["time_s"] == float(alone.target_time[0])  # the time is latched at the target: the same
+        assert (r["shifts"], r["fuel_kg"]) == (int(alone.shifts[0]), float(alone.fuel_kg[0])), sc.name
+        assert r["energy_residual"] == float(alone.energy["residual_relative"][0]), sc.name
 
 
 def test_suites_load_and_bad_suites_are_clear(tmp_path):

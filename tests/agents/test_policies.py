@@ -1,5 +1,6 @@
 """Rule-based policies, the oracle, policy specs and shift maps."""
 
+import dataclasses
 import textwrap
 
 import numpy as np
@@ -40,10 +41,23 @@ def test_every_rule_based_policy_runs(name):
         assert all(r == "target" for r in res.end_reason)
 
 
-def test_tractive_optimal_uses_the_scenario_mass():
-    pol = make_policy("tractive-optimal")
-    accelerate(pol, [Scenario(target_speed_kmh=30.0), Scenario(payload_kg=8000.0, target_speed_kmh=30.0)])
-    assert pol.upshift_kmh[0, 0] != pol.upshift_kmh[1, 0]
+def test_tractive_optimal_never_upshifts_a_heavier_vehicle_earlier():
+    """Adjacent locked gears g, g+1: a = (F - R)/(m + J), with a rotating inertia J larger in the lower gear.
+
+    At the lighter vehicle's crossing (both surpluses F - R positive) F_g > F_(g+1), and
+    d/dm [(F_g - R)(m + J_(g+1)) - (F_(g+1) - R)(m + J_g)] = (F_g - F_(g+1)) + (dR/dm)(J_g - J_(g+1)) > 0
+    (dR/dm = g (sin + f cos) >= 0 uphill): the heavier vehicle still prefers the lower gear there, so its
+    upshift speeds are never lower; the inertia term makes the 1-2 speed strictly higher (a policy that
+    ignores the payload gives equal speeds).
+    """
+    payloads = [0.0, 2000.0, 8000.0, 16000.0]
+    for grade, soil in [(10.0, "road"), (0.0, "soft")]:
+        pol = make_policy("tractive-optimal")
+        accelerate(pol, [Scenario(grade_pct=grade, soil=soil, payload_kg=p, target_speed_kmh=5.0) for p in payloads])
+        up = pol.upshift_kmh
+        assert up.shape == (len(payloads), 5)
+        assert np.all(np.diff(up, axis=0) >= 0.0), (grade, soil, up)
+        assert np.all(np.diff(up[:, 0]) > 0.0), (grade, soil, up[:, 0])
 
 
 def test_envelope_lets_the_converter_work_after_the_upshift_on_a_climb():
@@ -85,10 +99,46 @@ def test_oracle_is_never_slower_than_the_schedule_policies(tmp_path, monkeypatch
     assert again.results[0].evaluations == oracle.results[0].evaluations
 
 
-def test_schedule_policy_batches_different_schedules():
-    pol = SchedulePolicy([10.0, 15.0], [[18, 36, 48, 68, 90], [25, 40, 60, 80, 99]])
-    res = accelerate(pol, [Scenario(target_speed_kmh=30.0)] * 2)
-    assert res.target_time[0] != res.target_time[1]
+LOCKUP = [[8.0, 0.0, 0.0, 0.0, 0.0, 0.0], [12.0, 22.0, 0.0, 0.0, 0.0, 0.0], [np.inf, 14.0, 24.0, 0.0, 0.0, 0.0]]
+UPSHIFT = [[12.0, 25.0, 40.0, 55.0, 70.0], [15.0, 30.0, 45.0, 60.0, 75.0], [18.0, 28.0, 38.0, 50.0, 62.0]]
+THREE = [Scenario(target_speed_kmh=80.0), Scenario(payload_kg=5000.0, target_speed_kmh=80.0),
+         Scenario(grade_pct=3.0, target_speed_kmh=55.0)]
+
+
+def upshift_events(commands, speed_kmh):
+    """(gear before, speed the period before, speed at the command) of every change of the gear command."""
+    return [(int(commands[k - 1, 0]), speed_kmh[k - 1], speed_kmh[k]) for k in range(1, len(commands))
+            if commands[k, 0] != commands[k - 1, 0]]
+
+
+def test_schedule_policy_batch_equals_each_vehicle_alone():
+    batch = accelerate(SchedulePolicy(LOCKUP, UPSHIFT), THREE)
+    for i, sc in enumerate(THREE):
+        alone = accelerate(SchedulePolicy(LOCKUP[i], UPSHIFT[i]), sc)
+        steps = alone.commands.shape[0]
+        np.testing.assert_array_equal(batch.commands[:steps, i], alone.commands[:, 0])
+        for name in ("time", "speed", "engine_speed", "gear", "lockup_fraction"):
+            np.testing.assert_array_equal(batch.trace[name][:steps + 1, i], alone.trace[name][:, 0], err_msg=name)
+        assert batch.target_time[i] == alone.target_time[0]
+
+
+def test_schedule_policy_shifts_and_locks_at_its_speeds():
+    """Upshift g -> g+1 in the first control period at or above ``upshift_kmh[g-1]``; lock-up engaged exactly
+    where the speed is at or above the lock-up speed of the commanded gear (inf: never)."""
+    res = accelerate(SchedulePolicy(LOCKUP, UPSHIFT), THREE)
+    assert res.end_reason == ["target"] * 3
+    v = res.trace["speed"] * 3.6
+    for i in range(3):
+        cmd = res.commands[:, i]
+        events = upshift_events(cmd, v[:, i])
+        n_up = int(np.sum(np.asarray(UPSHIFT[i]) <= v[:-1, i].max()))  # speeds the policy saw
+        assert [g for g, _, _ in events] == list(range(1, n_up + 1))  # one gear at a time, never down
+        for g, before, at in events:
+            assert before < UPSHIFT[i][g - 1] <= at, (i, g, before, at)
+        lock_at = np.asarray(LOCKUP[i])[cmd[:, 0].astype(int) - 1]
+        np.testing.assert_array_equal(cmd[:, 1], (v[:-1, i] >= lock_at).astype(float))
+        assert np.all(cmd[:, 2] == 1.0)
+    assert np.all(res.commands[:, 2, 1][res.commands[:, 2, 0] == 1] == 0.0)  # inf: converter all through 1st
 
 
 def test_user_policy_from_module_path(tmp_path, monkeypatch):
@@ -109,13 +159,88 @@ def test_user_policy_from_module_path(tmp_path, monkeypatch):
     assert res.end_reason == ["target"] and res.shifts[0] == 1
 
 
-def test_user_shift_map_from_file(tmp_path):
-    text = (ShiftMapPolicy().path).read_text().replace('"1-2" = [8.0, 12.0, 18.0]', '"1-2" = [8.0, 12.0, 20.0]')
-    path = tmp_path / "late.toml"
-    path.write_text(text)
-    late = accelerate(make_policy(str(path)), SMALL[0])
-    default = accelerate(make_policy("shift-map"), SMALL[0])
-    assert late.end_reason == ["target"] and late.target_time[0] != default.target_time[0]
+USER_MAP = textwrap.dedent("""
+    name = "test-lines"
+    throttle = [0.0, 1.0]
+    [upshift]
+    "1-2" = [6.0, 11.0]
+    "2-3" = [12.0, 22.0]
+    "3-4" = [18.0, 34.0]
+    "4-5" = [26.0, 48.0]
+    "5-6" = [36.0, 64.0]
+    [downshift]
+    "2-1" = [2.0, 4.0]
+    "3-2" = [5.0, 8.0]
+    "4-3" = [8.0, 12.0]
+    "5-4" = [12.0, 18.0]
+    "6-5" = [16.0, 26.0]
+    [lockup.engage]
+    "1" = [4.0, 7.0]
+    "2" = [0.0, 0.0]
+    "3" = [0.0, 0.0]
+    "4" = [0.0, 0.0]
+    "5" = [0.0, 0.0]
+    "6" = [0.0, 0.0]
+    [lockup.release]
+    "1" = [2.0, 3.0]
+    "2" = [0.0, 0.0]
+    "3" = [0.0, 0.0]
+    "4" = [0.0, 0.0]
+    "5" = [0.0, 0.0]
+    "6" = [0.0, 0.0]
+""")
+
+
+@pytest.mark.parametrize("throttle,target,upshifts,lockup", [
+    (1.0, 75.0, [11.0, 22.0, 34.0, 48.0, 64.0], 7.0),  # the lines' full-throttle ends (make_policy's map)
+    (0.5, 40.0, [8.5, 17.0, 26.0, 37.0], 5.5),  # half way between the two throttle points
+])
+def test_user_shift_map_shifts_at_its_lines(tmp_path, throttle, target, upshifts, lockup):
+    path = tmp_path / "lines.toml"
+    path.write_text(USER_MAP)
+    pol = make_policy(str(path)) if throttle == 1.0 else ShiftMapPolicy(path, throttle=throttle)
+    res = accelerate(pol, Scenario(target_speed_kmh=target))
+    assert res.end_reason == ["target"]
+    cmd, v = res.commands[:, 0], res.trace["speed"][:, 0] * 3.6
+    events = upshift_events(cmd, v)
+    assert [g for g, _, _ in events] == list(range(1, len(upshifts) + 1))  # every upshift, no downshift
+    for (g, before, at), line in zip(events, upshifts, strict=True):
+        assert before < line <= at, (g, line, before, at)  # within one control period of the line
+    first_lock = int(np.nonzero(cmd[:, 1] == 1.0)[0][0])
+    assert v[first_lock - 1] < lockup <= v[first_lock] and np.all(cmd[first_lock:, 1] == 1.0)
+    assert np.all(cmd[:, 2] == throttle)
+
+
+@pytest.mark.parametrize("period_s", [0.3, 1.0])
+def test_random_policy_is_seeded_and_redraws_every_period(period_s):
+    from agents.baselines.random_policy import RandomPolicy
+    from tcenv.sim.simulator import Simulator
+
+    dt, steps, n = 0.1, 60, 3
+    every = round(period_s / dt)
+
+    def commands(policy):
+        """Commands at the control periods 0, dt, 2 dt, ... (readouts of a vehicle at rest, the clock moved on:
+        the policy reads only the time; a real run of random commands soon stalls, and a stalled clock stops)."""
+        sim = Simulator(n=n)
+        sim.reset([Scenario(target_speed_kmh=150.0)] * n)
+        policy.reset(sim)
+        ro = sim.readout()
+        return np.array([policy.act(dataclasses.replace(ro, time=np.full(n, k * dt))) for k in range(steps)])
+
+    pol = RandomPolicy(seed=4, period_s=period_s)
+    a = commands(pol)
+    np.testing.assert_array_equal(commands(pol), a)  # reset re-seeds
+    np.testing.assert_array_equal(commands(RandomPolicy(seed=4, period_s=period_s)), a)
+    b = commands(RandomPolicy(seed=5, period_s=period_s))
+    assert np.mean(np.any(a != b, axis=2)) > 0.5
+    gear, lock = a[..., 0], a[..., 1]
+    assert set(np.unique(gear)) == {1.0, 2.0, 3.0, 4.0, 5.0, 6.0} and set(np.unique(lock)) == {0.0, 1.0}
+    assert np.all(a[..., 2] == 1.0)
+    changed = np.any(a[1:] != a[:-1], axis=2)  # (steps - 1, n): the command differs from the period before
+    k = np.arange(1, steps)
+    assert not np.any(changed[k % every != 0])  # never between two draws
+    assert np.all(np.any(changed[k % every == 0], axis=1))  # some vehicle's command changes at every draw
 
 
 @pytest.mark.parametrize("spec,match", [

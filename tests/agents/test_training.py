@@ -5,6 +5,7 @@ No test here asserts a training outcome that depends on luck: they check plumbin
 
 import json
 import shutil
+import time
 
 import numpy as np
 import pytest
@@ -89,12 +90,53 @@ def test_critic_warmup_leaves_the_policy_alone():
     assert all(p.requires_grad for p in after_actor)  # unfrozen again after the block
 
 
-def test_resume_continues_the_timestep_count(trained, hyperparams, tmp_path):
-    run, _ = trained
+def test_resume_continues_from_the_checkpoint(trained, hyperparams, tmp_path, monkeypatch):
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.rl.sb3_vec_env import NativeVecEnv
+
+    run, first = trained
     copy = tmp_path / "resumed"
     shutil.copytree(run, copy)
+    # the first run's stored wall time, raised to a figure that this run's own wall time cannot reach alone
+    stored = json.loads((copy / "metadata.json").read_text())
+    assert stored["wall_time_s"] == first["wall_time_s"] > 0
+    stored["wall_time_s"] = 1e4
+    (copy / "metadata.json").write_text(json.dumps(stored))
+    # the latest checkpoint (not the shipped best model): its weights and observation statistics
+    ckpt = PPO.load(copy / "checkpoints" / "rl_model_4096_steps.zip", device="cpu")
+    ckpt_weights = ckpt.policy.state_dict()
+    ckpt_mean = VecNormalize.load(str(copy / "checkpoints" / "rl_model_vecnormalize_4096_steps.pkl"),
+                                  NativeVecEnv(1, relative_gear=True)).obs_rms.mean
+    # the model as the first learn() call gets it, before any update
+    seen = []
+    learn = PPO.learn
+
+    def spy(self, *args, **kwargs):
+        if not seen:
+            seen.append((int(self.num_timesteps), {k: v.detach().clone() for k, v in self.policy.state_dict().items()},
+                         self.get_env().obs_rms.mean.copy()))
+        return learn(self, *args, **kwargs)
+
+    monkeypatch.setattr(PPO, "learn", spy)
+    t0 = time.perf_counter()
     meta = train(copy, timesteps=8192, seed=1, resume=True, hyperparams=hyperparams, **SMALL)
-    assert meta["timesteps"] == 8192
+    elapsed = time.perf_counter() - t0
+    start, weights, obs_mean = seen[0]
+    assert start == 4096 and meta["timesteps"] == 8192
+    assert weights.keys() == ckpt_weights.keys()
+    assert all(torch.equal(weights[k], ckpt_weights[k]) for k in weights), "resume did not load the checkpoint"
+    np.testing.assert_array_equal(obs_mean, ckpt_mean)
+    # the evaluation history goes on: the first run's evaluations kept, new ones (6144, 8192) appended
+    old, new = first["evaluations"], meta["evaluations"]
+    n = len(old["timesteps"])
+    assert old["timesteps"][0] == 0.0 and old["timesteps"][-1] == 4096.0
+    assert {k: v[:n] for k, v in new.items()} == old
+    assert set(new["timesteps"][n:]) == {6144.0, 8192.0}
+    # the wall time is the stored one plus this run's
+    assert 1e4 < meta["wall_time_s"] <= 1e4 + elapsed
     ckpts = sorted(p.name for p in (copy / "checkpoints").glob("rl_model_*_steps.zip"))
     assert "rl_model_8192_steps.zip" in ckpts and "rl_model_4096_steps.zip" in ckpts
     with pytest.raises(FileNotFoundError, match="no checkpoint"):

@@ -47,11 +47,46 @@ def test_match_point_balances_torques(paper):
     assert m.p_in[1] == pytest.approx(m.m_p[1] * m.omega_p[1])
 
 
+def _leiderman_torque_by_hand(w):
+    """Full-load torque of the preset below rated speed: Pmax/wP * (a + b x - c x^2), x = w/wP (N*m).
+
+    195 kW at 2300 rpm, direct-injection set (a, b, c) = (0.53, 1.56, 1.09) of docs/design.md section 2
+    (tcenv/presets/paper-14t.toml); below rated speed the friction is inside the catalogue curve.
+    """
+    w_p = 2300.0 * math.pi / 30.0
+    x = w / w_p
+    return 195e3 / w_p * (0.53 + 1.56 * x - 1.09 * x * x)
+
+
 def test_preset_k0_puts_stall_at_design_fraction(paper):
-    e = paper.engine
-    k0 = k0_for_stall_speed(e, 0.8 * e.omega_rated)
-    assert k0 == pytest.approx(paper.converter.k0, abs=0.01)  # the preset's derived value
-    assert stall_speed(e, paper.converter) / e.omega_rated == pytest.approx(0.8, abs=2e-3)
+    """Defining condition of the stall: M_e(w_s) = w_s^2 / K(0), with w_s = 0.8 x rated and K(0) = K0 + 1.
+
+    w_s = 0.8 * 2300 rpm = 1840 rpm = 192.68 rad/s; x = 0.8: M_e = 809.61 * (0.53 + 1.248 - 0.6976)
+    = 809.61 * 1.0804 = 874.7 N*m; the preset's K0 = 41.45 gives K(0) = 42.45 (eq. 18 as printed,
+    absorption "paper") and w_s^2/K(0) = 37126 / 42.45 = 874.6 N*m. K0 is written to 2 decimals, so the
+    balance holds to 0.005/42.45 = 1.2e-4.
+    """
+    e, conv = paper.engine, paper.converter
+    w_s = 0.8 * 2300.0 * math.pi / 30.0
+    m_e = _leiderman_torque_by_hand(w_s)
+    assert m_e == pytest.approx(874.7, abs=0.05)
+    k0 = 41.45  # tcenv/presets/paper-14t.toml, converter.k0
+    assert conv.k0 == k0 and conv.absorption_variant == "paper"
+    assert w_s**2 / (k0 + 1.0) == pytest.approx(m_e, rel=2e-4)
+    # the model's K(0) is K0 + 1, and the full-throttle stall lands at 0.8 x rated
+    assert conv.stall_absorption == pytest.approx(k0 + 1.0, rel=1e-12)
+    assert stall_speed(e, conv) / e.omega_rated == pytest.approx(0.8, abs=2e-3)
+
+
+@pytest.mark.parametrize("fraction", [0.6, 0.7, 0.8, 0.9])
+def test_k0_for_stall_speed_meets_the_stall_condition(paper, fraction):
+    """k0_for_stall_speed's K0 satisfies M_e(w_s) = w_s^2/K(0): K(0) = K0 + 1 ("paper"), K0 ("paper_normalised")."""
+    w_s = fraction * 2300.0 * math.pi / 30.0
+    m_e = _leiderman_torque_by_hand(w_s)
+    k0 = k0_for_stall_speed(paper.engine, w_s)
+    assert w_s**2 / (k0 + 1.0) == pytest.approx(m_e, rel=1e-12)
+    k0_n = k0_for_stall_speed(paper.engine, w_s, absorption="paper_normalised")
+    assert w_s**2 / k0_n == pytest.approx(m_e, rel=1e-12)
 
 
 def test_stall_tractive_force_in_first_gear(paper):

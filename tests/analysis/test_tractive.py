@@ -1,13 +1,15 @@
-"""The tractive envelope against its defining conditions and a hand-computed locked curve."""
+"""The tractive envelope against its defining conditions, hand-computed curves and a hand force balance."""
 
 import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from tcenv.analysis.tractive import TopSpeed, envelope_schedule, slope_speed, tractive_curves
 from tcenv.config import load_preset
 from tcenv.physics import vehicle as veh
+from tcenv.units import M_S_TO_KMH
 
 
 @pytest.fixture(scope="module")
@@ -64,8 +66,8 @@ def test_locked_first_gear_by_hand(paper):
     assert _acc(locked1, v) == pytest.approx((force - load) / m_eq, rel=2e-3)
 
 
-def test_adhesion_caps_the_wheel_force(paper):
-    """With little grip every curve is capped at phi m g cos(alpha): the 1st-gear converter, which pulls
+def test_little_grip_takes_the_converters_lead_at_low_speed(paper):
+    """With little grip every curve is capped (see the next test): the 1st-gear converter, which pulls
     hardest at stall, loses its lead at low speed."""
     free = envelope_schedule(paper, 0.0, 0.015)
     slippery = envelope_schedule(paper, 0.0, 0.015, adhesion=0.15)
@@ -74,10 +76,96 @@ def test_adhesion_caps_the_wheel_force(paper):
     assert slippery.segments != free.segments
 
 
-@pytest.mark.parametrize("mass,grade,f_roll,phi", [(14000.0, 0.0, 0.015, None), (20000.0, 0.12, 0.015, 0.8),
-                                                   (14000.0, 0.05, 0.1, 0.4), (22000.0, 0.2, 0.1, 0.4)])
-def test_top_speed_is_the_slope_speed_of_that_vehicle(paper, mass, grade, f_roll, phi):
-    top = TopSpeed(paper)
+def test_adhesion_caps_the_wheel_force(paper):
+    """Where the wheel force exceeds phi m g cos(alpha) the acceleration is that of the cap, else unchanged.
+
+    10 % grade, phi = 0.15, the preset's 14 t: cos(atan 0.1) = 1/sqrt(1.01) = 0.995037190, so the cap is
+    0.15 * 14000 * 9.81 * 0.995037190 = 20498.76 N (the cos matters: 102 N). The acceleration of a capped
+    point is (cap - road load) / m_eq with road load f m g cos + m g sin + 0.5 rho CdA v^2 and
+    m_eq = m + (J_w + (J_t [+ J_e + J_p when locked]) (ig i0)^2) / r^2, all from the preset's numbers.
+    """
+    grade, phi, f = 0.1, 0.15, 0.015
     alpha = math.atan(grade)
-    expected = slope_speed(paper.with_mass(mass), alpha, f_roll, phi, n=400).v
-    assert top(mass, alpha, f_roll, phi) == pytest.approx(expected, rel=1e-9)
+    m, g, r = 14000.0, 9.81, 0.55
+    cos_a, sin_a = 1.0 / math.sqrt(1.0 + grade**2), grade / math.sqrt(1.0 + grade**2)
+    cap = phi * m * g * cos_a
+    assert cap == pytest.approx(20498.76, abs=0.01)
+    ratios, i0 = (3.49, 1.86, 1.41, 1.00, 0.75, 0.65), 7.2
+    free = tractive_curves(paper, alpha, f, n=160)
+    capped = tractive_curves(paper, alpha, f, n=160, adhesion=phi)
+    n_capped = n_free = 0
+    for c0, c1 in zip(free, capped, strict=True):
+        assert (c0.gear, c0.locked) == (c1.gear, c1.locked)
+        np.testing.assert_array_equal(c1.force, c0.force)  # the cap acts on the pull, not on the curve itself
+        ratio = ratios[c1.gear - 1] * i0
+        j = 150.0 + (0.3 + (2.0 + 0.6 if c1.locked else 0.0)) * ratio**2  # wheels, turbine, engine + impeller
+        m_eq = m + j / r**2
+        load = f * m * g * cos_a + m * g * sin_a + 0.5 * 1.2 * 5.0 * c1.v**2
+        binds = c1.force > cap
+        np.testing.assert_allclose(c1.acceleration[binds] * m_eq + load[binds], cap, rtol=1e-9)
+        np.testing.assert_array_equal(c1.acceleration[~binds], c0.acceleration[~binds])  # no change where it holds
+        n_capped += int(binds.sum())
+        n_free += int((~binds).sum())
+    assert n_capped > 0 and n_free > 0  # both branches were exercised
+    # the 1st-gear converter at stall pulls far more than the cap, 6th gear locked never reaches it
+    curves = {(c.gear, c.locked): c for c in capped}
+    assert curves[(1, False)].force[0] > 2 * cap and np.all(curves[(6, True)].force < cap)
+
+
+def _governor_top_speed(mass, f_roll):
+    """Top speed on level road in 6th gear, locked, with the engine on its governor line (m/s).
+
+    Hand model from the preset's numbers (tcenv/presets/paper-14t.toml) and docs/design.md section 2:
+    between rated speed w_r (2300 rpm) and high idle w_hi (2530 rpm) the fuelled torque falls linearly
+    (all-speed governor) and the friction table is linear (its points 2300 and 2800 rpm bracket the
+    range), so the effective torque is linear from Pmax/w_r (Leiderman with a + b - c = 1) at w_r to 0
+    at w_hi: M(w) = Pmax/w_r * (w_hi - w)/(w_hi - w_r). Wheel force F = M ig i0 eta_g eta_0 / r at
+    v = w r / (ig i0); steady speed where F = f m g + 0.5 rho CdA v^2 (level road: cos = 1, sin = 0).
+    """
+    w_r, w_hi = 2300.0 * math.pi / 30.0, 2530.0 * math.pi / 30.0
+    p_max = 195e3
+    ratio, eta, r = 0.65 * 7.2, 0.97 * 0.95, 0.55
+    g, rho, cda = 9.81, 1.2, 5.0
+
+    def surplus(w):
+        force = p_max / w_r * (w_hi - w) / (w_hi - w_r) * ratio * eta / r
+        v = w * r / ratio
+        return force - (f_roll * mass * g + 0.5 * rho * cda * v * v)
+
+    assert surplus(w_r) > 0.0 > surplus(w_hi)  # the crossing lies on the governor line
+    w_top = brentq(surplus, w_r, w_hi, xtol=1e-13, rtol=1e-15)
+    return w_top * r / ratio
+
+
+@pytest.mark.parametrize("mass,f_roll,phi", [(14000.0, 0.015, None), (22000.0, 0.015, 0.8),
+                                             (8000.0, 0.015, None), (14000.0, 0.02, 0.45)])
+def test_top_speed_is_the_force_balance_in_top_gear(paper, mass, f_roll, phi):
+    """TopSpeed and slope_speed on level road against the hand force balance of the locked 6th gear.
+
+    No other curve can go faster: 5th gear ends at high idle, 2530 rpm * r / (0.75 * 7.2) = 26.98 m/s,
+    below the 6th-gear crossing (checked); and with the converter working in 6th the turbine turns slower
+    than the engine and, above the coupling point, gets c_cpl = 0.95 of the engine torque, which on the
+    falling governor line is less than the locked engine gives at that speed. The grip (phi m g >= 35 kN)
+    is far above the 6-7 kN the 6th gear pulls, so the cap does not bind.
+    """
+    v_hand = _governor_top_speed(mass, f_roll)
+    assert v_hand > 2530.0 * math.pi / 30.0 * 0.55 / (0.75 * 7.2)
+    # the curves are linear between grid points; on the governor line only the v^2 aero term is
+    # curved, so the interpolation error is ~ rho CdA dv^2 / 8 / (dF/dv) ~ 1e-6 N / 2400 N/(m/s)
+    assert TopSpeed(paper)(mass, 0.0, f_roll, phi) == pytest.approx(v_hand, rel=1e-6)
+    s = slope_speed(paper.with_mass(mass), 0.0, f_roll, phi, n=400)
+    assert (s.gear, s.locked, s.adhesion_limited) == (6, True, False)
+    assert s.v == pytest.approx(v_hand, rel=1e-6)
+    assert 90.0 < v_hand * M_S_TO_KMH < 115.0
+
+
+@pytest.mark.parametrize("mass", [8000.0, 14000.0, 22000.0])
+def test_no_top_speed_where_the_grip_cannot_hold_the_climb(paper, mass):
+    """On soft soil up 25 %: phi cos(alpha) = 0.3 * 0.9701 = 0.2910 < f cos + sin = 0.0970 + 0.2425 = 0.3396,
+    so even at rest the tyres cannot carry the climbing resistance, for any mass (all terms scale with m);
+    with phi = 0.4 (0.3881 > 0.3396) the vehicle climbs, since the 1st-gear converter pulls more than 0.34 m g."""
+    alpha = math.atan(0.25)
+    top = TopSpeed(paper)
+    assert top(mass, alpha, 0.1, 0.3) == 0.0
+    assert slope_speed(paper.with_mass(mass), alpha, 0.1, 0.3, n=400).v == 0.0
+    assert top(mass, alpha, 0.1, 0.4) > 0.0

@@ -63,7 +63,7 @@ def test_misspelled_key_is_rejected_with_suggestion():
      "paper_normalised"),
     ({"engine": {"model": "leiderman", "max_power_kw": 195}}, "engine.rated_speed_rpm", "required"),
     ({"engine": {"idle_rpm": "fast"}}, "engine.idle_rpm", "number"),
-    ({"soils": {"road": {"adhesion": 3}}}, "soils.adhesion", "1.5"),
+    ({"soils": {"road": {"adhesion": 3}}}, "soils.road.adhesion", "1.5"),
 ])
 def test_out_of_range_values_name_key_and_range(mapping, key, allowed):
     with pytest.raises(ConfigError) as exc:

@@ -1,11 +1,18 @@
 """Behaviour of the acceleration environment: rewards, scenarios, masks, rendering, configuration."""
 
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import tcenv  # noqa: F401
 from agents.baselines.paper import PaperPolicy
+from agents.registry import make_policy
 from tcenv.config import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.sim.run import accelerate
@@ -91,29 +98,104 @@ def test_reset_options_pick_a_scenario_and_keep_spaces():
     assert info["scenario"] == "grade30-0-11"
 
 
-def test_random_targets_are_reachable():
-    """Every drawn target lies below 95 % of that vehicle's highest steady speed on the drawn grade and
-    soil (checked with slope_speed, the analysis that solves it for one vehicle), above start + 10 km/h."""
-    from tcenv.analysis.tractive import slope_speed
-    from tcenv.units import grade_percent_to_angle
+# wide random ranges: grades to 40 % (above about 33 % no target 10 km/h above the start is reachable, so
+# those draws are drawn again), soft soil, payloads to 8 t, rolling and standing starts, targets to 80 km/h
+WIDE = {"randomize": True, "random_grade_pct": [0.0, 40.0], "random_soils": ["road", "soft"],
+        "random_payload_kg": [0.0, 8000.0], "random_start_speed_kmh": [0.0, 30.0],
+        "random_target_speed_kmh": [10.0, 80.0], "random_standing_start_probability": 0.5}
 
-    cfg = {"randomize": True, "random_grade_pct": [0.0, 25.0], "random_payload_kg": [0.0, 8000.0],
-           "random_start_speed_kmh": [0.0, 30.0], "random_target_speed_kmh": [12.0, 80.0],
-           "random_standing_start_probability": 0.5}
-    env = gym.make("tcenv/Acceleration-v0", config=cfg)
-    core = env.unwrapped.core
-    d = core.sim.driveline
-    rng = np.random.default_rng(1)
-    drawn = [core.pick_scenario(rng, None) for _ in range(60)]
-    for sc in drawn[:12]:
-        soil = d.soil(sc.soil)
-        top = slope_speed(d.with_mass(d.body.mass + sc.payload_kg), float(grade_percent_to_angle(sc.grade_pct)),
-                          soil.rolling_coefficient, soil.adhesion).v * M_S_TO_KMH
-        assert sc.start_speed_kmh + 10.0 - 1e-9 <= sc.target_speed_kmh <= 0.95 * top + 1e-6
-    standing = np.mean([sc.start_speed_kmh == 0.0 for sc in drawn])
-    assert 0.3 < standing < 0.7
+
+def drawn_scenarios(config, seed, n):
+    """The scenarios of ``n`` episodes of one env seeded ``seed`` at the first reset."""
+    env = gym.make("tcenv/Acceleration-v0", config=config)
+    out = []
+    for k in range(n):
+        env.reset(seed=seed if k == 0 else None)
+        out.append(env.unwrapped.scenario)
+    return out
+
+
+def test_random_targets_are_reached_in_simulation():
+    """Every drawn target is reached, within the budget, by a simulated run of the tractive-envelope policy, and
+    lies below 95 % of the top speed that a long simulated full-throttle run of the drawn conditions attains.
+
+    The simulator, not the steady-state analysis that the draw uses, shows both. The budget is 180 s: the 95 %
+    fraction bounds the top speed, not the time, and a few targets close to it need more than the default 60 s.
+    """
+    budget = 180.0
+    drawn = drawn_scenarios({**WIDE, "time_budget_s": budget}, seed=1, n=20)
+    # the draws cover the hard corners of the ranges
+    assert max(sc.grade_pct for sc in drawn) > 20.0
+    assert any(sc.soil == "soft" for sc in drawn) and any(sc.soil == "road" for sc in drawn)
+    assert any(sc.payload_kg > 5000.0 for sc in drawn)
+    assert any(sc.start_speed_kmh > 0.0 for sc in drawn) and any(sc.start_speed_kmh == 0.0 for sc in drawn)
+    for sc in drawn:
+        assert sc.time_limit_s == budget
+        assert sc.target_speed_kmh >= sc.start_speed_kmh + 10.0
+    res = accelerate(make_policy("tractive-envelope"), drawn)
+    assert res.end_reason == ["target"] * len(drawn), [
+        (sc.grade_pct, sc.soil, sc.payload_kg, sc.target_speed_kmh) for sc, r in zip(drawn, res.end_reason, strict=True)
+        if r != "target"]
+    assert np.all(res.target_time <= budget)
+    # the top speed: 120 s at full throttle towards an unreachable target settles within 0.2 % of it
+    flat_out = [Scenario(grade_pct=sc.grade_pct, soil=sc.soil, payload_kg=sc.payload_kg, target_speed_kmh=199.0,
+                         time_limit_s=120.0) for sc in drawn]
+    top_kmh = accelerate(make_policy("tractive-envelope"), flat_out).trace["speed"].max(axis=0) * M_S_TO_KMH
+    targets = np.array([sc.target_speed_kmh for sc in drawn])
+    assert np.all(targets <= 0.95 * top_kmh * 1.002), targets / top_kmh
+    assert np.max(targets / top_kmh) > 0.9  # some targets are close to the bound
+
+
+def test_random_draws_follow_the_configured_ranges():
+    """The ``random_*`` ranges of ``EnvConfig``: uniform grade, payload and start speed within them, soils from
+    the list, target at least 10 km/h above the start and below the range's top, half the starts at rest."""
+    drawn = drawn_scenarios(WIDE, seed=2, n=80)
+    for sc in drawn:
+        assert 0.0 <= sc.grade_pct <= 40.0 and sc.soil in ("road", "soft") and 0.0 <= sc.payload_kg <= 8000.0
+        assert 0.0 <= sc.start_speed_kmh <= 30.0
+        assert sc.start_speed_kmh + 10.0 <= sc.target_speed_kmh <= 80.0
+        assert (sc.start_gear == 1) if sc.start_speed_kmh == 0.0 else (1 <= sc.start_gear <= 6)
+    standing = sum(sc.start_speed_kmh == 0.0 for sc in drawn)
+    assert 25 <= standing <= 55  # binomial(80, 0.5): mean 40, sd 4.5; the range is +-3.3 sd
+    assert len({sc.grade_pct for sc in drawn}) == len(drawn)  # a continuous draw, fresh each episode
     with pytest.raises(ConfigError, match="no target the vehicle can reach"):
-        gym.make("tcenv/Acceleration-v0", config={**cfg, "random_grade_pct": [90.0, 100.0]}).reset(seed=0)
+        gym.make("tcenv/Acceleration-v0", config={**WIDE, "random_grade_pct": [90.0, 100.0]}).reset(seed=0)
+
+
+def _as_json(scenarios):
+    return json.dumps([sc.to_mapping() for sc in scenarios])
+
+
+SEED_7_IN_A_FRESH_PROCESS = f"""
+import json
+import gymnasium as gym
+import tcenv
+env = gym.make("tcenv/Acceleration-v0", config={WIDE!r})
+out = []
+for k in range(6):
+    env.reset(seed=7 if k == 0 else None)
+    out.append(env.unwrapped.scenario.to_mapping())
+print(json.dumps(out))
+"""
+
+
+def test_same_seed_same_scenarios_in_this_and_other_processes():
+    here = _as_json(drawn_scenarios(WIDE, seed=7, n=6))
+    assert here == _as_json(drawn_scenarios(WIDE, seed=7, n=6))
+    root = Path(__file__).resolve().parents[2]
+    # string hashing differs between the two processes: set(["road", "soft"]) iterates in the other order in
+    # each, so one of them differs from this process too
+    for hash_seed in ("0", "2"):
+        out = subprocess.run([sys.executable, "-c", SEED_7_IN_A_FRESH_PROCESS], cwd=root, capture_output=True,
+                             text=True, check=True, timeout=120,
+                             env={**os.environ, "PYTHONHASHSEED": hash_seed}).stdout
+        assert out.strip() == here  # floats printed by json round-trip exactly: bit for bit
+    other = drawn_scenarios(WIDE, seed=8, n=6)
+    mine = drawn_scenarios(WIDE, seed=7, n=6)
+    for a, b in zip(mine, other, strict=True):
+        assert a.grade_pct != b.grade_pct and a.payload_kg != b.payload_kg and a.target_speed_kmh != b.target_speed_kmh
+    # an unseeded reset continues the generator: the episodes of one env differ from each other
+    assert len({sc.target_speed_kmh for sc in mine}) == len(mine)
 
 
 def test_config_errors_are_clear():
@@ -147,6 +229,58 @@ def test_continuous_decoding():
     np.testing.assert_allclose(cmd[:, 2], [0.0, 1.0, 0.5])
 
 
+@pytest.mark.parametrize("bad", [[6, 0, 0], [-1, 0, 0], [0, 2, 0], [0, 0, -1], [0, 0, 11]])
+def test_actions_outside_the_discrete_space_are_refused(bad):
+    env = gym.make("tcenv/Acceleration-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"outside MultiDiscrete\(\[6, 2, 11\]\)"):
+        env.step(np.array(bad))
+    _, _, _, _, info = env.step(np.array([5, 0, 10]))  # the refused action did not advance the env
+    assert info["time_s"] == pytest.approx(0.1, abs=1e-12) and info["throttle"] == 1.0
+    coarse = gym.make("tcenv/Acceleration-v0", config={"throttle_levels": 5})
+    coarse.reset(seed=0)
+    with pytest.raises(ValueError, match=r"outside MultiDiscrete\(\[6, 2, 5\]\)"):
+        coarse.step(np.array([0, 0, 5]))
+    assert coarse.step(np.array([0, 0, 3]))[4]["throttle"] == 0.75  # level 3 of 0..4
+
+
+def test_continuous_actions_outside_the_box_act_as_the_nearest_box_point():
+    """The docstring's decoding (gear from a0 in six equal bins, lock-up when a1 > 0, throttle (a2 + 1)/2) of
+    the action clipped to Box(-1, 1): beyond the box the command is the one at the box's edge."""
+    env = gym.make("tcenv/AccelerationContinuous-v0")
+    env.reset(seed=0)
+    obs, _, _, _, info = env.step(np.array([5.0, 3.0, 9.0], dtype=np.float32))
+    assert (obs[5], obs[7], info["throttle"]) == (1.0, 1.0, 1.0)  # target gear 6 = (6 - 1)/5, lock-up, full
+    env.reset(seed=0)
+    obs, _, _, _, info = env.step(np.array([-7.0, -2.0, -4.0], dtype=np.float32))
+    assert (obs[5], obs[7], info["throttle"]) == (0.0, 0.0, 0.0)  # 1st gear, released, no throttle
+    # a trajectory of out-of-box actions is, bit for bit, the one of the clipped actions
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-3.0, 3.0, (60, 3)).astype(np.float32)
+    actions[:, 1] = -np.abs(actions[:, 1])  # no lock-up: the run drives rather than stalls
+    runs = []
+    for acts in (actions, np.clip(actions, -1.0, 1.0)):
+        env = gym.make("tcenv/AccelerationContinuous-v0", config={"scenario": {"target_speed_kmh": 90.0}})
+        env.reset(seed=0)
+        runs.append([(env.step(a)[0], env.unwrapped.core.commands[0].copy()) for a in acts])
+    for (o1, c1), (o2, c2) in zip(*runs, strict=True):
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(c1, c2)
+    throttles = np.array([c[2] for _, c in runs[0]])
+    assert throttles.min() == 0.0 and throttles.max() == 1.0  # the clip was needed at both ends
+
+
+@pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")  # gym.make's own warning
+@pytest.mark.parametrize("mode", ["ansi", "rgb"])
+def test_an_unknown_render_mode_names_the_allowed_ones(mode):
+    with pytest.raises(ValueError, match=rf"render_mode = '{mode}': allowed None or one of \['rgb_array'\]"):
+        gym.make("tcenv/Acceleration-v0", render_mode=mode)
+    from tcenv.envs.acceleration import AccelerationContinuousEnv
+
+    with pytest.raises(ValueError, match=r"render_mode = 'human': allowed None or one of \['rgb_array'\]"):
+        AccelerationContinuousEnv(render_mode="human")  # gym.make would wrap "human" around rgb_array frames
+
+
 def test_render_rgb_array():
     env = gym.make("tcenv/Acceleration-v0", render_mode="rgb_array")
     env.reset(seed=0)
@@ -154,3 +288,25 @@ def test_render_rgb_array():
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.std() > 5  # something is drawn
+
+
+@pytest.mark.parametrize(("env_id", "action", "message"), [
+    ("tcenv/Acceleration-v0", [np.nan, 0, 3], r"\[nan, 0\.0, 3\.0\]+ is not integer: allowed MultiDiscrete"),
+    ("tcenv/Acceleration-v0", [0.7, 0, 3], r"is not integer: allowed MultiDiscrete\(\[6, 2, 11\]\), integers"),
+    ("tcenv/Acceleration-v0", [np.inf, 0, 3], "is not integer"),
+    ("tcenv/Acceleration-v0", [0, 0], r"action \[0, 0\]: allowed 3 numbers in MultiDiscrete"),
+    ("tcenv/AccelerationContinuous-v0", [0.0, np.nan, 0.0], r"contains NaN: allowed Box\(-1, 1, \(3,\)\), finite"),
+    ("tcenv/AccelerationContinuous-v0", [0.0, 0.0], r"allowed 3 numbers in Box"),
+])
+def test_bad_actions_are_refused_naming_the_action_and_the_space(env_id, action, message):
+    for make in (lambda: gym.make(env_id), lambda: gym.make_vec(env_id, num_envs=2)):
+        env = make()
+        env.reset(seed=0)
+        batch = np.array([action, action]) if hasattr(env, "num_envs") else np.array(action)
+        if hasattr(env, "num_envs") and len(action) != 3:
+            message_here = r"actions of shape \(2, 2\): allowed \(2, 3\)"
+        else:
+            message_here = message
+        with pytest.raises(ValueError, match=message_here):
+            env.step(batch)
+        env.close()

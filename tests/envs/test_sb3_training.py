@@ -12,7 +12,9 @@ import tcenv  # noqa: F401
 from agents.rl.sb3_vec_env import NativeVecEnv
 
 FAST = {"random_target_speed_kmh": [10.0, 20.0], "randomize": True}
-
+# SB3's on-policy ``learn(total)`` collects whole rollouts of n_steps steps of all n_envs envs until the count
+# reaches ``total``: the count is ceil(total / (n_envs * n_steps)) * n_envs * n_steps. The totals below are no
+# such multiples, so the exact count also shows that the last rollout is whole.
 
 def make_env():
     return gym.make("tcenv/Acceleration-v0", config=FAST)
@@ -21,8 +23,8 @@ def make_env():
 def test_ppo_on_dummy_vec_env():
     venv = DummyVecEnv([make_env, make_env])
     model = PPO("MlpPolicy", venv, n_steps=256, batch_size=128, n_epochs=2, seed=0, device="cpu")
-    model.learn(total_timesteps=2048)
-    assert model.num_timesteps >= 2048
+    model.learn(total_timesteps=1800)
+    assert model.num_timesteps == 2048  # 2 envs x 256 steps = 512 a rollout: ceil(1800 / 512) = 4 rollouts
     obs = venv.reset()
     act, _ = model.predict(obs, deterministic=True)
     assert venv.action_space.contains(act[0])
@@ -34,8 +36,8 @@ def test_ppo_on_forkserver_subproc_vec_env():
                         vec_env_kwargs={"start_method": "forkserver"}, env_kwargs={"config": FAST})
     try:
         model = PPO("MlpPolicy", venv, n_steps=128, batch_size=128, n_epochs=1, seed=0, device="cpu")
-        model.learn(total_timesteps=512)
-        assert model.num_timesteps >= 512
+        model.learn(total_timesteps=300)
+        assert model.num_timesteps == 512  # 2 x 128 = 256 a rollout: ceil(300 / 256) = 2 rollouts
     finally:
         venv.close()
 
@@ -44,8 +46,8 @@ def test_ppo_on_native_vec_env_with_episode_bookkeeping():
     venv = NativeVecEnv(8, config=FAST)
     venv.seed(0)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=1, seed=0, device="cpu")
-    model.learn(total_timesteps=2048)
-    assert model.num_timesteps >= 2048
+    model.learn(total_timesteps=1600)
+    assert model.num_timesteps == 2048  # 8 x 64 = 512 a rollout: ceil(1600 / 512) = 4 rollouts
     # finished episodes hand SB3 their last observation
     venv.reset()
     seen = False
@@ -61,8 +63,8 @@ def test_ppo_on_native_vec_env_with_episode_bookkeeping():
 def test_maskable_ppo_uses_action_masks():
     venv = NativeVecEnv(4, config=FAST)
     model = MaskablePPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
-    model.learn(total_timesteps=256)
-    assert model.num_timesteps >= 256
+    model.learn(total_timesteps=200)
+    assert model.num_timesteps == 256  # 4 x 64 = 256 a rollout: ceil(200 / 256) = 1 rollout
 
 
 @pytest.mark.parametrize("continuous", [False, True])

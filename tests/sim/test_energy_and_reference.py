@@ -20,12 +20,26 @@ def replay(commands):
     return policy
 
 
+# every dissipation the audit books (docs/design.md section 3: converter, clutch, mesh, tyre, rolling, aero)
+LOSS_TERMS = {"converter_loss", "lockup_loss", "shift_clutch_loss", "gear_loss", "tyre_slip_loss", "rolling_loss",
+              "aero_loss"}
+
+
+def _assert_losses_dissipate(e):
+    """Each loss term is >= 0 (to rounding, 1e-6 of the engine work): a loss never creates energy."""
+    assert {k for k in e if k.endswith("_loss")} == LOSS_TERMS  # no loss term left out of the check
+    tiny = 1e-6 * np.maximum(np.abs(e["engine_work"]), 1.0)
+    for term in sorted(LOSS_TERMS):
+        assert np.all(e[term] >= -tiny), (term, e[term])
+
+
 @pytest.mark.parametrize("scenario", [
     Scenario(target_speed_kmh=60.0),
     Scenario(grade_pct=15.0, target_speed_kmh=15.0),
     Scenario(soil="soft", grade_pct=5.0, target_speed_kmh=18.0),
     Scenario(start_speed_kmh=30.0, start_gear=3, target_speed_kmh=70.0),
     Scenario(payload_kg=6000.0, target_speed_kmh=45.0),
+    Scenario(grade_pct=5.0, adhesion_scale=0.1, target_speed_kmh=8.0),  # on ice: the wheels spin
 ])
 def test_energy_audit_closes(scenario):
     res = accelerate(PaperPolicy(), scenario)
@@ -33,8 +47,17 @@ def test_energy_audit_closes(scenario):
     assert res.end_reason == ["target"]
     assert abs(e["residual_relative"][0]) < 5e-3  # the issue's bar: 0.5 %
     assert abs(e["residual_relative"][0]) < 1e-4  # what the kernel actually achieves
-    for term in ("converter_loss", "gear_loss", "rolling_loss", "aero_loss", "shift_clutch_loss", "lockup_loss"):
-        assert e[term][0] >= -1e-6 * e["engine_work"][0], term  # losses never create energy
+    _assert_losses_dissipate(e)
+
+
+def test_tyre_slip_loss_is_booked_when_the_wheels_spin():
+    """Pulling away up 5 % on ice (adhesion 0.08) the 1st-gear converter out-pulls the tyres (cap 11 kN): they
+    spin and most of the engine work goes into the slip, a positive loss, not just a non-negative one."""
+    res = accelerate(PaperPolicy(), Scenario(grade_pct=5.0, adhesion_scale=0.1, target_speed_kmh=8.0))
+    e = res.energy
+    assert res.end_reason == ["target"]
+    _assert_losses_dissipate(e)
+    assert e["tyre_slip_loss"][0] > 0.1 * e["engine_work"][0]
 
 
 def test_energy_audit_with_engine_braking_and_hill_hold():
@@ -45,6 +68,7 @@ def test_energy_audit_with_engine_braking_and_hill_hold():
         sim.advance(np.array([[3, lock, 0.0], [1, 0, 0.0]]), 0.1)
     e = sim.energy_audit()
     assert np.all(np.abs(e["residual_relative"]) < 1e-4)
+    _assert_losses_dissipate(e)  # also with power flowing back through the gears (mesh loss with 1/eta)
     assert e["engine_work"][0] < 0  # the vehicle drives the closed-throttle engine (engine braking)
     ro = sim.readout()
     assert ro.speed[1] == 0.0  # held on a 30 % grade at idle: no roll-back

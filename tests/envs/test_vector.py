@@ -1,0 +1,155 @@
+"""The native vector envs against N single envs, step by step and bit for bit, through episode ends.
+
+The reference is N ``gym.make`` single environments seeded ``seed, seed + 1, ...`` (the vector env's
+documented seeding) and stepped with the same actions; each single env is reset by hand where its
+episode ends, which is what an autoreset must reproduce. Next-step autoreset is checked in
+``test_conformance.py``; here: same-step autoreset, the disabled mode and the Stable-Baselines3 adapter.
+"""
+
+import collections
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import tcenv  # noqa: F401  (registers the ids)
+from agents.rl.sb3_vec_env import NativeVecEnv
+from tcenv.envs.vector import AccelerationContinuousVectorEnv, AccelerationVectorEnv
+
+# short episodes of every kind: low targets (reached), a 4 s budget (truncated), lock-up at rest (stalls)
+CFG = {"randomize": True, "random_grade_pct": [0.0, 15.0], "random_soils": ["road", "soft"],
+       "random_payload_kg": [0.0, 4000.0], "random_target_speed_kmh": [5.0, 10.0], "time_budget_s": 4.0}
+DISCRETE, CONTINUOUS = "tcenv/Acceleration-v0", "tcenv/AccelerationContinuous-v0"
+
+
+def discrete_actions(rng, steps, n, gear_choices=2):
+    """Mostly the lowest gear index, lock-up held in 1 s blocks (it stalls the engine at rest), throttle 6..10."""
+    gear = np.where(rng.random((steps, n)) < 0.05, rng.integers(0, gear_choices, (steps, n)), 0)
+    lockup = np.repeat(rng.random((steps // 10 + 1, n)) < 0.2, 10, axis=0)[:steps].astype(np.int64)
+    throttle = rng.integers(6, 11, (steps, n))
+    return np.stack([gear, lockup, throttle], axis=-1)
+
+
+def continuous_actions(rng, steps, n):
+    """The discrete pattern as Box actions, a part of them outside [-1, 1] (the env clips them)."""
+    d = discrete_actions(rng, steps, n)
+    gear = np.where(d[..., 0] == 0, rng.uniform(-1.5, -0.7, (steps, n)), rng.uniform(-0.6, -0.4, (steps, n)))
+    lockup = np.where(d[..., 1] == 1, 1.0, -1.0) * rng.uniform(0.1, 1.5, (steps, n))
+    throttle = rng.uniform(-0.2, 1.3, (steps, n))  # 0.4 .. 1 after the clip
+    return np.stack([gear, lockup, throttle], axis=-1).astype(np.float32)
+
+
+def end_kind(info):
+    return "target" if info["is_success"] else "stall" if info["stalled"] else "time"
+
+
+def assert_info_row(vinfo, i, info, where):
+    """The single env's info equals row ``i`` of the vector env's info dict (None there is NaN here)."""
+    for key, value in info.items():
+        v = vinfo[key][i]
+        if key == "target_time_s" and value is None:
+            assert np.isnan(v), where
+        else:
+            assert v == value, f"{where}: {key} {v!r} != {value!r}"
+
+
+@pytest.mark.parametrize("env_id", [DISCRETE, CONTINUOUS])
+def test_same_step_autoreset_equals_single_envs(env_id):
+    n, steps, seed = 4, 150, 5
+    cls = AccelerationContinuousVectorEnv if env_id == CONTINUOUS else AccelerationVectorEnv
+    venv = cls(num_envs=n, config=CFG, autoreset_mode=AutoresetMode.SAME_STEP)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    singles = [gym.make(env_id, config=CFG) for _ in range(n)]
+    rng = np.random.default_rng(0)
+    actions = continuous_actions(rng, steps, n) if env_id == CONTINUOUS else discrete_actions(rng, steps, n)
+    v_obs, v_info = venv.reset(seed=seed)
+    for i, e in enumerate(singles):
+        o, info = e.reset(seed=seed + i)
+        np.testing.assert_array_equal(v_obs[i], o)
+        assert_info_row(v_info, i, info, f"reset env {i}")
+    ends = collections.Counter()
+    for t in range(steps):
+        v_obs, v_r, v_te, v_tr, v_info = venv.step(actions[t])
+        for i, e in enumerate(singles):
+            where = f"step {t} env {i}"
+            o, r, te, tr, info = e.step(actions[t, i])
+            assert (v_r[i], v_te[i], v_tr[i]) == (r, te, tr), where
+            if te or tr:
+                # the last observation and info of the episode, then the reset in the same step
+                assert v_info["_final_obs"][i] and v_info["_final_info"][i], where
+                np.testing.assert_array_equal(v_info["final_obs"][i], o, err_msg=where)
+                assert_info_row(v_info["final_info"], i, info, where)
+                ends[end_kind(info)] += 1
+                o, info = e.reset()
+                assert_info_row(v_info, i, info, where + " (the reset info)")
+            else:
+                assert "final_obs" not in v_info or not v_info["_final_obs"][i], where
+                assert "final_info" not in v_info or not v_info["_final_info"][i], where
+                assert_info_row(v_info, i, info, where)
+            np.testing.assert_array_equal(v_obs[i], o, err_msg=where)
+    # every kind of episode end happened, several times
+    assert min(ends[k] for k in ("target", "stall", "time")) >= 2, ends
+    venv.close()
+
+
+def test_disabled_autoreset_is_refused_clearly():
+    for mode in (AutoresetMode.DISABLED, "Disabled"):
+        with pytest.raises(ValueError, match=r"autoreset_mode = DISABLED is not supported: allowed NEXT_STEP or "
+                                             r"SAME_STEP"):
+            AccelerationVectorEnv(num_envs=2, autoreset_mode=mode)
+    with pytest.raises(ValueError, match="DISABLED"):
+        gym.make_vec(DISCRETE, num_envs=2, vectorization_mode="vector_entry_point",
+                     autoreset_mode=AutoresetMode.DISABLED)
+
+
+def test_vector_env_bad_inputs_are_refused():
+    venv = AccelerationVectorEnv(num_envs=2)
+    venv.reset(seed=0)
+    for bad in ([6, 0, 0], [0, 2, 0], [0, 0, -1], [0, 0, 11]):
+        with pytest.raises(ValueError, match=r"outside MultiDiscrete\(\[6, 2, 11\]\)"):
+            venv.step(np.array([bad, [0, 0, 0]]))
+    with pytest.raises(ValueError, match=r"render_mode = 'human'.*'rgb_array'"):
+        AccelerationVectorEnv(num_envs=2, render_mode="human")
+
+
+@pytest.mark.parametrize("relative_gear", [False, True])
+def test_native_vec_env_follows_sb3_semantics(relative_gear):
+    """SB3's VecEnv contract: reset inside ``step_wait``, the last observation in ``terminal_observation``,
+    ``TimeLimit.truncated`` only for a truncation, float32 rewards, done = terminated or truncated."""
+    n, steps, seed = 3, 150, 21
+    venv = NativeVecEnv(n, config=CFG, relative_gear=relative_gear)
+    venv.seed(seed)  # SB3: sub-env i gets seed + i
+    obs = venv.reset()
+    singles = [gym.make(DISCRETE, config=CFG) for _ in range(n)]
+    last = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs, np.array(last))
+    rng = np.random.default_rng(1)
+    actions = discrete_actions(rng, steps, n, gear_choices=2)
+    if relative_gear:  # down / hold / up: mostly hold, some up and down
+        actions[..., 0] = np.select([rng.random((steps, n)) < 0.06, rng.random((steps, n)) < 0.04], [2, 0], 1)
+    ends = collections.Counter()
+    for t in range(steps):
+        obs, rew, dones, infos = venv.step(actions[t])
+        assert rew.dtype == np.float32 and dones.dtype == bool and len(infos) == n
+        for i, e in enumerate(singles):
+            where = f"step {t} env {i}"
+            a = actions[t, i].copy()
+            if relative_gear:  # from the single env's own observation: entry 5 = (target gear - 1) / 5
+                target_gear = round(float(last[i][5]) * 5) + 1
+                a[0] = min(max(target_gear + int(a[0]) - 1, 1), 6) - 1
+            o, r, te, tr, info = e.step(a)
+            assert rew[i] == np.float32(r) and dones[i] == (te or tr), where
+            if te or tr:
+                np.testing.assert_array_equal(infos[i]["terminal_observation"], o, err_msg=where)
+                assert infos[i]["TimeLimit.truncated"] == (tr and not te), where
+                assert infos[i]["is_success"] == info["is_success"], where
+                assert infos[i]["episode_time_s"] == info["time_s"], where
+                ends[end_kind(info)] += 1
+                o, _ = e.reset()
+            else:
+                assert infos[i] == {}, where
+            np.testing.assert_array_equal(obs[i], o, err_msg=where)
+            last[i] = o
+    assert min(ends[k] for k in ("target", "stall", "time")) >= 2, ends
+    venv.close()
