@@ -125,10 +125,13 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         obs, reward, terminated, truncated, terms = self.core.step_one(action)
         # TimeLimit (max_episode_steps = 600, the default budget) truncates; the env also truncates at
         # its own time_budget_s so that a configured budget and its stall penalty always agree
-        return obs, reward, terminated, truncated, self._info(terms)
+        return obs, reward, terminated, truncated, self._info(terms, self.core.last_row)
 
-    def _info(self, terms: RewardTerms) -> dict[str, Any]:
-        return {**self.core.info_one(), **terms.info(), "scenario": self.scenario.name}
+    def _info(self, terms: RewardTerms, row: list[float] | None = None) -> dict[str, Any]:
+        info = self.core.info_one(row)
+        info.update(terms.info())
+        info["scenario"] = self.scenario.name
+        return info
 
     def action_masks(self) -> np.ndarray:
         """Valid actions for MaskablePPO: a flat boolean array of length 6 + 2 + K."""

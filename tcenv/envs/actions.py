@@ -80,7 +80,17 @@ def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) 
 def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray) -> None:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
     a = action.tolist() if isinstance(action, np.ndarray) else list(action)
-    if len(a) != 3 or not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
+    if len(a) != 3:
+        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
+    if not continuous and type(a[0]) is int and type(a[1]) is int and type(a[2]) is int:
+        g, lu, th = a  # the common case (an integer array's tolist()): no further checks needed
+        if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels):
+            raise ValueError(f"action {a} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
+        out[0] = g + 1.0
+        out[1] = float(lu)
+        out[2] = th / (throttle_levels - 1.0)
+        return
+    if not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
         raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
     if continuous:
         if a[0] != a[0] or a[1] != a[1] or a[2] != a[2]:

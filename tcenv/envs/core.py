@@ -20,7 +20,7 @@ from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
 from tcenv.envs.actions import action_space, decode_action_one, decode_actions
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.info import info_arrays, info_one
+from tcenv.envs.info import InfoReader
 from tcenv.envs.observation import build_observation, observation_one, observation_scales
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
@@ -69,7 +69,8 @@ class AccelerationCore:
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
         self.obs_scales = observation_scales(self.omega_rated, self.budget)
-        self._obs_scales_list = self.obs_scales.tolist()
+        self.info = InfoReader(self.sim)
+        self.last_row: list[float] | None = None
         self.suite = load_suite(config.suite).scenarios if config.suite else None
         for where, soil in [("env.scenario.soil", config.scenario.soil),
                             *(("env.random_soils", s) for s in config.random_soils),
@@ -221,11 +222,12 @@ class AccelerationCore:
             self.prev_phi[0] = phi
         truncated = (not terminated) and self.steps[0] >= self.config.max_episode_steps
         terms = RewardTerms(r_time, r_stall, r_shape)
+        self.last_row = row  # S[0] after this step as a list, for the info of the same step
         return self.observation_one(row), terms.total, terminated, bool(truncated), terms
 
     def observation_one(self, row: list[float] | None = None) -> np.ndarray:
         """The observation of vehicle 0 (same values as ``observation()[0]``)."""
-        return observation_one(self.sim, self._obs_scales_list, row)
+        return observation_one(self.sim, self.obs_scales, row)
 
     # --- faces ----------------------------------------------------------------------------------
 
@@ -234,11 +236,11 @@ class AccelerationCore:
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Readouts of every vehicle in the units of ``tcenv.envs.info.INFO`` (fresh arrays)."""
-        return info_arrays(self.sim, self.commands)
+        return self.info.arrays(self.commands)
 
-    def info_one(self) -> dict[str, Any]:
-        """Readouts of vehicle 0 as Python scalars."""
-        return info_one(self.sim, self.commands)
+    def info_one(self, row: list[float] | None = None) -> dict[str, Any]:
+        """Readouts of vehicle 0 as Python scalars (``row``: ``S[0]`` as a list, if at hand)."""
+        return self.info.one(self.commands, row)
 
     def action_masks(self) -> np.ndarray:
         """(N, N_GEARS + 2 + K) booleans for MaskablePPO: gears that would over-speed the engine are invalid."""

@@ -1,8 +1,8 @@
 """The ``info`` of a step: one table of readouts in the units people read (km/h, rpm), two extractors.
 
-``info_arrays`` gives every vehicle's values as arrays (the vector env), ``info_one`` vehicle 0's as
-Python scalars (the single env); both read ``INFO`` and do the same operations, so the single env's
-info equals the vector env's row (tested). The SI readouts that policies use are
+``InfoReader.arrays`` gives every vehicle's values as arrays (the vector env), ``InfoReader.one`` vehicle
+0's as Python scalars (the single env); both read ``INFO`` and do the same operations, so the single
+env's info equals the vector env's row (tested). The SI readouts that policies use are
 ``tcenv.sim.simulator.Readout``.
 """
 
@@ -50,44 +50,56 @@ INFO: tuple[InfoEntry, ...] = (
 )
 
 
-def _factors(sim: Simulator) -> list[float]:
-    r = float(sim.P[L.P_R])
-    return [r * M_S_TO_KMH if e.factor == "speed_kmh" else float(e.factor) for e in INFO]
+_BLOCKS = ("S", "I", "U")
 
 
-def info_arrays(sim: Simulator, commands: np.ndarray) -> dict[str, np.ndarray]:
-    """Every vehicle's ``INFO`` values (fresh arrays) and its energy residual."""
-    blocks = {"S": sim.S, "I": sim.I, "U": commands}
-    out: dict[str, np.ndarray] = {}
-    for e, f in zip(INFO, _factors(sim), strict=True):
-        col = blocks[e.block][:, e.column]
-        if e.kind == "flag":
-            out[e.key] = col > 0
-        elif e.kind == "finite":
-            out[e.key] = np.isfinite(col)
-        elif e.kind == "int" or f == 1.0:
-            out[e.key] = col.copy()
-        else:
-            out[e.key] = col * f
-    out["energy_residual"] = sim.energy_residual()
-    return out
+class InfoReader:
+    """Reads ``INFO`` for the vehicles of one simulator; the unit factors are resolved once.
 
+    ``arrays(commands)`` gives every vehicle's values as arrays (the vector env), ``one(commands)`` vehicle
+    0's as Python scalars (the single env, where a dict of floats costs less than numpy calls).
+    """
 
-def info_one(sim: Simulator, commands: np.ndarray, row: list[float] | None = None) -> dict[str, Any]:
-    """Vehicle 0's ``INFO`` values as Python scalars (``row``: ``S[0]`` as a list, if at hand)."""
-    blocks = {"S": sim.S[0].tolist() if row is None else row, "I": sim.I[0].tolist(), "U": commands[0].tolist()}
-    out: dict[str, Any] = {}
-    for e, f in zip(INFO, _factors(sim), strict=True):
-        v = blocks[e.block][e.column]
-        if e.kind == "flag":
-            out[e.key] = v > 0
-        elif e.kind == "finite":
-            out[e.key] = v == v  # not NaN (the column is NaN or a finite time)
-        elif e.kind == "int" or f == 1.0:
-            out[e.key] = v
-        else:
-            out[e.key] = v * f
-    if not out["is_success"]:
-        out["target_time_s"] = None
-    out["energy_residual"] = float(sim.energy_residual()[0])
-    return out
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+        r = float(sim.P[L.P_R])
+        self._entries = [(e.key, _BLOCKS.index(e.block), e.column, e.kind,
+                          r * M_S_TO_KMH if e.factor == "speed_kmh" else float(e.factor)) for e in INFO]
+        self._plain = [(k, b, c) for k, b, c, kind, f in self._entries
+                       if kind == "int" or (kind == "float" and f == 1.0)]
+        self._scaled = [(k, b, c, f) for k, b, c, kind, f in self._entries if kind == "float" and f != 1.0]
+        self._flags = [(k, b, c) for k, b, c, kind, _ in self._entries if kind == "flag"]
+        self._finite = [(k, b, c) for k, b, c, kind, _ in self._entries if kind == "finite"]
+
+    def arrays(self, commands: np.ndarray) -> dict[str, np.ndarray]:
+        """Every vehicle's ``INFO`` values (fresh arrays, in table order) and its energy residual."""
+        blocks = (self.sim.S, self.sim.I, commands)
+        out: dict[str, np.ndarray] = {}
+        for key, b, c, kind, f in self._entries:
+            col = blocks[b][:, c]
+            if kind == "flag":
+                out[key] = col > 0
+            elif kind == "finite":
+                out[key] = np.isfinite(col)
+            elif kind == "int" or f == 1.0:
+                out[key] = col.copy()
+            else:
+                out[key] = col * f
+        out["energy_residual"] = self.sim.energy_residual()
+        return out
+
+    def one(self, commands: np.ndarray, row: list[float] | None = None) -> dict[str, Any]:
+        """Vehicle 0's ``INFO`` values as Python scalars (``row``: ``S[0]`` as a list, if at hand)."""
+        blocks = (self.sim.S[0].tolist() if row is None else row, self.sim.I[0].tolist(), commands[0].tolist())
+        out: dict[str, Any] = {k: blocks[b][c] for k, b, c in self._plain}
+        for k, b, c, f in self._scaled:
+            out[k] = blocks[b][c] * f
+        for k, b, c in self._flags:
+            out[k] = blocks[b][c] > 0
+        for k, b, c in self._finite:
+            v = blocks[b][c]
+            out[k] = v == v  # not NaN (the column is NaN or a finite time)
+        if not out["is_success"]:
+            out["target_time_s"] = None
+        out["energy_residual"] = float(self.sim.energy_residual()[0])
+        return out

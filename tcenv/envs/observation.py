@@ -69,7 +69,6 @@ OBS_HIGH = np.array([o.high for o in OBSERVATION], dtype=np.float32)
 _LOW64 = OBS_LOW.astype(np.float64)
 _HIGH64 = OBS_HIGH.astype(np.float64)
 _OFFSET = np.array([o.offset for o in OBSERVATION])
-_OFFSET_LIST = _OFFSET.tolist()
 _I_SPEED = 0
 _I_TARGET = 11
 _I_RATIO = N_OBS - 1
@@ -114,7 +113,7 @@ def build_observation(sim: Simulator, scales: np.ndarray) -> np.ndarray:
     return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
 
 
-def observation_one(sim: Simulator, scales: list[float], row: list[float] | None = None) -> np.ndarray:
+def observation_one(sim: Simulator, scales: np.ndarray, row: list[float] | None = None) -> np.ndarray:
     """The observation of vehicle 0 (equal to ``build_observation(sim, ...)[0]``); ``row``: ``S[0]`` as a list."""
     s = sim.S[0].tolist() if row is None else row
     i = sim.I[0].tolist()
@@ -127,6 +126,6 @@ def observation_one(sim: Simulator, scales: list[float], row: list[float] | None
         float(i[L.I_STUCK + L.L_LU] == 1 and s[L.S_LUF] > 0.0), math.tan(x[L.X_ALPHA]), x[L.X_VTARGET], s[L.S_T],
         s[L.S_ACC], x[L.X_FROLL], x[L.X_PHI], x[L.X_MASS] / sim.driveline.body.mass, 0.0,
     )
-    obs = [(v - o) / d for v, o, d in zip(q, _OFFSET_LIST, scales, strict=True)]
+    obs = (np.array(q) - _OFFSET) / scales
     obs[_I_RATIO] = obs[_I_SPEED] / max(obs[_I_TARGET], SPEED_TO_TARGET_FLOOR)
-    return np.minimum(np.maximum(np.array(obs), _LOW64), _HIGH64).astype(np.float32)
+    return np.minimum(np.maximum(obs, _LOW64), _HIGH64).astype(np.float32)

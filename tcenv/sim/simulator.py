@@ -271,8 +271,9 @@ class Simulator:
     def kinetic_energy(self) -> np.ndarray:
         """Kinetic energy of every vehicle's four nodes (J)."""
         S, X, P = self.S, self.X, self.P
-        return np.asarray(kinetic_energy(P[L.P_J_E], P[L.P_J_T], P[L.P_J_W], P[L.P_R], X[:, L.X_MASS], S[:, L.S_WE],
-                                         S[:, L.S_WT], S[:, L.S_WW], S[:, L.S_WV]))
+        ke: np.ndarray = kinetic_energy(P[L.P_J_E], P[L.P_J_T], P[L.P_J_W], P[L.P_R], X[:, L.X_MASS], S[:, L.S_WE],
+                                        S[:, L.S_WT], S[:, L.S_WW], S[:, L.S_WV])
+        return ke
 
     def energy_audit(self) -> dict[str, np.ndarray]:
         """Energy terms (J) since reset and the residual of the balance ``engine work = dKE + PE + losses``.
