@@ -15,7 +15,7 @@ from agents.conditions_cache import ConditionsCache
 from agents.schedule import SchedulePolicy
 from tcenv.analysis.tractive import envelope_schedule
 from tcenv.physics.gearbox import N_GEARS
-from tcenv.sim.simulator import Conditions, Readout, Simulator
+from tcenv.sim.simulator import Conditions, Simulator
 from tcenv.units import M_S_TO_KMH
 
 
@@ -42,6 +42,3 @@ class TractiveEnvelopePolicy(SchedulePolicy):
     def reset(self, sim: Simulator) -> None:
         self.lockup_kmh, self.upshift_kmh = self.schedule(sim)
         self.release = np.zeros(sim.n, dtype=bool)
-
-    def act(self, readout: Readout) -> np.ndarray:
-        return super().act(readout)

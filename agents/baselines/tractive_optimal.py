@@ -13,7 +13,7 @@ from agents.conditions_cache import ConditionsCache
 from agents.schedule import SchedulePolicy
 from tcenv.analysis.tractive import shift_speeds
 from tcenv.physics.gearbox import N_GEARS
-from tcenv.sim.simulator import Conditions, Readout, Simulator
+from tcenv.sim.simulator import Conditions, Simulator
 from tcenv.units import M_S_TO_KMH
 
 
@@ -38,6 +38,3 @@ class TractiveOptimalPolicy(SchedulePolicy):
         self.lockup_kmh = np.column_stack([lock, np.zeros((sim.n, N_GEARS - 1))])
         self.upshift_kmh = np.array([up for _, up in speeds])
         self.release = np.zeros(sim.n, dtype=bool)
-
-    def act(self, readout: Readout) -> np.ndarray:
-        return super().act(readout)

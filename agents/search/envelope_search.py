@@ -29,7 +29,7 @@ from agents.schedule import SchedulePolicy
 from tcenv.config.scenario import Scenario
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.run import accelerate
-from tcenv.sim.simulator import Readout, Simulator
+from tcenv.sim.simulator import Simulator
 
 
 class EnvelopeSearchPolicy(SchedulePolicy):
@@ -111,6 +111,3 @@ class EnvelopeSearchPolicy(SchedulePolicy):
         self.lockup_kmh, self.upshift_kmh = lk, up
         self.release = np.zeros(n, dtype=bool)
         self.times_s, self.factors = best_t, best_f
-
-    def act(self, readout: Readout) -> np.ndarray:
-        return super().act(readout)

@@ -82,27 +82,22 @@ def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: 
     a = action.tolist() if isinstance(action, np.ndarray) else list(action)
     if len(a) != 3:
         raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
-    if not continuous and type(a[0]) is int and type(a[1]) is int and type(a[2]) is int:
-        g, lu, th = a  # the common case (an integer array's tolist()): no further checks needed
-        if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels):
-            raise ValueError(f"action {a} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
-        out[0] = g + 1.0
-        out[1] = float(lu)
-        out[2] = th / (throttle_levels - 1.0)
-        return
-    if not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
-        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
-    if continuous:
-        if a[0] != a[0] or a[1] != a[1] or a[2] != a[2]:
-            raise ValueError(f"action {a} contains NaN: allowed {_space_text(True, throttle_levels)}")
-        a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
-        out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
-        out[1] = 1.0 if a1 > 0.0 else 0.0
-        out[2] = (a2 + 1.0) * 0.5
-        return
-    if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
-        raise ValueError(f"action {a} is not integer: allowed {_space_text(False, throttle_levels)}")
-    g, lu, th = int(a[0]), int(a[1]), int(a[2])
+    if continuous or not (type(a[0]) is int and type(a[1]) is int and type(a[2]) is int):
+        # the common case, an integer array's tolist(), needs none of these checks
+        if not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
+            raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
+        if continuous:
+            if a[0] != a[0] or a[1] != a[1] or a[2] != a[2]:
+                raise ValueError(f"action {a} contains NaN: allowed {_space_text(True, throttle_levels)}")
+            a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
+            out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
+            out[1] = 1.0 if a1 > 0.0 else 0.0
+            out[2] = (a2 + 1.0) * 0.5
+            return
+        if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
+            raise ValueError(f"action {a} is not integer: allowed {_space_text(False, throttle_levels)}")
+        a = [int(v) for v in a]
+    g, lu, th = a
     if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels):
         raise ValueError(f"action {a} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
     out[0] = g + 1.0

@@ -3,9 +3,10 @@
 Each entry is a physical quantity ``q`` in its unit, normalised as ``(q - offset) / scale`` and
 clipped to ``[low, high]``. A scale is a number or the name of a reference of the env
 (``omega_rated``, ``time_budget``). The batched builder (``build_observation``, every vehicle of a
-simulator) and the scalar one (``observation_one``, vehicle 0 in Python floats, where numpy calls
-would cost more than the arithmetic) read the same table and do the same operations, so their
-values are equal bit for bit (tested); the env docstring's table is tested against it too.
+simulator) and the single env's (``observation_one``, vehicle 0 read as Python floats, where slicing
+numpy columns would cost more than the arithmetic) read the same table and normalise with the same
+array operations, so their values are equal bit for bit (tested); the env docstring's table is
+tested against it too.
 """
 
 from __future__ import annotations
@@ -69,9 +70,8 @@ OBS_HIGH = np.array([o.high for o in OBSERVATION], dtype=np.float32)
 _LOW64 = OBS_LOW.astype(np.float64)
 _HIGH64 = OBS_HIGH.astype(np.float64)
 _OFFSET = np.array([o.offset for o in OBSERVATION])
-_I_SPEED = 0
-_I_TARGET = 11
-_I_RATIO = N_OBS - 1
+_NAMES = [o.name for o in OBSERVATION]
+_I_SPEED, _I_TARGET, _I_RATIO = (_NAMES.index(n) for n in ("speed", "target_speed", "speed_to_target"))
 
 
 def observation_space() -> spaces.Box:

@@ -268,9 +268,10 @@ class CubicConverter(_ModelConverter):
         super().__init__(eta1_f, i1_f, kh0_f, k0, absorption, c_cpl)
         lo, hi = eta1_f / i1_f, 3.0 * eta1_f / i1_f
         # past i1 the cubic falls to a minimum and rises again; it must not pass 1 before i = 1 (a converter
-        # that creates power). eta_c(1) = kh0*i1*x(x-1)^2 + eta1*x^2(3-2x) with x = 1/i1, linear in kh0:
-        x = 1.0 / i1_f
-        power_cap = (1.0 - eta1_f * x * x * (3.0 - 2.0 * x)) / (i1_f * x * (x - 1.0) ** 2)
+        # that creates power). eta_c(1) is linear in kh0, so the largest kh0 follows from two evaluations:
+        eta_at_1 = float(cf.efficiency_cubic(1.0, eta1_f, i1_f, 0.0))
+        per_kh0 = float(cf.efficiency_cubic(1.0, eta1_f, i1_f, 1.0)) - eta_at_1
+        power_cap = (1.0 - eta_at_1) / per_kh0 if per_kh0 > 0.0 else np.inf
         if power_cap < hi:
             _require(lo < kh0_f <= power_cap, "kh0", kh0, f"eta1/i1 = {lo:.4g} < kh0 <= {power_cap:.4g} "
                      "(the efficiency must stay at most 1 up to i = 1)")

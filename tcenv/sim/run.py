@@ -119,15 +119,14 @@ def accelerate(
     # a vehicle's outcome is read when it finishes, not when the batch does: it keeps being stepped while
     # others run, and what it does then must not depend on which scenarios share its batch
     done_at = np.full(n, -1)
-    energy: dict[str, np.ndarray] = {}
+    state_at_end = sim.S.copy()  # each vehicle's float state when it finished, for its energy audit
     while True:
         ro = rows[-1]
         active = ~(ro.stalled | np.isfinite(ro.target_time) | (ro.time >= limit - 1e-9))
         newly = ~active & (done_at < 0)
         if np.any(newly):
             done_at[newly] = len(rows) - 1
-            for name, values in sim.energy_audit().items():
-                energy.setdefault(name, np.zeros(n))[newly] = values[newly]
+            state_at_end[newly] = sim.S[newly]
         if not np.any(active):
             break
         u = np.asarray(act(ro), dtype=float).reshape(n, 3)
@@ -135,15 +134,15 @@ def accelerate(
         cmds.append(u.copy())
         rows.append(sim.readout())
     trace = {name: np.stack([getattr(r, name) for r in rows]) for name in TRACE_FIELDS}
-    vehicles = np.arange(n)
 
     def at_end(name: str) -> np.ndarray:
-        return np.stack([getattr(rows[j], name) for j in range(len(rows))])[done_at, vehicles]
+        return np.array([getattr(rows[j], name)[k] for k, j in enumerate(done_at)])
 
     target_time, stalled = at_end("target_time"), at_end("stalled")
     reasons = ["target" if np.isfinite(target_time[k]) else "stall" if stalled[k] else "time_limit"
                for k in range(n)]
     t, v = trace["time"], trace["speed"] * M_S_TO_KMH
     milestones = {m: np.array([_crossing_times(t[:, k], v[:, k], m) for k in range(n)]) for m in MILESTONES_KMH}
-    return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), target_time, reasons, milestones, energy,
+    return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), target_time, reasons, milestones,
+                     sim.energy_audit(state_at_end),
                      at_end("shifts"), at_end("fuel"), at_end("rejected"), at_end("queued"))

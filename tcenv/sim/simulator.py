@@ -268,23 +268,24 @@ class Simulator:
             grade_pct=np.tan(self.X[:, L.X_ALPHA]) * 100.0, target_speed=self.X[:, L.X_VTARGET].copy(),
         )
 
-    def kinetic_energy(self) -> np.ndarray:
-        """Kinetic energy of every vehicle's four nodes (J)."""
-        S, X, P = self.S, self.X, self.P
+    def kinetic_energy(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Kinetic energy of every vehicle's four nodes (J); of ``state`` (rows of ``S``) if given."""
+        S, X, P = self.S if state is None else state, self.X, self.P
         ke: np.ndarray = kinetic_energy(P[L.P_J_E], P[L.P_J_T], P[L.P_J_W], P[L.P_R], X[:, L.X_MASS], S[:, L.S_WE],
                                         S[:, L.S_WT], S[:, L.S_WW], S[:, L.S_WV])
         return ke
 
-    def energy_audit(self) -> dict[str, np.ndarray]:
+    def energy_audit(self, state: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Energy terms (J) since reset and the residual of the balance ``engine work = dKE + PE + losses``.
 
-        The residual is absolute (J) and relative to the engine work.
+        The residual is absolute (J) and relative to the engine work. ``state``: a copy of ``S`` taken
+        earlier (each vehicle's row at the moment it finished, say) to audit instead of the current one.
         """
-        S, X, P = self.S, self.X, self.P
+        S, X, P = self.S if state is None else state, self.X, self.P
         pe = X[:, L.X_MASS] * P[L.P_G] * np.sin(X[:, L.X_ALPHA]) * S[:, L.S_DIST]
         terms = {
             "engine_work": S[:, L.S_W_ENG].copy(),
-            "kinetic": self.kinetic_energy() - S[:, L.S_E0],
+            "kinetic": self.kinetic_energy(S) - S[:, L.S_E0],
             "potential": pe,
             "converter_loss": S[:, L.S_L_CONV].copy(),
             "lockup_loss": S[:, L.S_L_LU].copy(),

@@ -39,3 +39,7 @@ def test_columns_rejects_duplicate_names_and_empty_widths():
         L.columns([("A", 1), ("A", 2)])
     with pytest.raises(ValueError, match="widths"):
         L.columns([("A", 0)])
+
+
+def test_link_constants_follow_the_link_names():
+    assert [getattr(L, name) for name in L.LINKS] == list(range(L.N_LINKS))
