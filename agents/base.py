@@ -13,6 +13,7 @@ import abc
 
 import numpy as np
 
+from tcenv.config.driveline import DrivelineConfig
 from tcenv.sim.simulator import Readout, Simulator
 
 
@@ -23,6 +24,18 @@ class Policy(abc.ABC):
 
     def reset(self, sim: Simulator) -> None:  # noqa: B027 - optional hook
         """Prepare for a run of ``sim``'s scenarios (default: nothing)."""
+
+    def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
+        """Why this policy cannot drive ``config``'s vehicle under these rules, or None if it can.
+
+        Checked before any simulation runs (the benchmark reports such a policy as skipped); a learnt
+        policy names its vehicle or rules here. Default: every vehicle, every rule.
+        """
+        return None
+
+    def fingerprint(self) -> str:
+        """What identifies this policy's behaviour beyond its spec (a model file's hash; default none)."""
+        return ""
 
     @abc.abstractmethod
     def act(self, readout: Readout) -> np.ndarray:

@@ -12,8 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from agents.registry import make_policy
+from agents.base import Policy
+from agents.registry import MissingExtraError, make_policy
 from tcenv import __version__
+from tcenv.config.presets import load_preset
 from tcenv.config.suites import Suite
 from tcenv.sim.run import RunResult, accelerate
 
@@ -28,6 +30,14 @@ RESULTS_SCHEMA: dict[str, Any] = {
         "suite_version": {"type": "string"},
         "tcenv_version": {"type": "string"},
         "preset": {"type": "string"},
+        "protections": {"type": "boolean"},
+        # policies that did not run, and why (incompatible with the preset or the rules, an extra missing,
+        # an error during their run); every other policy's records are complete
+        "skipped": {
+            "type": "array",
+            "items": {"type": "object", "required": ["policy", "reason"],
+                      "properties": {"policy": {"type": "string"}, "reason": {"type": "string"}}},
+        },
         "summary": {
             "type": "array",
             "items": {
@@ -80,7 +90,9 @@ class BenchmarkResult:
         preset: the preset the vehicles were built from.
         policies: the policy specs, in the order given.
         records: one record per policy and scenario, with the ``RECORD_FIELDS``.
-        runs: the ``RunResult`` of each policy spec.
+        runs: the ``RunResult`` of each policy spec run here (not of those resumed from a store).
+        protections: whether the policies ran under the simulator's TCU protections.
+        skipped: ``{"policy", "reason"}`` of each policy that did not run.
     """
 
     suite: Suite
@@ -88,6 +100,8 @@ class BenchmarkResult:
     policies: list[str]
     records: list[dict[str, Any]]
     runs: dict[str, RunResult]
+    protections: bool = False
+    skipped: list[dict[str, str]] = dataclasses.field(default_factory=list)
 
     def time(self, policy: str, scenario: str) -> float | None:
         for r in self.records:
@@ -128,7 +142,8 @@ class BenchmarkResult:
 
     def to_json(self) -> dict[str, Any]:
         return {"suite": self.suite.name, "suite_version": self.suite.version, "tcenv_version": __version__,
-                "preset": self.preset, "summary": self.summary(), "records": self.records}
+                "preset": self.preset, "protections": self.protections, "skipped": self.skipped,
+                "summary": self.summary(), "records": self.records}
 
     def write(self, out: Path) -> list[Path]:
         out.mkdir(parents=True, exist_ok=True)
@@ -143,7 +158,8 @@ class BenchmarkResult:
 
     def leaderboard(self) -> str:
         names = [s.name for s in self.suite.scenarios]
-        lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}", "",
+        rules = ", TCU protections on" if self.protections else ""
+        lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}{rules}", "",
                  "| policy | mean time s | gap to oracle (mean time) | mean per-scenario gap | reached | failed | "
                  "shifts | fuel kg |",
                  "|---|---|---|---|---|---|---|---|"]
@@ -152,6 +168,8 @@ class BenchmarkResult:
             per = "n/a" if r["mean_scenario_gap_pct"] is None else f"{r['mean_scenario_gap_pct']:+.2f} %"
             lines.append(f"| {r['policy']} | {r['mean_time_s']:.2f} | {gap} | {per} | {r['reached']} | {r['failed']} | "
                          f"{r['mean_shifts']:.1f} | {r['mean_fuel_kg']:.3f} |")
+        if self.skipped:
+            lines += ["", "Skipped (did not run):", ""] + [f"- {s['policy']}: {s['reason']}" for s in self.skipped]
         lines += ["", "Time to target speed per scenario, s (failures: the end reason); a failure counts as the "
                   "scenario's time limit in the mean.", "",
                   "| scenario | " + " | ".join(self.policies) + " |", "|---" * (len(self.policies) + 1) + "|"]
@@ -165,25 +183,97 @@ class BenchmarkResult:
 
 
 def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = None, substep_s: float = 0.005,
-                  progress: Callable[[str], None] | None = None) -> BenchmarkResult:
+                  progress: Callable[[str], None] | None = None, protections: bool = False,
+                  store: RecordStore | None = None) -> BenchmarkResult:
     """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run).
 
-    ``progress(name)`` is called after each policy.
+    ``progress(name)`` is called after each policy. ``protections``: every policy runs under the
+    simulator's TCU protections (the rules of ``tcenv/Acceleration-v1``), or none under them.
+    A bad spec raises before anything runs. A policy that cannot drive the preset under these rules
+    (``Policy.incompatibility``), needs a missing extra, or raises during its run is reported in
+    ``skipped`` with the reason, and the others go on. ``store``: finished records are written to it
+    as they finish, and records already there under an equal ``run_key`` are reused.
     """
     preset_name = preset or suite.preset
+    config = load_preset(preset_name)
     records: list[dict[str, Any]] = []
     runs: dict[str, RunResult] = {}
-    made = [make_policy(spec) for spec in policies]  # a bad spec fails before anything runs
-    for spec, policy in zip(policies, made, strict=True):
-        res = accelerate(policy, list(suite.scenarios), preset=preset_name, substep_s=substep_s)
-        runs[spec] = res
+    skipped: list[dict[str, str]] = []
+    made: dict[str, Policy] = {}
+    for spec in policies:  # every spec resolved and checked before any simulation runs
+        try:
+            policy = make_policy(spec)
+        except MissingExtraError as exc:
+            skipped.append({"policy": spec, "reason": str(exc)})
+            continue
+        reason = policy.incompatibility(config, protections)
+        if reason is not None:
+            skipped.append({"policy": spec, "reason": reason})
+        else:
+            made[spec] = policy
+    for spec, policy in made.items():
+        key = run_key(suite, preset_name, protections, spec, policy)
+        stored = store.get(key) if store is not None else None
+        if stored is not None:
+            records += stored
+        else:
+            try:
+                res = accelerate(policy, list(suite.scenarios), preset=config, substep_s=substep_s,
+                                 protections=protections)
+            except Exception as exc:  # one policy's failure must not throw away the others' results
+                skipped.append({"policy": spec, "reason": f"error during its run: {type(exc).__name__}: {exc}"})
+                continue
+            runs[spec] = res
+            mine = [{
+                "policy": spec, "scenario": sc.name, "time_s": float(res.target_time[k])
+                if math.isfinite(res.target_time[k]) else None,
+                "reached": bool(math.isfinite(res.target_time[k])), "end_reason": res.end_reason[k],
+                "shifts": int(res.shifts[k]), "fuel_kg": float(res.fuel_kg[k]),
+                "energy_residual": float(res.energy["residual_relative"][k]),
+            } for k, sc in enumerate(suite.scenarios)]
+            records += mine
+            if store is not None:
+                store.add(key, mine)
         if progress:
             progress(spec)
-        for k, sc in enumerate(suite.scenarios):
-            t = float(res.target_time[k])
-            records.append({
-                "policy": spec, "scenario": sc.name, "time_s": t if math.isfinite(t) else None,
-                "reached": bool(math.isfinite(t)), "end_reason": res.end_reason[k], "shifts": int(res.shifts[k]),
-                "fuel_kg": float(res.fuel_kg[k]), "energy_residual": float(res.energy["residual_relative"][k]),
-            })
-    return BenchmarkResult(suite, preset_name, list(policies), records, runs)
+    ran = [p for p in policies if p in made and not any(s["policy"] == p for s in skipped)]
+    return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped)
+
+
+def run_key(suite: Suite, preset: str, protections: bool, spec: str, policy: Policy) -> dict[str, Any]:
+    """What a policy's records depend on: ``--resume`` reuses records only under an equal key."""
+    return {"tcenv_version": __version__, "suite": suite.name, "suite_version": suite.version, "preset": preset,
+            "protections": protections, "policy": spec, "fingerprint": policy.fingerprint()}
+
+
+class RecordStore:
+    """Each finished policy's records, appended as one JSON line the moment the policy finishes.
+
+    An interrupted benchmark (Ctrl-C, a crash) leaves every finished policy on disk; ``resume=True``
+    reads them back, and ``run_benchmark`` skips a policy whose ``run_key`` is stored. Without
+    ``resume`` the file starts empty.
+    """
+
+    def __init__(self, path: Path, resume: bool = False) -> None:
+        self.path = path
+        self.done: dict[str, list[dict[str, Any]]] = {}
+        if resume and path.is_file():
+            for line in path.read_text().splitlines():
+                if line.strip():
+                    entry = json.loads(line)
+                    self.done[self._id(entry["key"])] = entry["records"]
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text("")
+
+    @staticmethod
+    def _id(key: dict[str, Any]) -> str:
+        return json.dumps(key, sort_keys=True)
+
+    def get(self, key: dict[str, Any]) -> list[dict[str, Any]] | None:
+        return self.done.get(self._id(key))
+
+    def add(self, key: dict[str, Any], records: list[dict[str, Any]]) -> None:
+        self.done[self._id(key)] = records
+        with self.path.open("a") as fh:
+            fh.write(json.dumps({"key": key, "records": records}) + "\n")

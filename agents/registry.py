@@ -36,6 +36,10 @@ TRAINING_EXTRA = frozenset({"ppo"})
 RULE_BASED = ("paper", "rpm-threshold", "shift-map", "tractive-optimal", "tractive-envelope")
 
 
+class MissingExtraError(ValueError):
+    """A registered policy needs an optional extra that is not installed."""
+
+
 def load_entry_point(spec: str) -> Any:
     """The object that ``"package.module:attr"`` names; ``ValueError`` naming what is missing."""
     module_name, _, attr = spec.partition(":")
@@ -64,8 +68,8 @@ def make_policy(spec: str) -> Policy:
             return _as_policy(load_entry_point(POLICIES[spec]), spec)
         except (ImportError, ValueError) as exc:
             if spec in TRAINING_EXTRA and (isinstance(exc, ImportError) or "cannot import" in str(exc)):
-                raise ValueError(f"policy {spec!r} needs the training extra: pip install -e '.[train]' "
-                                 f"({exc})") from None
+                raise MissingExtraError(f"policy {spec!r} needs the training extra: pip install -e '.[train]' "
+                                        f"({exc})") from None
             raise
     if spec.endswith(".toml"):
         if not Path(spec).is_file():

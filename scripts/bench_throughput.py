@@ -1,11 +1,12 @@
 """Environment throughput beside Gymnasium's CartPole, measured in one run on this machine.
 
-    python scripts/bench_throughput.py [--seconds 2] [--ppo-steps 20000]
+    python scripts/bench_throughput.py [--env-id tcenv/Acceleration-v1] [--seconds 1] [--ppo-steps 20000]
 
-Actions are sampled before timing (``Box.sample()`` alone costs ~20 us). Prints steps/s of
-``tcenv/Acceleration-v0`` (unwrapped and through ``gym.make``), of the native vector env at
-N = 1, 64, 1024, 4096, of CartPole-v1 and CartPoleVectorEnv at the same N, the ratios, and the
-environment's share of wall time inside a Stable-Baselines3 PPO training run.
+Actions are sampled before timing (``Box.sample()`` alone costs ~20 us). Prints steps/s of the newest
+env id with its defaults (unwrapped and through ``gym.make``), of its native vector env at N = 1, 64,
+1024, 4096, of CartPole-v1 and CartPoleVectorEnv at the same N, and the ratios: each figure the median
+of 3 repeats, tcenv and CartPole measured alternately in this run. Then the environment's share of wall
+time inside a Stable-Baselines3 PPO training run on the native vector env.
 """
 
 from __future__ import annotations
@@ -33,34 +34,48 @@ def steps_per_s(env, actions: np.ndarray, seconds: float, per_call: int, vector:
     return n / (time.perf_counter() - t0)
 
 
+def median_of(repeats: int, fn) -> float:
+    """The median of ``repeats`` calls of ``fn``."""
+    return float(np.median([fn() for _ in range(repeats)]))
+
+
 def main() -> None:
     """Measure and print the throughput figures (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=2.0)
+    ap.add_argument("--env-id", default=None, help="default: the newest tcenv id")
+    ap.add_argument("--seconds", type=float, default=1.0, help="measuring time of one repeat")
+    ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--ppo-steps", type=int, default=20000)
     args = ap.parse_args()
 
     from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 
-    import tcenv  # noqa: F401
+    from tcenv.envs.registration import NEWEST_ENV_ID
 
+    env_id = args.env_id or NEWEST_ENV_ID
     rng = np.random.default_rng(0)
-    single = gym.make("tcenv/Acceleration-v0")
+    single = gym.make(env_id)
     acts = np.array([single.action_space.sample() for _ in range(1000)])
     cp_acts = rng.integers(0, 2, 1000)
-    rows = [
-        ("tcenv/Acceleration-v0 unwrapped", steps_per_s(single.unwrapped, acts, args.seconds, 1, False),
-         "CartPole-v1 unwrapped", steps_per_s(gym.make("CartPole-v1").unwrapped, cp_acts, args.seconds, 1, False)),
-        ("tcenv/Acceleration-v0 gym.make", steps_per_s(single, acts, args.seconds, 1, False),
-         "CartPole-v1 gym.make", steps_per_s(gym.make("CartPole-v1"), cp_acts, args.seconds, 1, False)),
-    ]
+    cp_raw, cp_made = gym.make("CartPole-v1").unwrapped, gym.make("CartPole-v1")
+
+    def pair(env, a, cp, ca, per_call, vector):
+        ours = median_of(args.repeats, lambda: steps_per_s(env, a, args.seconds, per_call, vector))
+        theirs = median_of(args.repeats, lambda: steps_per_s(cp, ca, args.seconds, per_call, vector))
+        return ours, theirs
+
+    rows = []
+    ra, rb = pair(single.unwrapped, acts, cp_raw, cp_acts, 1, False)
+    rows.append((f"{env_id} unwrapped", ra, "CartPole-v1 unwrapped", rb))
+    ra, rb = pair(single, acts, cp_made, cp_acts, 1, False)
+    rows.append((f"{env_id} gym.make", ra, "CartPole-v1 gym.make", rb))
     for n in (1, 64, 1024, 4096):
-        venv = gym.make_vec("tcenv/Acceleration-v0", num_envs=n, vectorization_mode="vector_entry_point")
+        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
         va = np.array([venv.action_space.sample() for _ in range(8)])
         cpv = CartPoleVectorEnv(num_envs=n)
         ca = rng.integers(0, 2, (8, n))
-        rows.append((f"native vector env N={n}", steps_per_s(venv, va, args.seconds, n, True),
-                     f"CartPoleVectorEnv N={n}", steps_per_s(cpv, ca, args.seconds, n, True)))
+        ra, rb = pair(venv, va, cpv, ca, n, True)
+        rows.append((f"native vector env N={n}", ra, f"CartPoleVectorEnv N={n}", rb))
 
     print(f"# Throughput on {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}\n")
     print("| tcenv | steps/s | CartPole | steps/s | ratio |")
@@ -73,7 +88,7 @@ def main() -> None:
 
         from agents.rl.sb3_vec_env import NativeVecEnv
 
-        venv = NativeVecEnv(64, config={"randomize": True})
+        venv = NativeVecEnv(64, config={"randomize": True})  # the SB3 adapter's v0 env (its relative gears)
         env_time = [0.0]
         inner = venv.step_wait
 

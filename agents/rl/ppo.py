@@ -8,6 +8,7 @@ Needs the training extra (``pip install -e '.[train]'``: stable-baselines3 and t
 
 from __future__ import annotations
 
+import hashlib
 import json
 import pickle
 from pathlib import Path
@@ -17,6 +18,7 @@ import numpy as np
 
 from agents.base import Policy
 from tcenv import __version__
+from tcenv.config.driveline import DrivelineConfig
 from tcenv.envs.actions import decode_actions, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.observation import OBSERVATION, build_observation, observation_scales
@@ -85,14 +87,42 @@ class PPOPolicy(Policy):
     name = "ppo"
 
     def __init__(self, path: str | Path | None = None) -> None:
+        self.path = Path(path) if path is not None else SHIPPED
         self.model, self.obs_rms, self.meta = load_ppo(path)
         self.env_config = EnvConfig.from_mapping(self.meta["env_config"])
         self._sim: Simulator | None = None
 
+    @classmethod
+    def from_model(cls, model: Any, obs_rms: Any, env_config: EnvConfig, meta: dict[str, Any] | None = None,
+                   path: Path | None = None) -> PPOPolicy:
+        """A policy of a model in memory (during training), with the env config it trains on."""
+        pol = cls.__new__(cls)
+        pol.path = path if path is not None else Path(".")
+        pol.model, pol.obs_rms, pol.env_config, pol._sim = model, obs_rms, env_config, None
+        pol.meta = dict(meta or {})
+        return pol
+
+    def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
+        if config.name != self.env_config.preset:
+            return f"the model was trained on preset {self.env_config.preset!r}, the run uses {config.name!r}"
+        if protections != self.env_config.protections:
+            return (f"the model was trained with protections = {self.env_config.protections}, the run has "
+                    f"{protections} (tcenv bench --protections runs v1's rules)")
+        return None
+
+    def fingerprint(self) -> str:
+        """The SHA-256 of the model's weights and observation statistics (first 16 hex digits)."""
+        h = hashlib.sha256()
+        for name in ("model.zip", "vecnormalize.pkl", "metadata.json"):
+            f = self.path / name
+            if f.is_file():
+                h.update(f.read_bytes())
+        return h.hexdigest()[:16]
+
     def reset(self, sim: Simulator) -> None:
-        if sim.config.name != self.env_config.preset:
-            raise ModelMismatchError(f"the model was trained on preset {self.env_config.preset!r}, the run uses "
-                                     f"{sim.config.name!r}")
+        reason = self.incompatibility(sim.config, sim.protections)
+        if reason is not None:
+            raise ModelMismatchError(reason)
         self._sim = sim
 
     def observe(self, sim: Simulator) -> np.ndarray:
@@ -107,9 +137,12 @@ class PPOPolicy(Policy):
             raise RuntimeError("PPOPolicy.act before reset(sim)")
         action, _ = self.model.predict(self.observe(self._sim), deterministic=True)
         a = np.asarray(action).reshape(-1, 3)
-        if self.meta.get("relative_gear", False):
-            a = relative_to_absolute(a, readout.target_gear)
-        return decode_actions(a, False, self.env_config.throttle_levels)
+        if self.meta.get("relative_gear", False) and self.env_config.gear_action == "absolute":
+            # a 0.3 model: the SB3 adapter turned its relative gears into absolute ones from the target gear
+            return decode_actions(relative_to_absolute(a, readout.target_gear), False, self.env_config.throttle_levels)
+        # a v1 model's relative gear steps from the gear the simulator heads for, as in the env
+        return decode_actions(a, False, self.env_config.throttle_levels, self.env_config.gear_action,
+                              readout.pending_gear)
 
 
 def load_ppo_policy(path: str | Path | None = None) -> PPOPolicy:

@@ -73,13 +73,14 @@ class Demonstrator:
                 break
             obs = self.core.observation()
             u = self.teacher.act(ro)
-            rel = absolute_to_relative_gear(u[:, 0], ro.target_gear)
+            # relative to the gear the simulator heads for, as the env's relative gear actions are
+            rel = absolute_to_relative_gear(u[:, 0], ro.pending_gear)
             act = np.column_stack([rel, u[:, 1], np.round(u[:, 2] * (k - 1))]).astype(np.int64)
             obs_list.append(obs[active])
             act_list.append(act[active])
             if student is not None:
                 a = np.asarray(student(obs)).reshape(-1, 3)
-                gear = relative_to_absolute_gear(a[:, 0], ro.target_gear)
+                gear = relative_to_absolute_gear(a[:, 0], ro.pending_gear)
                 u = np.column_stack([gear, a[:, 1], a[:, 2] / (k - 1.0)]).astype(np.float64)
             sim.advance(u, self.config.control_period_s)
         self.times_s = sim.readout().target_time.copy()

@@ -10,8 +10,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvObs, VecEnvStepReturn
 
-from tcenv.envs.actions import N_RELATIVE, relative_to_absolute
-from tcenv.envs.config import EnvConfig
+from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.vector import AccelerationContinuousVectorEnv, AccelerationVectorEnv
 
 
@@ -23,20 +22,21 @@ class NativeVecEnv(VecEnv):
 
     ``relative_gear=True`` gives the agent ``MultiDiscrete([3, 2, K])``: down / hold / up relative to
     the current target gear instead of an absolute gear (an action design that makes "keep the gear"
-    the easy default); ``to_env_actions`` turns it into the env's absolute action.
+    the easy default): the env's own ``gear_action = "relative"``. ``version`` picks the env version's
+    defaults under ``config`` (0 or 1).
     """
 
     def __init__(self, num_envs: int, config: EnvConfig | Mapping[str, Any] | None = None,
-                 continuous: bool = False, relative_gear: bool = False) -> None:
+                 continuous: bool = False, relative_gear: bool = False, version: int = 0) -> None:
         cls = AccelerationContinuousVectorEnv if continuous else AccelerationVectorEnv
-        self.venv = cls(num_envs=num_envs, config=config, autoreset_mode=AutoresetMode.SAME_STEP)
-        if relative_gear and continuous:
-            raise ValueError("relative_gear needs the discrete action space")
-        self.relative_gear = relative_gear
-        space = self.venv.single_action_space
+        cfg = env_config(config, version)
         if relative_gear:
-            space = gym.spaces.MultiDiscrete([N_RELATIVE, 2, self.venv.core.k])
-        super().__init__(num_envs, self.venv.single_observation_space, space)
+            if continuous:
+                raise ValueError("relative_gear needs the discrete action space")
+            cfg = cfg.replace(gear_action="relative")
+        self.venv = cls(num_envs=num_envs, config=cfg, autoreset_mode=AutoresetMode.SAME_STEP, version=version)
+        self.relative_gear = cfg.gear_action == "relative"
+        super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self._actions: np.ndarray | None = None
         self.render_mode = None
 
@@ -47,8 +47,7 @@ class NativeVecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        a = np.asarray(actions)
-        self._actions = relative_to_absolute(a, self.venv.core.sim.readout().target_gear) if self.relative_gear else a
+        self._actions = np.asarray(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
         assert self._actions is not None

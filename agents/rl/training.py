@@ -119,11 +119,10 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, suite_nam
     from agents.rl.ppo import PPOPolicy
     from tcenv.sim.run import accelerate
 
-    pol = PPOPolicy.__new__(PPOPolicy)
-    pol.model, pol.obs_rms, pol.env_config, pol._sim = model, obs_rms, env_config, None
-    pol.meta = {"clip_obs": clip_obs, "relative_gear": relative_gear}
+    pol = PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": clip_obs, "relative_gear": relative_gear})
     suite = load_suite(suite_name)
-    res = accelerate(pol, list(suite.scenarios), preset=env_config.preset, substep_s=env_config.substep_s)
+    res = accelerate(pol, list(suite.scenarios), preset=env_config.preset, substep_s=env_config.substep_s,
+                     protections=env_config.protections)
     limits = np.array([s.time_limit_s for s in suite.scenarios])
     times = np.where(res.reached, res.target_time, limits)
     return float(np.mean(times)), res.target_time, res.reached
@@ -225,6 +224,8 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
                                                                       "norm_reward": False}
     set_random_seed(seed)
     relative = bool(hp.get("relative_gear", False))
+    if relative:  # the env's own relative gear actions (recorded in the model's env_config)
+        env_config = env_config.replace(gear_action="relative")
     venv = NativeVecEnv(n, config=env_config, relative_gear=relative)
     venv.seed(seed)
     ckpt_dir = run / "checkpoints"

@@ -145,21 +145,23 @@ class OraclePolicy(SchedulePolicy):
     def reset(self, sim: Simulator) -> None:
         from tqdm import tqdm
 
-        self.results = [self.solve(sim.config, sc, sim.substep_s)
+        self.results = [self.solve(sim.config, sc, sim.substep_s, sim.protections)
                         for sc in tqdm(sim.scenarios, desc="oracle", unit="scenario", leave=False,
                                        disable=not self.progress)]
         self.lockup_kmh = np.array([r.lockup_kmh for r in self.results])
         self.upshift_kmh = np.array([r.upshift_kmh for r in self.results])
         self.release = np.array([r.release_lockup_in_shift for r in self.results])
 
-    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float) -> str:
+    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: bool = False) -> str:
         blob = json.dumps({"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
-                           "settings": self.settings(), "version": __version__}, sort_keys=True)
+                           "protections": protections, "settings": self.settings(), "version": __version__},
+                          sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
-    def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005) -> OracleResult:
-        """The best schedule for one scenario (from the cache when there)."""
-        path = cache_dir() / "oracle" / f"{self._key(config, scenario, substep_s)}.json"
+    def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005,
+              protections: bool = False) -> OracleResult:
+        """The best schedule for one scenario (from the cache when there), under the given TCU rules."""
+        path = cache_dir() / "oracle" / f"{self._key(config, scenario, substep_s, protections)}.json"
         if self.use_cache and path.is_file():
             return OracleResult(**json.loads(path.read_text()))
         cap = scenario.target_speed_kmh + 1.0
@@ -167,7 +169,7 @@ class OraclePolicy(SchedulePolicy):
         seed_rows = []
         for make in self.seed_policies:
             pol = make()
-            res = accelerate(pol, scenario, preset=config, substep_s=substep_s)
+            res = accelerate(pol, scenario, preset=config, substep_s=substep_s, protections=protections)
             seeds[pol.name] = float(res.target_time[0]) if res.reached[0] else None
             if isinstance(pol, SchedulePolicy) and pol.lockup_kmh.shape[0] == 1:
                 # a schedule policy's own speeds: exact, where a run's would be rounded to control periods
@@ -188,7 +190,7 @@ class OraclePolicy(SchedulePolicy):
             evaluations += n
             lk, ups, rel = decode(pop)
             if n not in sims:
-                sims[n] = Simulator(config, n=n, substep_s=substep_s)
+                sims[n] = Simulator(config, n=n, substep_s=substep_s, protections=protections)
             res = accelerate(SchedulePolicy(lk, ups, rel), [trial] * n, sim=sims[n])
             v_end = res.trace["speed"][-1] * M_S_TO_KMH
             # not reached: the limit plus the speed still missing, so that the search sees the way

@@ -291,3 +291,15 @@ def envelope_schedule(driveline: Driveline, alpha: float = 0.0, f_roll: float = 
         hit = np.nonzero(gear > g)[0]
         ups.append(float(grid[hit[0]]) if hit.size else float("inf"))
     return EnvelopeSchedule(tuple(segments), tuple(lock_v), tuple(ups))
+
+
+def holds_on_grade(driveline: Driveline, mass_kg: float, slope_rad: float, adhesion: float | None = None) -> bool:
+    """Whether full throttle in 1st gear, converter working, holds the vehicle at rest on its slope.
+
+    The wheel force at turbine stall (the converter curve at v = 0, capped by the tyres' adhesion when
+    given) against the grade force ``m*g*sin(alpha)``. On such a scenario the TCU protections leave no
+    command sequence that stalls the engine (``tests/sim/test_protections.py``).
+    """
+    curve = converter_curve(driveline, 1)
+    force = min(float(curve.force[0]), _adhesion_cap(driveline, slope_rad, adhesion, mass_kg))
+    return force >= float(veh.grade_force(mass_kg, driveline.body.gravity, slope_rad))

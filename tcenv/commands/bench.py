@@ -16,8 +16,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated policies: names, package.module:attr or shift-map .toml paths "
                         f"(default: {DEFAULT_POLICIES})")
     p.add_argument("--preset", default=None, help="override the suite's preset")
+    p.add_argument("--protections", action="store_true",
+                   help="run every policy under the TCU protections (the rules of tcenv/Acceleration-v1: no lock-up "
+                        "and no upshift below clutches.min_engine_speed_rpm); default: v0's rules, none")
     p.add_argument("--trace-scenario", default=None, help="scenario for the trace plot (default: the suite's first)")
     p.add_argument("--out", type=Path, default=Path("out/bench"), help="output directory")
+    p.add_argument("--resume", action="store_true",
+                   help="reuse the records of policies that finished in an earlier run into --out (same tcenv "
+                        "version, suite and its version, preset, rules, policy spec and model file); every "
+                        "finished policy is written to OUT/records.jsonl as it finishes")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -25,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``tcenv bench`` with the parsed ``args`` (see the module docstring); returns the exit status."""
     from tqdm import tqdm
 
-    from agents.benchmark import run_benchmark
+    from agents.benchmark import RecordStore, run_benchmark
     from tcenv.config.suites import load_suite
     from tcenv.plots.bench import plot_gap, plot_traces
 
@@ -44,18 +51,25 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix_str(name)
             bar.update(1)
 
-        result = run_benchmark(suite, policies, preset=args.preset, progress=done)
+        store = RecordStore(args.out / "records.jsonl", resume=args.resume)
+        result = run_benchmark(suite, policies, preset=args.preset, progress=done, protections=args.protections,
+                               store=store)
     out: Path = args.out
     files = result.write(out)
     k = names.index(sc)
-    reached = [p for p in policies if result.runs[p].reached[k]]
-    best = min(reached, key=lambda p: result.runs[p].target_time[k]) if reached else policies[0]
-    shown = {best: result.runs[best]}
-    if "paper" in result.runs and best != "paper":
-        shown["paper"] = result.runs["paper"]
-    files.append(plot_gap(result.summary(), out / "gap_to_oracle.png",
-                          f"Suite {suite.name} v{suite.version}: gap to the oracle"))
-    files.append(plot_traces(shown, k, sc, out / f"traces_{sc}.png"))
+    # traces exist for the policies run now (not for those resumed from records.jsonl)
+    traced = [p for p in result.policies if p in result.runs]
+    reached = [p for p in traced if result.runs[p].reached[k]]
+    best: str | None = min(reached, key=lambda p: result.runs[p].target_time[k]) if reached else \
+        (traced[0] if traced else None)
+    if result.policies:
+        files.append(plot_gap(result.summary(), out / "gap_to_oracle.png",
+                              f"Suite {suite.name} v{suite.version}: gap to the oracle"))
+    if best is not None:
+        shown = {best: result.runs[best]}
+        if "paper" in result.runs and best != "paper":
+            shown["paper"] = result.runs["paper"]
+        files.append(plot_traces(shown, k, sc, out / f"traces_{sc}.png"))
     print(result.leaderboard())
     print("wrote " + ", ".join(str(f) for f in files))
     return 0

@@ -313,6 +313,9 @@ class ClutchConfig(Config):
                                  doc="oncoming clutch fills and offgoing clutch releases over this time")
     max_engine_speed_rpm: float = number(2800.0, lo=500.0, hi=10000.0, unit="rpm",
                                          doc="downshifts that would drive the input above this are rejected")
+    min_engine_speed_rpm: float = number(1000.0, lo=100.0, hi=5000.0, unit="rpm",
+                                         doc="with the TCU protections on: no lock-up while the turbine turns "
+                                             "slower, no upshift to a gear whose input would turn slower")
 
 
 def _default_soils() -> dict[str, SoilConfig]:
@@ -345,6 +348,10 @@ class DrivelineConfig(Config):
         object.__setattr__(self, "soils", {str(k): SoilConfig.from_mapping(v, f"soils.{k}")
                                            for k, v in soils.items()})
         super().__post_init__()
+        lo, hi = self.engine.stall_speed_rpm, self.clutches.max_engine_speed_rpm
+        if not lo < self.clutches.min_engine_speed_rpm < hi:
+            raise ConfigError(f"clutches.min_engine_speed_rpm = {self.clutches.min_engine_speed_rpm} is out of range: "
+                              f"allowed between engine.stall_speed_rpm ({lo}) and clutches.max_engine_speed_rpm ({hi})")
 
     @classmethod
     def from_mapping(cls, mapping: Any, prefix: str | None = None) -> DrivelineConfig:  # type: ignore[override]

@@ -1,4 +1,4 @@
-"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` and ``-Continuous-v0``."""
+"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0/-v1`` and their ``Continuous`` twins."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from tcenv.envs.config import EnvConfig
+from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.core import AccelerationCore, RewardTerms
 from tcenv.envs.observation import observation_space
 
@@ -27,12 +27,29 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Action Space
 
-    ``MultiDiscrete([6, 2, K])``: gear index (0..5 -> gears 1..6), lock-up (0 released, 1 engaged),
-    throttle level (0..K-1 -> throttle 0..1 in K steps; ``throttle_levels`` K, default 11). A gear
-    command starts a shift to that gear; commands during a shift are held until it ends; a downshift
-    that would over-speed the engine is rejected (``action_masks()`` marks those gears invalid).
-    ``tcenv/AccelerationContinuous-v0`` has ``Box(-1, 1, (3,), float32)``: gear from ``a0`` in six equal
-    bins, lock-up engaged when ``a1 > 0``, throttle ``(a2 + 1)/2``.
+    ``MultiDiscrete([G, 2, K])``: gear, lock-up (0 released, 1 engaged), throttle level (0..K-1 ->
+    throttle 0..1 in K steps; ``throttle_levels`` K, default 11). The gear component depends on
+    ``gear_action``: ``"absolute"`` (v0's default), G = 6, index 0..5 -> gears 1..6; ``"relative"`` (v1's
+    default), G = 3: 0 down, 1 hold, 2 up from the current target gear (the latest gear command not
+    refused; a step past 1st or 6th holds). A gear command starts a shift to that gear; commands during
+    a shift are held until it ends; a downshift that would over-speed the engine is refused, and with
+    the protections on so is an upshift that would put the gearbox input below the minimum speed
+    (``action_masks()`` marks both invalid). The ``Continuous`` ids have ``Box(-1, 1, (3,), float32)``:
+    gear from ``a0`` (absolute: six equal bins; relative: down below -1/3, up above +1/3, else hold),
+    lock-up engaged when ``a1 > 0``, throttle ``(a2 + 1)/2``. NaN, infinity, a wrong shape or (discrete)
+    a value that is not an integer of the space raise ``ValueError`` naming the action and the space.
+
+    ## Transmission controller protections
+
+    ``protections=True`` (v1's default; off in v0) adds what a production TCU does, in the simulator,
+    so that ``tcenv bench --protections`` applies the same rules: the lock-up clutch is released, or
+    not engaged, while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``
+    (1000 rpm: a held lock-up drags the engine to the turbine speed), and an upshift whose gearbox input
+    would turn slower than that is refused. ``info`` counts them (``overridden_lockup``: control periods
+    with an overridden lock-up command; ``rejected_shifts``: refused gear commands). With them, no
+    command sequence stalls the engine on a scenario whose full-throttle 1st-gear converter force
+    holds the vehicle on its grade (``tcenv.analysis.tractive.holds_on_grade``; tested with named
+    adversarial sequences and 10^5 random steps).
 
     ## Observation Space
 
@@ -66,8 +83,16 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     with an extra penalty equal to the unused time budget, so a stalled episode returns ``-time_budget``,
     the same as running out of time: stalling never pays. Optional potential-based shaping
     (``shaping=True``): ``gamma*Phi(s') - Phi(s)`` with ``Phi = -(v_target - v)/a_ref`` and ``Phi = 0``
-    at episode end, which leaves the optimal policy unchanged. ``info`` carries the terms
-    (``reward_time``, ``reward_stall``, ``reward_shaping``).
+    at episode end, which leaves the optimal policy unchanged; on in v1 with ``gamma = 0.99``, the
+    discount of the common PPO defaults. ``info`` carries the terms (``reward_time``, ``reward_stall``,
+    ``reward_shaping``).
+
+    ## Info
+
+    ``info = "full"`` (v0's default): every readout of ``tcenv.envs.info.INFO`` and the energy residual,
+    recomputed each step. ``"thin"`` (v1's default): time, speed, gear, the counts, the outcome
+    (``is_success``, ``target_time_s``, ``stalled``) and the reward terms. Each value keeps one type
+    for the whole episode in v1 (``target_time_s`` is +inf before the target; v0 gives None there).
 
     ## Starting State
 
@@ -87,29 +112,35 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
 
-    ``gym.make("tcenv/Acceleration-v0", config=EnvConfig(...) | mapping, render_mode=None | "rgb_array",
-    preset="paper-14t")``; ``preset`` is a shortcut for ``config={"preset": ...}``. See
+    ``gym.make("tcenv/Acceleration-v1", config=EnvConfig(...) | mapping, render_mode=None | "rgb_array",
+    preset="paper-14t")``; ``preset`` is a shortcut for ``config={"preset": ...}``. A mapping overrides
+    the version's defaults (``tcenv.envs.config.V1_DEFAULTS``); an ``EnvConfig`` is taken whole. See
     ``tcenv.envs.config.EnvConfig`` for every field (unknown keys raise).
 
     ## Version History
 
+    * v1 (tcenv 0.4): TCU protections on, relative gear actions, thin info with one type per value,
+      randomised scenarios by default (grades 0-40 %, road and soft soil, payload 0-8 t, rolling starts
+      to 30 km/h, half the episodes at rest, targets 12-80 km/h that the vehicle can reach), shaping on
+      with gamma 0.99. Same observation, control period and reward.
     * v0: initial version (tcenv 0.2: randomised targets stay below the reachable top speed, optional
-      standing starts, observation 17: speed / target speed).
+      standing starts, observation 17: speed / target speed). Kept as it was.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
     continuous = False
 
     def __init__(self, config: EnvConfig | Mapping[str, Any] | None = None, render_mode: str | None = None,
-                 preset: str | None = None) -> None:
-        cfg = EnvConfig.from_mapping(config)
+                 preset: str | None = None, version: int = 0) -> None:
+        cfg = env_config(config, version)
         if preset is not None:
             cfg = cfg.replace(preset=preset)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r}: allowed None or one of {self.metadata['render_modes']}")
         self.config = cfg
         self.render_mode = render_mode
-        self.core = AccelerationCore(cfg, 1, self.continuous)
+        self.version = version
+        self.core = AccelerationCore(cfg, 1, self.continuous, version)
         self.action_space = self.core.action_space()
         self.observation_space = observation_space()
         self.scenario = cfg.scenario
@@ -142,7 +173,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from tcenv.envs.dashboard import render_dashboard
 
-        return render_dashboard(self.core.info_one(), self.scenario, self.core.sim.driveline.engine.omega_rated)
+        frame = self.core.readouts.one(self.core.commands)
+        return render_dashboard(frame, self.scenario, self.core.sim.driveline.engine.omega_rated)
 
 
 class AccelerationContinuousEnv(AccelerationEnv):  # noqa: D101 (its docstring is AccelerationEnv's, assigned below)

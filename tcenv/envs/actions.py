@@ -18,11 +18,19 @@ GEAR_DOWN, GEAR_HOLD, GEAR_UP = 0, 1, 2  # relative gear actions
 N_RELATIVE = 3
 
 
-def action_space(continuous: bool, throttle_levels: int) -> spaces.Space:
-    """``MultiDiscrete([6, 2, K])`` (gear index, lock-up, throttle level) or ``Box(-1, 1, (3,))``."""
+RELATIVE_THRESHOLD = 1.0 / 3.0  # continuous relative gear: a0 below -1/3 is down, above +1/3 up, else hold
+
+
+def gear_choices(gear_action: str) -> int:
+    """How many values the discrete gear component has: 6 gears, or down / hold / up."""
+    return N_RELATIVE if gear_action == "relative" else N_GEARS
+
+
+def action_space(continuous: bool, throttle_levels: int, gear_action: str = "absolute") -> spaces.Space:
+    """``MultiDiscrete([6 or 3, 2, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``."""
     if continuous:
         return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
-    return spaces.MultiDiscrete([N_GEARS, 2, throttle_levels])
+    return spaces.MultiDiscrete([gear_choices(gear_action), 2, throttle_levels])
 
 
 def relative_to_absolute_gear(relative: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
@@ -45,61 +53,103 @@ def relative_to_absolute(actions: np.ndarray, current_gear: np.ndarray) -> np.nd
     return np.column_stack([gear - 1, a[:, 1], a[:, 2]])
 
 
-def _space_text(continuous: bool, throttle_levels: int) -> str:
-    return "Box(-1, 1, (3,)), finite" if continuous else f"MultiDiscrete([{N_GEARS}, 2, {throttle_levels}]), integers"
+def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "absolute") -> str:
+    if continuous:
+        return "Box(-1, 1, (3,)), finite"
+    return f"MultiDiscrete([{gear_choices(gear_action)}, 2, {throttle_levels}]), integers"
 
 
-def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int) -> np.ndarray:
+def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str = "absolute",
+                   target_gear: np.ndarray | None = None) -> np.ndarray:
     """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3).
 
-    Raises ``ValueError`` naming the action and the space for a wrong shape, NaN, or (discrete) a value
-    that is not an integer of the space. Continuous actions outside [-1, 1] are clipped to the box.
+    ``gear_action="relative"``: the gear component is down / hold / up from ``target_gear`` (N,), in
+    the continuous space ``a0 < -1/3`` / between / ``a0 > 1/3``. Raises ``ValueError`` naming the action
+    and the space for a wrong shape, NaN, or (discrete) a value that is not an integer of the space.
+    Continuous actions outside [-1, 1] are clipped to the box.
     """
+    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action)
+    if gear_action == "relative":
+        commands[:, 0] = relative_to_absolute_gear(commands[:, 0], np.asarray(target_gear))
+    return commands
+
+
+def _relative_from_box(a0: np.ndarray) -> np.ndarray:
+    return np.where(a0 < -RELATIVE_THRESHOLD, GEAR_DOWN, np.where(a0 > RELATIVE_THRESHOLD, GEAR_UP, GEAR_HOLD))
+
+
+def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str) -> np.ndarray:
+    """Commands with the gear column still the action's (gear 1..6, or 0/1/2 when relative)."""
+    relative = gear_action == "relative"
+    n_gear = gear_choices(gear_action)
     a = np.asarray(actions)
     if a.ndim != 2 or a.shape[1] != 3 or not np.issubdtype(a.dtype, np.number):
         raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one row of 3 numbers per env, "
-                         f"each in {_space_text(continuous, throttle_levels)}")
+                         f"each in {_space_text(continuous, throttle_levels, gear_action)}")
     if continuous:
         af = a.astype(np.float64)
-        if np.isnan(af).any():
-            raise ValueError(f"action {a.tolist()} contains NaN: allowed {_space_text(True, throttle_levels)}")
+        if not np.isfinite(af).all():
+            raise ValueError(f"action {a.tolist()} contains NaN or infinity: allowed "
+                             f"{_space_text(True, throttle_levels)}")
         af = np.clip(af, -1.0, 1.0)
-        gear = np.clip(np.floor((af[:, 0] + 1.0) * (N_GEARS / 2.0)), 0, N_GEARS - 1) + 1.0
+        if relative:
+            gear = _relative_from_box(af[:, 0]).astype(np.float64)
+        else:
+            gear = np.clip(np.floor((af[:, 0] + 1.0) * (N_GEARS / 2.0)), 0, N_GEARS - 1) + 1.0
         return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
     if not np.issubdtype(a.dtype, np.integer):
         with np.errstate(invalid="ignore"):
             whole = np.isfinite(a).all() and bool(np.all(a == np.floor(a)))
         if not whole:
-            raise ValueError(f"action {a.tolist()} is not integer: allowed {_space_text(False, throttle_levels)}")
+            raise ValueError(f"action {a.tolist()} is not integer: allowed "
+                             f"{_space_text(False, throttle_levels, gear_action)}")
     ai = a.astype(np.int64)
-    if np.any(ai < 0) or np.any(ai >= np.array([N_GEARS, 2, throttle_levels])):
-        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
-    return np.column_stack([ai[:, 0] + 1.0, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
+    if np.any(ai < 0) or np.any(ai >= np.array([n_gear, 2, throttle_levels])):
+        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{n_gear}, 2, {throttle_levels}])")
+    gear_col = ai[:, 0].astype(np.float64) + (0.0 if relative else 1.0)
+    return np.column_stack([gear_col, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
 
 
-def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray) -> None:
+def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray,
+                      gear_action: str = "absolute", target_gear: int = 1) -> None:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
-    a = action.tolist() if isinstance(action, np.ndarray) else list(action)
+    _decode_one(action, continuous, throttle_levels, out, gear_action)
+    if gear_action == "relative":
+        out[0] = float(min(max(target_gear + int(out[0]) - 1, 1), N_GEARS))
+
+
+def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray, gear_action: str) -> None:
+    relative = gear_action == "relative"
+    n_gear = gear_choices(gear_action)
+    try:
+        a = action.tolist() if isinstance(action, np.ndarray) else list(action)
+    except TypeError:
+        a = [action]
     if len(a) != 3:
-        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
+        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels, gear_action)}")
     if continuous or not (type(a[0]) is int and type(a[1]) is int and type(a[2]) is int):
         # the common case, an integer array's tolist(), needs none of these checks
         if not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
-            raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels)}")
+            raise ValueError(f"action {a!r}: allowed 3 numbers in "
+                             f"{_space_text(continuous, throttle_levels, gear_action)}")
         if continuous:
-            if a[0] != a[0] or a[1] != a[1] or a[2] != a[2]:
-                raise ValueError(f"action {a} contains NaN: allowed {_space_text(True, throttle_levels)}")
+            if not (math.isfinite(a[0]) and math.isfinite(a[1]) and math.isfinite(a[2])):
+                raise ValueError(f"action {a} contains NaN or infinity: allowed {_space_text(True, throttle_levels)}")
             a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
-            out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
+            if relative:
+                out[0] = float(GEAR_DOWN if a0 < -RELATIVE_THRESHOLD else GEAR_UP if a0 > RELATIVE_THRESHOLD
+                               else GEAR_HOLD)
+            else:
+                out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
             out[1] = 1.0 if a1 > 0.0 else 0.0
             out[2] = (a2 + 1.0) * 0.5
             return
         if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
-            raise ValueError(f"action {a} is not integer: allowed {_space_text(False, throttle_levels)}")
+            raise ValueError(f"action {a} is not integer: allowed {_space_text(False, throttle_levels, gear_action)}")
         a = [int(v) for v in a]
     g, lu, th = a
-    if not (0 <= g < N_GEARS and 0 <= lu < 2 and 0 <= th < throttle_levels):
-        raise ValueError(f"action {a} is outside MultiDiscrete([{N_GEARS}, 2, {throttle_levels}])")
-    out[0] = g + 1.0
+    if not (0 <= g < n_gear and 0 <= lu < 2 and 0 <= th < throttle_levels):
+        raise ValueError(f"action {a} is outside MultiDiscrete([{n_gear}, 2, {throttle_levels}])")
+    out[0] = g + (0.0 if relative else 1.0)
     out[1] = float(lu)
     out[2] = th / (throttle_levels - 1.0)

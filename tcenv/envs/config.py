@@ -6,7 +6,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from tcenv.config.fields import Config, ConfigError, flag, integer, number, numbers, text
+from tcenv.config.fields import Config, ConfigError, choice, flag, integer, number, numbers, text
 from tcenv.config.scenario import Scenario
 
 
@@ -41,6 +41,13 @@ class EnvConfig(Config):
             ``Phi = 0`` at episode end, so the optimal policy does not change (Ng et al. 1999).
         shaping_gamma: the discount the shaping assumes (use the agent's gamma).
         shaping_accel_m_s2: the acceleration that converts the speed gap into seconds.
+        protections: the transmission controller's protections (``tcenv.sim.simulator.Simulator``):
+            no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
+            no upshift that would put the gearbox input below it.
+        gear_action: ``"absolute"`` (the gear component picks gear 1..6) or ``"relative"`` (down / hold /
+            up from the current target gear; a step past an end holds).
+        info: ``"full"`` (every readout and the energy residual, recomputed each step) or ``"thin"``
+            (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``).
     """
 
     section: ClassVar[str] = "env"
@@ -63,16 +70,21 @@ class EnvConfig(Config):
     shaping: bool = flag(False)
     shaping_gamma: float = number(1.0, lo=0.0, hi=1.0)
     shaping_accel_m_s2: float = number(1.0, lo=0.01, hi=20.0, unit="m/s^2")
+    protections: bool = flag(False)
+    gear_action: str = choice("absolute", ("absolute", "relative"))
+    info: str = choice("full", ("full", "thin"))
 
     def check(self) -> None:
         for name in ("random_grade_pct", "random_payload_kg", "random_start_speed_kmh", "random_target_speed_kmh"):
             lo, hi = getattr(self, name)
             if lo > hi:
                 raise ConfigError(f"{self.key(name)} = [{lo}, {hi}] is out of range: allowed low <= high")
-        if self.random_start_speed_kmh[1] >= self.random_target_speed_kmh[1]:
+        # a draw's start stays 10 km/h below its target (the start range's top is cut per draw), so only
+        # the start range's low end must leave that room
+        if self.random_start_speed_kmh[0] + 10.0 > self.random_target_speed_kmh[1]:
             raise ConfigError(f"{self.key('random_start_speed_kmh')} = {list(self.random_start_speed_kmh)} is out "
-                              f"of range: allowed below random_target_speed_kmh's high end "
-                              f"{self.random_target_speed_kmh[1]}")
+                              f"of range: allowed a low end at least 10 km/h below random_target_speed_kmh's high "
+                              f"end {self.random_target_speed_kmh[1]}")
         if not isinstance(self.scenario, Scenario):
             raise ConfigError(f"{self.key('scenario')} must be a Scenario or a mapping")
         if not self.random_soils or not all(isinstance(s, str) for s in self.random_soils):
@@ -101,3 +113,35 @@ class EnvConfig(Config):
         out["scenario"] = self.scenario.to_mapping()
         out["random_soils"] = list(self.random_soils)
         return out
+
+
+#: what ``tcenv/Acceleration-v1`` (and its continuous twin) changes from v0's defaults; a user's config
+#: overrides each. The training distribution of the shipped policy: grades to 40 %, both soils, payloads,
+#: rolling and standing starts, targets the vehicle can reach (docs/results.md has what was measured).
+V1_DEFAULTS: dict[str, Any] = {
+    "protections": True,
+    "gear_action": "relative",
+    "info": "thin",
+    "randomize": True,
+    "random_grade_pct": (0.0, 40.0),
+    "random_soils": ("road", "soft"),
+    "random_payload_kg": (0.0, 8000.0),
+    "random_start_speed_kmh": (0.0, 30.0),
+    "random_target_speed_kmh": (12.0, 80.0),
+    "random_standing_start_probability": 0.5,
+    "shaping": True,
+    "shaping_gamma": 0.99,  # the discount of SB3's, CleanRL's and RLlib's PPO defaults
+}
+DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS}
+
+
+def env_config(config: EnvConfig | Mapping[str, Any] | None, version: int = 0) -> EnvConfig:
+    """The configuration of env version ``version`` with ``config`` on top of its defaults.
+
+    An ``EnvConfig`` is taken as it is (it names every field); a mapping overrides the version's defaults.
+    """
+    if version not in DEFAULTS_BY_VERSION:
+        raise ConfigError(f"env version {version!r} is unknown: allowed one of {sorted(DEFAULTS_BY_VERSION)}")
+    if isinstance(config, EnvConfig):
+        return config
+    return EnvConfig.from_mapping({**DEFAULTS_BY_VERSION[version], **dict(config or {})})

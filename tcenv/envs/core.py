@@ -58,18 +58,23 @@ class StepOutcome(NamedTuple):
 class AccelerationCore:
     """N vehicles, their episodes and the environment's faces of them (see the module docstring)."""
 
-    def __init__(self, config: EnvConfig, n: int, continuous: bool) -> None:
+    def __init__(self, config: EnvConfig, n: int, continuous: bool, version: int = 0) -> None:
         self.config = config
         self.n = n
         self.continuous = continuous
-        self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s)
+        self.version = version
+        self.relative = config.gear_action == "relative"
+        self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s, protections=config.protections)
         self.dt = config.control_period_s
         self.budget = config.time_budget_s
         self.k = config.throttle_levels
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
         self.obs_scales = observation_scales(self.omega_rated, self.budget)
-        self.info = InfoReader(self.sim)
+        # v0's single env reports target_time_s None before the target; v1 keeps NaN (one type)
+        self.info = InfoReader(self.sim, config.info, legacy_none=version == 0)
+        # every readout, whatever the info level: what the dashboard shows
+        self.readouts = InfoReader(self.sim, "full", legacy_none=version == 0)
         self.last_row: list[float] | None = None
         self.suite = load_suite(config.suite).scenarios if config.suite else None
         for where, soil in [("env.scenario.soil", config.scenario.soil),
@@ -82,12 +87,13 @@ class AccelerationCore:
         self.prev_phi = np.zeros(n)
         self.ratios = d.gearbox.ratios * d.gearbox.final_drive
         self.w_max = self.sim.P[L.P_W_MAX]
+        self.w_min = self.sim.P[L.P_W_MIN] if config.protections else 0.0
         self._top: TopSpeed | None = None
 
     # --- spaces ---------------------------------------------------------------------------------
 
     def action_space(self) -> spaces.Space:
-        return action_space(self.continuous, self.k)
+        return action_space(self.continuous, self.k, self.config.gear_action)
 
     # --- scenarios ------------------------------------------------------------------------------
 
@@ -166,7 +172,11 @@ class AccelerationCore:
 
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
-        return decode_actions(actions, self.continuous, self.k)
+        return decode_actions(actions, self.continuous, self.k, self.config.gear_action, self.target_gear())
+
+    def target_gear(self) -> np.ndarray:
+        """The gear each vehicle is heading for: the latest gear command not refused (relative actions step from it)."""
+        return self.sim.I[:, L.I_PENDING]
 
     def advance(self, commands: np.ndarray) -> StepOutcome:
         """One control period of every vehicle."""
@@ -202,7 +212,8 @@ class AccelerationCore:
     def step_one(self, action: Any) -> tuple[np.ndarray, float, bool, bool, RewardTerms]:
         """``advance`` + ``observation`` for N = 1; returns (obs, reward, terminated, truncated, terms)."""
         U = self.sim.U
-        decode_action_one(action, self.continuous, self.k, U[0])
+        decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action,
+                          int(self.sim.I[0, L.I_PENDING]))
         self.commands[0] = U[0]
         S = self.sim.S
         t0 = float(S[0, L.S_T])
@@ -243,9 +254,24 @@ class AccelerationCore:
         return self.info.one(self.commands, row)
 
     def action_masks(self) -> np.ndarray:
-        """(N, N_GEARS + 2 + K) booleans for MaskablePPO: gears that would over-speed the engine are invalid."""
+        """(N, G + 2 + K) booleans for MaskablePPO (G = 6 gears, or 3 relative gear actions).
+
+        Invalid: a gear that would over-speed the engine (downshifts) or, with the protections on, put
+        the gearbox input below the minimum speed (upshifts), as the simulator would refuse them;
+        holding is always valid. Relative: down at 1st gear and up at 6th are invalid too (they hold).
+        """
         w_w = self.sim.S[:, L.S_WW]
-        gear_ok = self.ratios[None, :] * w_w[:, None] <= self.w_max
+        w_in = self.ratios[None, :] * w_w[:, None]
+        rows = np.arange(self.n)
         current = self.sim.I[:, L.I_GA]
-        gear_ok[np.arange(self.n), current - 1] = True  # holding the current gear is always allowed
+        gears = np.arange(1, N_GEARS + 1)[None, :]
+        over = (gears < current[:, None]) & (w_in > self.w_max)
+        under = (gears > current[:, None]) & (w_in < self.w_min)
+        gear_ok = ~(over | under)
+        gear_ok[rows, current - 1] = True  # holding the current gear is always allowed
+        if self.relative:
+            target = self.target_gear()
+            down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
+            up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
+            gear_ok = np.column_stack([down_ok, np.ones(self.n, dtype=bool), up_ok])
         return np.concatenate([gear_ok, np.ones((self.n, 2 + self.k), dtype=bool)], axis=1)

@@ -8,6 +8,7 @@ env's info equals the vector env's row (tested). The SI readouts that policies u
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -18,21 +19,25 @@ from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S
 
 
 class InfoEntry(NamedTuple):
-    """``info[key]``: column ``column`` of the state block ``block`` times ``factor``, as ``kind``."""
+    """``info[key]``: column ``column`` of the state block ``block`` times ``factor``, as ``kind``.
+
+    ``thin``: the entry is also in the thin info (``EnvConfig.info = "thin"``, v1's default).
+    """
 
     key: str
     block: str  # "S" float state, "I" integer state, "U" the commands applied
     column: int
-    kind: str = "float"  # "float", "int", "flag" (column > 0) or "finite" (column is not NaN)
+    kind: str = "float"  # "float", "int", "flag" (column > 0), "finite" (column is not NaN), "time" (NaN: not yet)
     factor: str | float = 1.0  # a number, or "speed_kmh" (wheel-speed column to km/h)
+    thin: bool = False
 
 
 INFO: tuple[InfoEntry, ...] = (
-    InfoEntry("time_s", "S", L.S_T),
-    InfoEntry("speed_kmh", "S", L.S_WV, factor="speed_kmh"),
+    InfoEntry("time_s", "S", L.S_T, thin=True),
+    InfoEntry("speed_kmh", "S", L.S_WV, factor="speed_kmh", thin=True),
     InfoEntry("engine_rpm", "S", L.S_WE, factor=1.0 / RPM_TO_RAD_S),
     InfoEntry("turbine_rpm", "S", L.S_WT, factor=1.0 / RPM_TO_RAD_S),
-    InfoEntry("gear", "I", L.I_GA, "int"),
+    InfoEntry("gear", "I", L.I_GA, "int", thin=True),
     InfoEntry("shifting", "I", L.I_GB, "flag"),
     InfoEntry("lockup_fraction", "S", L.S_LUF),
     InfoEntry("throttle", "U", L.U_THROTTLE),
@@ -40,14 +45,19 @@ INFO: tuple[InfoEntry, ...] = (
     InfoEntry("turbine_torque_nm", "S", L.S_M_T),
     InfoEntry("tractive_force_n", "S", L.S_F_TRACT),
     InfoEntry("fuel_kg", "S", L.S_FUEL),
-    InfoEntry("shifts", "I", L.I_SHIFTS, "int"),
-    InfoEntry("rejected_shifts", "I", L.I_REJECTED, "int"),
-    InfoEntry("queued_shifts", "I", L.I_QUEUED, "int"),
-    InfoEntry("stalled", "I", L.I_STALLED, "flag"),
-    InfoEntry("is_success", "S", L.S_T_TARGET, "finite"),
-    # None, not NaN, before the target in the single env (v0): NaN != NaN would make equal steps look different
-    InfoEntry("target_time_s", "S", L.S_T_TARGET),
+    InfoEntry("shifts", "I", L.I_SHIFTS, "int", thin=True),
+    InfoEntry("rejected_shifts", "I", L.I_REJECTED, "int", thin=True),  # refused gear commands
+    InfoEntry("queued_shifts", "I", L.I_QUEUED, "int", thin=True),
+    InfoEntry("overridden_lockup", "I", L.I_OVERRIDDEN, "int", thin=True),  # periods the protections overrode
+    InfoEntry("stalled", "I", L.I_STALLED, "flag", thin=True),
+    InfoEntry("is_success", "S", L.S_T_TARGET, "finite", thin=True),
+    # v1: +inf before the target (not reached yet), a float throughout. v0 gives None there in the single env
+    # and NaN in the vector env (``legacy_none``): None changes the type within the episode, which batched
+    # readers such as TorchRL's cannot stack, and NaN != NaN makes equal steps look different to Gymnasium's
+    # determinism check
+    InfoEntry("target_time_s", "S", L.S_T_TARGET, "time", thin=True),
 )
+INFO_LEVELS = ("full", "thin")
 
 
 _BLOCKS = ("S", "I", "U")
@@ -60,19 +70,26 @@ class InfoReader:
     0's as Python scalars (the single env, where a dict of floats costs less than numpy calls).
     """
 
-    def __init__(self, sim: Simulator) -> None:
+    def __init__(self, sim: Simulator, level: str = "full", legacy_none: bool = False) -> None:
+        if level not in INFO_LEVELS:
+            raise ValueError(f"info level {level!r}: allowed one of {INFO_LEVELS}")
         self.sim = sim
+        self.full = level == "full"
+        self.legacy_none = legacy_none
         r = float(sim.P[L.P_R])
         self._entries = [(e.key, _BLOCKS.index(e.block), e.column, e.kind,
-                          r * M_S_TO_KMH if e.factor == "speed_kmh" else float(e.factor)) for e in INFO]
+                          r * M_S_TO_KMH if e.factor == "speed_kmh" else float(e.factor))
+                         for e in INFO if self.full or e.thin]
         self._plain = [(k, b, c) for k, b, c, kind, f in self._entries
                        if kind == "int" or (kind == "float" and f == 1.0)]
         self._scaled = [(k, b, c, f) for k, b, c, kind, f in self._entries if kind == "float" and f != 1.0]
         self._flags = [(k, b, c) for k, b, c, kind, _ in self._entries if kind == "flag"]
         self._finite = [(k, b, c) for k, b, c, kind, _ in self._entries if kind == "finite"]
+        self._times = [(k, b, c) for k, b, c, kind, _ in self._entries if kind == "time"]
+        self._not_yet = None if legacy_none else math.inf  # a "time" column's value while it is NaN
 
     def arrays(self, commands: np.ndarray) -> dict[str, np.ndarray]:
-        """Every vehicle's ``INFO`` values (fresh arrays, in table order) and its energy residual."""
+        """Every vehicle's ``INFO`` values (fresh arrays, in table order); the energy residual when full."""
         blocks = (self.sim.S, self.sim.I, commands)
         out: dict[str, np.ndarray] = {}
         for key, b, c, kind, f in self._entries:
@@ -81,11 +98,14 @@ class InfoReader:
                 out[key] = col > 0
             elif kind == "finite":
                 out[key] = np.isfinite(col)
+            elif kind == "time":
+                out[key] = col.copy() if self.legacy_none else np.where(np.isnan(col), math.inf, col)
             elif kind == "int" or f == 1.0:
                 out[key] = col.copy()
             else:
                 out[key] = col * f
-        out["energy_residual"] = self.sim.energy_residual()
+        if self.full:
+            out["energy_residual"] = self.sim.energy_residual()
         return out
 
     def one(self, commands: np.ndarray, row: list[float] | None = None) -> dict[str, Any]:
@@ -99,7 +119,9 @@ class InfoReader:
         for k, b, c in self._finite:
             v = blocks[b][c]
             out[k] = v == v  # not NaN (the column is NaN or a finite time)
-        if not out["is_success"]:
-            out["target_time_s"] = None
-        out["energy_residual"] = float(self.sim.energy_residual()[0])
+        for k, b, c in self._times:
+            v = blocks[b][c]
+            out[k] = v if v == v else self._not_yet
+        if self.full:
+            out["energy_residual"] = float(self.sim.energy_residual()[0])
         return out

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from tcenv.envs.config import EnvConfig
+from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.core import AccelerationCore, RewardTerms
 from tcenv.envs.observation import observation_space
 
@@ -25,9 +25,9 @@ class AccelerationVectorEnv(VectorEnv):
     Each sub-environment ``i`` draws its scenarios from its own generator seeded ``seed + i``, so the
     vector env equals ``num_envs`` single envs seeded ``seed, seed + 1, ...``.
 
-    Arguments: ``num_envs``, ``config`` (``EnvConfig`` or mapping), ``max_episode_steps`` (default
-    from the config's time budget), ``render_mode`` (``"rgb_array"``: the frame of sub-env 0),
-    ``autoreset_mode``.
+    Arguments: ``num_envs``, ``config`` (``EnvConfig`` or mapping, on top of the version's defaults),
+    ``max_episode_steps`` (default from the config's time budget), ``render_mode`` (``"rgb_array"``: the
+    frame of sub-env 0), ``autoreset_mode``, ``version`` (0 or 1, set by the registered id).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -35,8 +35,9 @@ class AccelerationVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, config: EnvConfig | Mapping[str, Any] | None = None,
                  max_episode_steps: int | None = None, render_mode: str | None = None,
-                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, preset: str | None = None) -> None:
-        cfg = EnvConfig.from_mapping(config)
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, preset: str | None = None,
+                 version: int = 0) -> None:
+        cfg = env_config(config, version)
         if preset is not None:
             cfg = cfg.replace(preset=preset)
         if max_episode_steps is not None and max_episode_steps != cfg.max_episode_steps:
@@ -51,7 +52,8 @@ class AccelerationVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.autoreset_mode = mode
-        self.core = AccelerationCore(cfg, self.num_envs, self.continuous)
+        self.version = version
+        self.core = AccelerationCore(cfg, self.num_envs, self.continuous, version)
         self.single_action_space = self.core.action_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = observation_space()
@@ -147,7 +149,7 @@ class AccelerationVectorEnv(VectorEnv):
             return None
         from tcenv.envs.dashboard import render_dashboard
 
-        info = {k: v[0] for k, v in self.core.info_arrays().items()}
+        info = {k: v[0] for k, v in self.core.readouts.arrays(self.core.commands).items()}
         return render_dashboard(info, self.scenarios[0], self.core.sim.driveline.engine.omega_rated)
 
 

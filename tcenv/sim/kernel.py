@@ -35,14 +35,16 @@ from tcenv.physics.converter_formulas import converter_torques
 from tcenv.physics.driveline import kinetic_energy
 from tcenv.physics.engine import engine_torques, fuel_mass_rate
 from tcenv.physics.gearbox import efficiency_factor
-from tcenv.physics.jit import jitable
+from tcenv.physics.jit import jitable, jitable_inline
 from tcenv.physics.vehicle import adhesion_limit, aero_drag, grade_force, rolling_resistance
+from tcenv.sim.borrow import borrowed
 from tcenv.sim.layout import (
     I_A_RELEASED,
     I_DIR,
     I_GA,
     I_GB,
     I_LU_CMD,
+    I_OVERRIDDEN,
     I_PENDING,
     I_QUEUED,
     I_REJECTED,
@@ -89,6 +91,7 @@ from tcenv.sim.layout import (
     P_LU_CAP,
     P_LU_TOFF,
     P_LU_TON,
+    P_PROTECT,
     P_R,
     P_RATIO,
     P_RHO,
@@ -106,6 +109,7 @@ from tcenv.sim.layout import (
     P_T_FM,
     P_T_FW,
     P_W_MAX,
+    P_W_MIN,
     S_ACC,
     S_AF,
     S_BF,
@@ -420,12 +424,20 @@ def _ramp(luf, af, bf, lu_cmd, g_b, h, P):
 
 @jitable
 def _start_shift_if_wanted(Srow, Irow, P):
+    """Start the shift to the pending gear, unless a shift is running or the gear is refused.
+
+    A downshift that would over-speed the engine is always refused; with the TCU protections on
+    (``P_PROTECT``), so is an upshift that would put the gearbox input below the minimum engine speed.
+    """
     g_a = Irow[I_GA]
     if Irow[I_GB] != 0 or Irow[I_PENDING] == g_a:
         return
     target = Irow[I_PENDING]
-    if _ratio(P, target) * Srow[S_WW] > P[P_W_MAX] and target < g_a:
-        Irow[I_REJECTED] += 1  # the downshift would over-speed the engine
+    w_in = _ratio(P, target) * Srow[S_WW]  # gearbox input speed in the new gear (rad/s)
+    over_speed = target < g_a and w_in > P[P_W_MAX]
+    under_speed = target > g_a and P[P_PROTECT] != 0.0 and w_in < P[P_W_MIN]
+    if over_speed or under_speed:
+        Irow[I_REJECTED] += 1
         Irow[I_PENDING] = g_a
         return
     Irow[I_GB] = target
@@ -436,10 +448,8 @@ def _start_shift_if_wanted(Srow, Irow, P):
 
 
 @jitable
-def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):
-    """Advance one vehicle by ``duration`` seconds under the commands ``Urow``."""
-    if Irow[I_STALLED] != 0:
-        return
+def _take_commands(Srow, Irow, Urow):
+    """Record one control period's commands; returns ``(lock-up command, throttle)``."""
     target = int(Urow[U_GEAR])
     if Irow[I_GB] != 0 and target != Irow[I_GB] and target != Irow[I_PENDING]:
         Irow[I_QUEUED] += 1
@@ -448,8 +458,214 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):
     Irow[I_LU_CMD] = lu_cmd
     thr = Urow[U_THROTTLE]
     Srow[S_THROTTLE] = thr
-    h_nom = P[P_H]
+    return lu_cmd, thr
+
+
+@jitable
+def _protected_lockup(lu_cmd, w_t, P):
+    """The lock-up command the clutch gets: with the TCU protections on, none below the minimum speed.
+
+    A lock-up clutch that holds drags the engine to the turbine speed, so it is released (or not
+    engaged) while the turbine turns slower than ``P_W_MIN``.
+    """
+    if lu_cmd == 1 and P[P_PROTECT] != 0.0 and w_t < P[P_W_MIN]:
+        return 0
+    return lu_cmd
+
+
+@jitable
+def _release_spent_links(luf, af, g_b, Irow):
+    """A clutch whose capacity ramp has reached zero slips (the offgoing one is then released for good)."""
+    if luf <= 0.0:
+        Irow[I_STUCK + L_LU] = 0
+    if g_b > 0 and af <= 0.0 and Irow[I_STUCK + L_A] == 1:
+        Irow[I_STUCK + L_A] = 0
+        Irow[I_A_RELEASED] = 1
+
+
+@jitable
+def _classify_links(sl, luf, af, g_b, w_v, Irow):
+    """Slipping links take the direction of their slip; links whose slip is zero are tested for sticking."""
+    for link in range(N_LINKS):
+        if Irow[I_STUCK + link] == 0:
+            if sl[link] > EPS_SLIP:
+                Irow[I_DIR + link] = 1
+            elif sl[link] < -EPS_SLIP:
+                Irow[I_DIR + link] = -1
+    for link in range(N_LINKS):
+        if Irow[I_STUCK + link] == 0 and abs(sl[link]) <= EPS_SLIP and _may_stick(link, luf, af, g_b, Irow):
+            if link == L_B and Irow[I_STUCK + L_A] == 1:
+                continue
+            if link == L_HO and w_v > EPS_SLIP:
+                continue
+            Irow[I_STUCK + link] = 1
+
+
+@jitable
+def _finish_shift_if_done(Srow, Irow, g_b, af, bf):
+    """The oncoming clutch has locked and the offgoing one is released: the shift is over (returns True)."""
+    if not (g_b > 0 and Irow[I_STUCK + L_B] == 1 and af <= 0.0):
+        return False
+    Irow[I_GA] = g_b
+    Irow[I_GB] = 0
+    Irow[I_STUCK + L_A] = 1
+    Irow[I_DIR + L_A] = Irow[I_DIR + L_B]
+    Irow[I_STUCK + L_B] = 0
+    Irow[I_SHIFTS] += 1
+    Irow[I_A_RELEASED] = 0
+    Srow[S_AF] = bf
+    Srow[S_BF] = 0.0
+    return True
+
+
+@jitable
+def _catch_by_holder(Srow, Irow, w_e, w_t, w_w, w_v, g_a, g_b, mass, P):
+    """The holder has caught the vehicle: remove the residual speed of the crossing from V's rigid cluster.
+
+    A plastic stop against the ground; its tiny energy counts as rolling loss. Returns the new speeds.
+    """
+    ke0 = _kinetic(w_e, w_t, w_w, w_v, mass, P)
+    dv = -w_v
+    w_v = 0.0
+    if Irow[I_STUCK + L_TY] == 1:
+        w_w += dv
+        gear_r = 0.0
+        if Irow[I_STUCK + L_A] == 1:
+            gear_r = _ratio(P, g_a)
+        elif g_b > 0 and Irow[I_STUCK + L_B] == 1:
+            gear_r = _ratio(P, g_b)
+        if gear_r > 0.0:
+            w_t += gear_r * dv
+            if Irow[I_STUCK + L_LU] == 1:
+                w_e += gear_r * dv
+    Srow[S_L_ROLL] += ke0 - _kinetic(w_e, w_t, w_w, w_v, mass, P)
+    Srow[S_WE], Srow[S_WT], Srow[S_WW], Srow[S_WV] = w_e, w_t, w_w, w_v
+    return w_e, w_t, w_w, w_v
+
+
+@jitable_inline
+def _heun_step(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_cmd, thr, h, slips0, g_a, g_b, Irow, X, P, T, wk):
+    """Heun's corrector over ``h``, cut at the first slip crossing of a slipping link.
+
+    ``a1``: the node accelerations at the start. Returns ``(hs, predicted speeds, new speeds, crossing
+    link or -1, corrector's solve output)``; the corrector's link torques are left in ``wk``.
+    """
+    theta = 1.0
+    crossing = -1
+    hs = h
+    pe, pt, pw, pv = w_e, w_t, w_w, w_v
+    ne, nt, nw, nv = w_e, w_t, w_w, w_v
+    out2 = (0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    for cut in range(2):
+        hs = h * theta
+        luf1, af1, bf1 = _ramp(luf, af, bf, lu_cmd, g_b, hs, P)
+        caps1 = _capacities(luf1, af1, bf1, X, P)
+        pe = w_e + hs * a1[0]
+        pt = w_t + hs * a1[1]
+        pw = w_w + hs * a1[2]
+        pv = w_v + hs * a1[3]
+        out2 = _solve(pe, pt, pw, pv, thr, caps1[0], caps1[1], caps1[2], caps1[3], caps1[4], g_a, g_b,
+                      Irow, X, P, T, wk)
+        ne = w_e + 0.5 * hs * (a1[0] + wk[W_ACC + 0])
+        nt = w_t + 0.5 * hs * (a1[1] + wk[W_ACC + 1])
+        nw = w_w + 0.5 * hs * (a1[2] + wk[W_ACC + 2])
+        nv = w_v + 0.5 * hs * (a1[3] + wk[W_ACC + 3])
+        if cut == 1:
+            break
+        # a slipping link whose slip passed zero (against its direction): cut at the crossing
+        sl1 = _slips(ne, nt, nw, nv, g_a, g_b, P)
+        best = 1.0
+        for link in range(N_LINKS):
+            if Irow[I_STUCK + link] == 1 or not _may_stick(link, luf1, af1, g_b, Irow):
+                continue
+            d = float(Irow[I_DIR + link])
+            s_a = slips0[link] * d
+            s_b = sl1[link] * d
+            if s_b < 0.0 and s_a > 0.0:
+                frac = s_a / (s_a - s_b)
+                if frac < best:
+                    best = frac
+                    crossing = link
+        if crossing < 0 or best * hs < 1e-6:
+            crossing = -1
+            break
+        theta = best
+    return hs, (pe, pt, pw, pv), (ne, nt, nw, nv), crossing, out2
+
+
+@jitable_inline
+def _account(Srow, w, p, n, out1, out2, m1, m2, g_a, g_b, hs, P):
+    """Add one sub-step's energy terms, distance and fuel (Heun's weights) to ``Srow``; returns the fuel rate.
+
+    ``w``, ``p``, ``n``: node speeds at the start, predicted, and new; ``m1``, ``m2``: link torques
+    of the predictor's and the corrector's solve.
+    """
     r = P[P_R]
+    w_e, w_t, w_w, w_v = w
+    pe, pt, pw, pv = p
+    v0 = w_v * r
+    v1 = n[3] * r
+    r_a = _ratio(P, g_a)
+    r_b = _ratio(P, g_b) if g_b > 0 else 0.0
+    p_eng = out1[0] * w_e + out2[0] * pe
+    p_conv = (out1[2] * w_e - out1[3] * w_t) + (out2[2] * pe - out2[3] * pt)
+    p_lu = m1[0] * (w_e - w_t) + m2[0] * (pe - pt)
+    p_cl = (m1[1] * (w_t - r_a * w_w) + m1[2] * (w_t - r_b * w_w)
+            + m2[1] * (pt - r_a * pw) + m2[2] * (pt - r_b * pw))
+    p_mesh = ((1.0 - out1[4]) * m1[1] * r_a * w_w + (1.0 - out1[5]) * m1[2] * r_b * w_w
+              + (1.0 - out2[4]) * m2[1] * r_a * pw + (1.0 - out2[5]) * m2[2] * r_b * pw)
+    p_ty = m1[3] * (w_w - w_v) + m2[3] * (pw - pv)
+    p_roll = m1[4] * w_v + m2[4] * pv
+    pv_r = pv * r
+    p_aero = aero_drag(P[P_RHO], P[P_CDA], v0) * v0 + aero_drag(P[P_RHO], P[P_CDA], pv_r) * pv_r
+    half = 0.5 * hs
+    Srow[S_W_ENG] += half * p_eng
+    Srow[S_L_CONV] += half * p_conv
+    Srow[S_L_LU] += half * p_lu
+    Srow[S_L_CLUTCH] += half * p_cl
+    Srow[S_L_MESH] += half * p_mesh
+    Srow[S_L_TYRE] += half * p_ty
+    Srow[S_L_ROLL] += half * p_roll
+    Srow[S_L_AERO] += half * p_aero
+    Srow[S_DIST] += half * (v0 + pv_r)
+    fr1 = fuel_mass_rate(out1[1], w_e, P[P_E_ETAIND], P[P_E_LHV])
+    fr2 = fuel_mass_rate(out2[1], pe, P[P_E_ETAIND], P[P_E_LHV])
+    Srow[S_FUEL] += half * (fr1 + fr2)
+    return fr2, v0, v1
+
+
+@jitable
+def _write_readouts(Srow, out2, m2, a1v, a2v, fr2, P):
+    """The last sub-step's torques, tractive force, fuel rate and acceleration (readouts in ``Srow``)."""
+    r = P[P_R]
+    Srow[S_M_ENG] = out2[0]
+    Srow[S_M_P] = out2[2]
+    Srow[S_M_T] = out2[3]
+    Srow[S_M_LU] = m2[0]
+    Srow[S_F_TRACT] = m2[3] / r
+    Srow[S_FUEL_RATE] = fr2
+    Srow[S_ACC] = 0.5 * (a1v + a2v) * r
+
+
+@jitable
+def _link_torques(wk):
+    return wk[W_M + 0], wk[W_M + 1], wk[W_M + 2], wk[W_M + 3], wk[W_M + 4]
+
+
+@jitable
+def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):
+    """Advance one vehicle by ``duration`` seconds under the commands ``Urow``.
+
+    Each sub-step: start a wanted shift, apply the TCU's lock-up protection, release spent clutches,
+    classify the links (slipping / stuck), settle the stuck set, end a finished shift, let the
+    holder catch the vehicle, take Heun's step (cut at a slip crossing), account energy and fuel,
+    update the state and readouts, and test for the target speed and for a stall.
+    """
+    if Irow[I_STALLED] != 0:
+        return
+    lu_cmd, thr = _take_commands(Srow, Irow, Urow)
+    overridden = False
+    h_nom = P[P_H]
     mass = X[X_MASS]
     t_end = Srow[S_T] + duration
     max_iter = int(duration / h_nom * 4.0) + 16
@@ -463,152 +679,42 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):
         g_b = Irow[I_GB]
         w_e, w_t, w_w, w_v = Srow[S_WE], Srow[S_WT], Srow[S_WW], Srow[S_WV]
         luf, af, bf = Srow[S_LUF], Srow[S_AF], Srow[S_BF]
-        if luf <= 0.0:
-            Irow[I_STUCK + L_LU] = 0
-        if g_b > 0 and af <= 0.0 and Irow[I_STUCK + L_A] == 1:
-            Irow[I_STUCK + L_A] = 0
-            Irow[I_A_RELEASED] = 1
-        # slipping links take the direction of their slip; links whose slip is zero are tested for sticking
+        lu_eff = _protected_lockup(lu_cmd, w_t, P)
+        overridden = overridden or lu_eff != lu_cmd
+        _release_spent_links(luf, af, g_b, Irow)
         sl = _slips(w_e, w_t, w_w, w_v, g_a, g_b, P)
-        for link in range(N_LINKS):
-            if Irow[I_STUCK + link] == 0:
-                if sl[link] > EPS_SLIP:
-                    Irow[I_DIR + link] = 1
-                elif sl[link] < -EPS_SLIP:
-                    Irow[I_DIR + link] = -1
-        for link in range(N_LINKS):
-            if Irow[I_STUCK + link] == 0 and abs(sl[link]) <= EPS_SLIP and _may_stick(link, luf, af, g_b, Irow):
-                if link == L_B and Irow[I_STUCK + L_A] == 1:
-                    continue
-                if link == L_HO and w_v > EPS_SLIP:
-                    continue
-                Irow[I_STUCK + link] = 1
+        _classify_links(sl, luf, af, g_b, w_v, Irow)
         caps0 = _capacities(luf, af, bf, X, P)
         out1 = _settle(w_e, w_t, w_w, w_v, thr, caps0, g_a, g_b, Irow, X, P, T, wk)
-        # the oncoming clutch has locked and the offgoing one is released: the shift is over
-        if g_b > 0 and Irow[I_STUCK + L_B] == 1 and af <= 0.0:
-            Irow[I_GA] = g_b
-            Irow[I_GB] = 0
-            Irow[I_STUCK + L_A] = 1
-            Irow[I_DIR + L_A] = Irow[I_DIR + L_B]
-            Irow[I_STUCK + L_B] = 0
-            Irow[I_SHIFTS] += 1
-            Irow[I_A_RELEASED] = 0
-            Srow[S_AF] = bf
-            Srow[S_BF] = 0.0
+        if _finish_shift_if_done(Srow, Irow, g_b, af, bf):
             continue
-        # the holder has caught the vehicle: remove the residual speed of the crossing from V's
-        # rigid cluster (a plastic stop against the ground; its tiny energy counts as rolling loss)
         if Irow[I_STUCK + L_HO] == 1 and w_v != 0.0:
-            ke0 = _kinetic(w_e, w_t, w_w, w_v, mass, P)
-            dv = -w_v
-            w_v = 0.0
-            if Irow[I_STUCK + L_TY] == 1:
-                w_w += dv
-                gear_r = 0.0
-                if Irow[I_STUCK + L_A] == 1:
-                    gear_r = _ratio(P, g_a)
-                elif g_b > 0 and Irow[I_STUCK + L_B] == 1:
-                    gear_r = _ratio(P, g_b)
-                if gear_r > 0.0:
-                    w_t += gear_r * dv
-                    if Irow[I_STUCK + L_LU] == 1:
-                        w_e += gear_r * dv
-            Srow[S_L_ROLL] += ke0 - _kinetic(w_e, w_t, w_w, w_v, mass, P)
-            Srow[S_WE], Srow[S_WT], Srow[S_WW], Srow[S_WV] = w_e, w_t, w_w, w_v
+            w_e, w_t, w_w, w_v = _catch_by_holder(Srow, Irow, w_e, w_t, w_w, w_v, g_a, g_b, mass, P)
             sl = _slips(w_e, w_t, w_w, w_v, g_a, g_b, P)
             out1 = _settle(w_e, w_t, w_w, w_v, thr, caps0, g_a, g_b, Irow, X, P, T, wk)
-        a1e, a1t, a1w, a1v = wk[W_ACC + 0], wk[W_ACC + 1], wk[W_ACC + 2], wk[W_ACC + 3]
-        m1 = (wk[W_M + 0], wk[W_M + 1], wk[W_M + 2], wk[W_M + 3], wk[W_M + 4])
-        slips0 = sl
-        theta = 1.0
-        crossing = -1
-        for _cut in range(2):
-            hs = h * theta
-            luf1, af1, bf1 = _ramp(luf, af, bf, lu_cmd, g_b, hs, P)
-            caps1 = _capacities(luf1, af1, bf1, X, P)
-            pe = w_e + hs * a1e
-            pt = w_t + hs * a1t
-            pw = w_w + hs * a1w
-            pv = w_v + hs * a1v
-            out2 = _solve(pe, pt, pw, pv, thr, caps1[0], caps1[1], caps1[2], caps1[3], caps1[4], g_a, g_b,
-                          Irow, X, P, T, wk)
-            ne = w_e + 0.5 * hs * (a1e + wk[W_ACC + 0])
-            nt = w_t + 0.5 * hs * (a1t + wk[W_ACC + 1])
-            nw = w_w + 0.5 * hs * (a1w + wk[W_ACC + 2])
-            nv = w_v + 0.5 * hs * (a1v + wk[W_ACC + 3])
-            sl1 = _slips(ne, nt, nw, nv, g_a, g_b, P)
-            if _cut == 1:
-                break
-            # a slipping link whose slip passed zero (against its direction): cut at the crossing
-            best = 1.0
-            for link in range(N_LINKS):
-                if Irow[I_STUCK + link] == 1 or not _may_stick(link, luf1, af1, g_b, Irow):
-                    continue
-                d = float(Irow[I_DIR + link])
-                s_a = slips0[link] * d
-                s_b = sl1[link] * d
-                if s_b < 0.0 and s_a > 0.0:
-                    frac = s_a / (s_a - s_b)
-                    if frac < best:
-                        best = frac
-                        crossing = link
-            if crossing < 0 or best * hs < 1e-6:
-                crossing = -1
-                break
-            theta = best
-        # energy terms with Heun's weights
-        v0 = w_v * r
-        v1 = nv * r
-        m2 = (wk[W_M + 0], wk[W_M + 1], wk[W_M + 2], wk[W_M + 3], wk[W_M + 4])
-        r_a = _ratio(P, g_a)
-        r_b = _ratio(P, g_b) if g_b > 0 else 0.0
-        p_eng = out1[0] * w_e + out2[0] * pe
-        p_conv = (out1[2] * w_e - out1[3] * w_t) + (out2[2] * pe - out2[3] * pt)
-        p_lu = m1[0] * (w_e - w_t) + m2[0] * (pe - pt)
-        p_cl = (m1[1] * (w_t - r_a * w_w) + m1[2] * (w_t - r_b * w_w)
-                + m2[1] * (pt - r_a * pw) + m2[2] * (pt - r_b * pw))
-        p_mesh = ((1.0 - out1[4]) * m1[1] * r_a * w_w + (1.0 - out1[5]) * m1[2] * r_b * w_w
-                  + (1.0 - out2[4]) * m2[1] * r_a * pw + (1.0 - out2[5]) * m2[2] * r_b * pw)
-        p_ty = m1[3] * (w_w - w_v) + m2[3] * (pw - pv)
-        p_roll = m1[4] * w_v + m2[4] * pv
-        pv_r = pv * r
-        p_aero = aero_drag(P[P_RHO], P[P_CDA], v0) * v0 + aero_drag(P[P_RHO], P[P_CDA], pv_r) * pv_r
-        half = 0.5 * hs
-        Srow[S_W_ENG] += half * p_eng
-        Srow[S_L_CONV] += half * p_conv
-        Srow[S_L_LU] += half * p_lu
-        Srow[S_L_CLUTCH] += half * p_cl
-        Srow[S_L_MESH] += half * p_mesh
-        Srow[S_L_TYRE] += half * p_ty
-        Srow[S_L_ROLL] += half * p_roll
-        Srow[S_L_AERO] += half * p_aero
-        Srow[S_DIST] += half * (v0 + pv_r)
-        fr1 = fuel_mass_rate(out1[1], w_e, P[P_E_ETAIND], P[P_E_LHV])
-        fr2 = fuel_mass_rate(out2[1], pe, P[P_E_ETAIND], P[P_E_LHV])
-        Srow[S_FUEL] += half * (fr1 + fr2)
-        # state update
+        a1 = (wk[W_ACC + 0], wk[W_ACC + 1], wk[W_ACC + 2], wk[W_ACC + 3])
+        m1 = _link_torques(wk)
+        hs, pred, new, crossing, out2 = _heun_step(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_eff, thr, h, sl, g_a,
+                                                   g_b, Irow, X, P, T, wk)
+        m2 = _link_torques(wk)
+        fr2, v0, v1 = _account(Srow, (w_e, w_t, w_w, w_v), pred, new, out1, out2, m1, m2, g_a, g_b, hs, P)
+        ne, nt, nw, nv = new
         Srow[S_WE], Srow[S_WT], Srow[S_WW], Srow[S_WV] = ne, nt, nw, nv
-        luf1, af1, bf1 = _ramp(luf, af, bf, lu_cmd, g_b, hs, P)
+        luf1, af1, bf1 = _ramp(luf, af, bf, lu_eff, g_b, hs, P)
         Srow[S_LUF], Srow[S_AF], Srow[S_BF] = luf1, af1, bf1
         Srow[S_T] = t + hs
         # the link that reached zero slip is tested for sticking at the next sub-step
         if crossing >= 0:
             Irow[I_STUCK + crossing] = 1
-        # readouts
-        Srow[S_M_ENG] = out2[0]
-        Srow[S_M_P] = out2[2]
-        Srow[S_M_T] = out2[3]
-        Srow[S_M_LU] = m2[0]
-        Srow[S_F_TRACT] = m2[3] / r
-        Srow[S_FUEL_RATE] = fr2
-        Srow[S_ACC] = 0.5 * (a1v + wk[W_ACC + 3]) * r
+        _write_readouts(Srow, out2, m2, a1[3], wk[W_ACC + 3], fr2, P)
         vt = X[X_VTARGET]
         if math.isnan(Srow[S_T_TARGET]) and v1 >= vt > v0:
             Srow[S_T_TARGET] = t + hs * (vt - v0) / (v1 - v0)
         if ne < P[P_E_WSTALL]:
             Irow[I_STALLED] = 1
-            return
+            break
+    if overridden:
+        Irow[I_OVERRIDDEN] += 1
 
 
 @jitable
@@ -620,9 +726,12 @@ def _kinetic(w_e, w_t, w_w, w_v, mass, P):
 @njit(cache=True)
 def advance_serial(S, I, U, X, P, T, duration):
     """Advance every vehicle (rows of S, I, U, X) by ``duration`` seconds, one core."""
-    wk = np.zeros(NW)
-    for k in range(S.shape[0]):
-        _advance_one(S[k], I[k], U[k], X[k], P, T, duration, wk)
+    work = np.zeros(NW)
+    # borrowed views: the helpers' calls skip numba's atomic reference counting (see tcenv.sim.borrow)
+    s, i, u, x, p, tab, wk = borrowed(S), borrowed(I), borrowed(U), borrowed(X), borrowed(P), borrowed(T), \
+        borrowed(work)
+    for k in range(s.shape[0]):
+        _advance_one(s[k], i[k], u[k], x[k], p, tab, duration, wk)
     return 0
 
 
@@ -631,8 +740,9 @@ def advance_serial(S, I, U, X, P, T, duration):
 def advance_parallel(S, I, U, X, P, T, duration):
     """As ``advance_serial``, the vehicles spread over all cores (results are identical)."""
     for k in prange(S.shape[0]):
-        wk = np.zeros(NW)
-        _advance_one(S[k], I[k], U[k], X[k], P, T, duration, wk)
+        # a prange body receives its arrays without reference counts already; the work array is its own
+        work = np.zeros(NW)
+        _advance_one(S[k], I[k], U[k], X[k], P, T, duration, borrowed(work))
     return 0
 
 

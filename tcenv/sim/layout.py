@@ -53,6 +53,8 @@ P_FIELDS: tuple[tuple[str, int], ...] = (
     ("P_RATIO", N_GEARS), ("P_ETA", N_GEARS),  # gear ratios and efficiencies, 1st gear first
     *_one("P_LU_CAP", "P_LU_TON", "P_LU_TOFF"),  # lock-up capacity (N*m), engage / release ramp (s)
     *_one("P_SH_CAP", "P_SH_T", "P_W_MAX"),  # shift clutch capacity (N*m, input side), ramp (s), over-speed (rad/s)
+    # TCU protections on (1) or off (0); their minimum engine speed (rad/s): no lock-up, no upshift below it
+    *_one("P_PROTECT", "P_W_MIN"),
     *_one("P_H", "P_N_GEARS"),  # sub-step (s), gear count
     # tables: (offset, length) pairs into T
     *((name, TABLE_SLOT) for name in ("P_T_EW", "P_T_EM", "P_T_ED", "P_T_FW", "P_T_FM", "P_T_CKHI", "P_T_CKH",
@@ -62,8 +64,8 @@ P_INDEX, NP = columns(P_FIELDS)
 (P_E_KIND, P_E_PMAX, P_E_WR, P_E_A, P_E_B, P_E_C, P_E_WCUT, P_E_TABMODE, P_E_WIDLE, P_E_IDLEBAND, P_E_WSTALL,
  P_E_ETAIND, P_E_LHV, P_C_KIND, P_C_ETA1, P_C_I1, P_C_KH0, P_C_CCPL, P_C_ABS, P_C_K0, P_C_KHMODE, P_C_KMODE,
  P_J_E, P_J_T, P_J_W, P_R, P_CDA, P_RHO, P_G, P_I0, P_ETA0, P_RATIO, P_ETA, P_LU_CAP, P_LU_TON, P_LU_TOFF,
- P_SH_CAP, P_SH_T, P_W_MAX, P_H, P_N_GEARS, P_T_EW, P_T_EM, P_T_ED, P_T_FW, P_T_FM, P_T_CKHI, P_T_CKH, P_T_CKHD,
- P_T_CKI, P_T_CINV, P_T_CINVD) = P_INDEX.values()
+ P_SH_CAP, P_SH_T, P_W_MAX, P_PROTECT, P_W_MIN, P_H, P_N_GEARS, P_T_EW, P_T_EM, P_T_ED, P_T_FW, P_T_FM, P_T_CKHI,
+ P_T_CKH, P_T_CKHD, P_T_CKI, P_T_CINV, P_T_CINVD) = P_INDEX.values()
 
 # --- X: per-vehicle scenario ---------------------------------------------------------------
 # mass (kg), slope angle (rad), rolling-resistance coefficient, adhesion coefficient, target speed (m/s)
@@ -97,12 +99,13 @@ I_FIELDS: tuple[tuple[str, int], ...] = (
     ("I_A_RELEASED", 1),  # offgoing clutch has slipped during this shift (it does not stick again)
     ("I_PENDING", 1),  # target gear waiting for the current shift to end
     ("I_LU_CMD", 1), ("I_STALLED", 1), ("I_SHIFTS", 1),
-    ("I_REJECTED", 1),  # gear commands rejected (over-speed)
+    ("I_REJECTED", 1),  # gear commands rejected (a downshift's over-speed; with protections an upshift's under-speed)
     ("I_QUEUED", 1),  # gear commands that arrived during a shift and were held
+    ("I_OVERRIDDEN", 1),  # control periods in which the TCU protections released or withheld the lock-up
 )
 I_INDEX, NI = columns(I_FIELDS)
 (I_GA, I_GB, I_STUCK, I_DIR, I_A_RELEASED, I_PENDING, I_LU_CMD, I_STALLED, I_SHIFTS, I_REJECTED,
- I_QUEUED) = I_INDEX.values()
+ I_QUEUED, I_OVERRIDDEN) = I_INDEX.values()
 
 # --- U: commands -----------------------------------------------------------------------------
 U_FIELDS = tuple(_one("U_GEAR", "U_LOCKUP", "U_THROTTLE"))  # gear 1..N_GEARS, lock-up 0/1, throttle 0..1

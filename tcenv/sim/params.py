@@ -11,8 +11,12 @@ from tcenv.sim import layout as L
 from tcenv.units import RPM_TO_RAD_S
 
 
-def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Return ``(P, T)``: float parameters and concatenated tables (see ``tcenv.sim.layout``)."""
+def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float,
+         protections: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Return ``(P, T)``: float parameters and concatenated tables (see ``tcenv.sim.layout``).
+
+    ``protections``: the TCU's lock-up release and upshift refusal below ``clutches.min_engine_speed_rpm``.
+    """
     # above ~10 ms the explicit sub-step no longer resolves the lock-up/turbine dynamics
     # (20 ms misses the reference acceleration time by 15 %, 10 ms by 0.1 %)
     if not (1e-4 <= substep_s <= 0.01):
@@ -67,6 +71,8 @@ def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float) -> tupl
     P[L.P_LU_TON], P[L.P_LU_TOFF] = clutches.lockup_engage_s, clutches.lockup_release_s
     P[L.P_SH_CAP], P[L.P_SH_T] = clutches.shift_capacity_nm, clutches.shift_ramp_s
     P[L.P_W_MAX] = clutches.max_engine_speed_rpm * RPM_TO_RAD_S
+    P[L.P_PROTECT] = 1.0 if protections else 0.0
+    P[L.P_W_MIN] = clutches.min_engine_speed_rpm * RPM_TO_RAD_S
     P[L.P_H] = substep_s
     P[L.P_N_GEARS] = gb.n_gears
     T = np.concatenate(tables) if tables else np.zeros(0)

@@ -98,15 +98,17 @@ def accelerate(
     substep_s: float = 0.005,
     lockup_at_start: bool = False,
     sim: Simulator | None = None,
+    protections: bool = False,
 ) -> RunResult:
     """Run ``policy`` on every scenario (one vehicle each, batched) to its target, a stall or its time limit.
 
     ``policy`` is an object with ``act(readout)`` (and optionally ``reset(sim)``) or a plain callable.
+    ``protections``: the simulator's TCU protections (ignored when ``sim`` is given: it has its own).
     """
     scen = [scenarios] if isinstance(scenarios, Scenario) else list(scenarios)
     n = len(scen)
     if sim is None:
-        sim = Simulator(preset, n=n, substep_s=substep_s)
+        sim = Simulator(preset, n=n, substep_s=substep_s, protections=protections)
     elif sim.n != n:
         raise ValueError(f"sim has {sim.n} vehicles for {n} scenarios")
     sim.reset(scen, lockup=lockup_at_start)

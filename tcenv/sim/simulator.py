@@ -33,9 +33,10 @@ from tcenv.sim import layout as L
 from tcenv.sim.params import pack
 from tcenv.units import KMH_TO_M_S, M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
-# batches at least this large run on all cores (measured on 2 cores: the parallel kernel is 4x faster per
-# vehicle than the serial one from N = 32 on, where the oracle's populations lie; results are identical)
-PARALLEL_FROM = 32
+# batches at least this large run on all cores (measured on 2 cores with scripts/bench_sim.py's workload: from
+# N = 2 on the parallel kernel takes 0.64x the serial one's time, 0.50x from N = 16; at N = 1 it takes 1.16x
+# for starting its threads; results are identical)
+PARALLEL_FROM = 2
 
 
 class CommandError(ValueError):
@@ -53,6 +54,7 @@ class Readout:
     wheel_speed: np.ndarray  # rad/s
     gear: np.ndarray  # engaged gear (the offgoing one during a shift)
     target_gear: np.ndarray  # oncoming gear during a shift, else the engaged gear
+    pending_gear: np.ndarray  # the latest gear command not refused (carried out when a running shift ends)
     shifting: np.ndarray  # bool
     lockup_command: np.ndarray  # 0/1
     lockup_fraction: np.ndarray  # capacity fraction 0..1
@@ -70,6 +72,7 @@ class Readout:
     shifts: np.ndarray
     rejected: np.ndarray
     queued: np.ndarray
+    overridden: np.ndarray  # control periods whose lock-up command the protections overrode
     target_time: np.ndarray  # s, NaN until the target speed is reached
     grade_pct: np.ndarray
     target_speed: np.ndarray  # m/s
@@ -109,17 +112,22 @@ class Simulator:
         n: number of vehicles.
         substep_s: fixed integration sub-step h (default 5 ms).
         parallel: run the kernel on all cores (default: when ``n >= PARALLEL_FROM``).
+        protections: the transmission controller's protections (default off, as in ``v0``): the
+            lock-up clutch is released, or not engaged, while the turbine turns slower than
+            ``clutches.min_engine_speed_rpm``, and an upshift that would put the gearbox input below
+            that speed is refused (counted in ``rejected``, overrides in ``overridden``).
     """
 
     def __init__(self, preset: str | DrivelineConfig = "paper-14t", n: int = 1, substep_s: float = 0.005,
-                 parallel: bool | None = None) -> None:
+                 parallel: bool | None = None, protections: bool = False) -> None:
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n = {n!r} is out of range: allowed an integer >= 1")
         self.config = preset if isinstance(preset, DrivelineConfig) else load_preset(preset)
         self.driveline = self.config.build()
         self.n = int(n)
         self.substep_s = float(substep_s)
-        self.P, self.T = pack(self.driveline, self.config.clutches, self.substep_s)
+        self.protections = bool(protections)
+        self.P, self.T = pack(self.driveline, self.config.clutches, self.substep_s, self.protections)
         self._kernel = kernel.advance_parallel if (parallel if parallel is not None else n >= PARALLEL_FROM) \
             else kernel.advance_serial
         self.S = np.zeros((self.n, L.NS))
@@ -256,7 +264,8 @@ class Simulator:
         return Readout(
             time=S[:, L.S_T].copy(), speed=S[:, L.S_WV] * r, engine_speed=S[:, L.S_WE].copy(),
             turbine_speed=S[:, L.S_WT].copy(), wheel_speed=S[:, L.S_WW].copy(), gear=I[:, L.I_GA].copy(),
-            target_gear=np.where(shifting, I[:, L.I_GB], I[:, L.I_GA]), shifting=shifting,
+            target_gear=np.where(shifting, I[:, L.I_GB], I[:, L.I_GA]), pending_gear=I[:, L.I_PENDING].copy(),
+            shifting=shifting,
             lockup_command=I[:, L.I_LU_CMD].copy(), lockup_fraction=S[:, L.S_LUF].copy(),
             lockup_stuck=(I[:, L.I_STUCK + L.L_LU] == 1) & (S[:, L.S_LUF] > 0), throttle=S[:, L.S_THROTTLE].copy(),
             engine_torque=S[:, L.S_M_ENG].copy(), impeller_torque=S[:, L.S_M_P].copy(),
@@ -264,6 +273,7 @@ class Simulator:
             acceleration=S[:, L.S_ACC].copy(), distance=S[:, L.S_DIST].copy(), fuel=S[:, L.S_FUEL].copy(),
             fuel_rate=S[:, L.S_FUEL_RATE].copy(), stalled=I[:, L.I_STALLED] == 1, shifts=I[:, L.I_SHIFTS].copy(),
             rejected=I[:, L.I_REJECTED].copy(), queued=I[:, L.I_QUEUED].copy(),
+            overridden=I[:, L.I_OVERRIDDEN].copy(),
             target_time=S[:, L.S_T_TARGET].copy(),
             grade_pct=np.tan(self.X[:, L.X_ALPHA]) * 100.0, target_speed=self.X[:, L.X_VTARGET].copy(),
         )

@@ -295,7 +295,8 @@ def test_render_rgb_array():
     ("tcenv/Acceleration-v0", [0.7, 0, 3], r"is not integer: allowed MultiDiscrete\(\[6, 2, 11\]\), integers"),
     ("tcenv/Acceleration-v0", [np.inf, 0, 3], "is not integer"),
     ("tcenv/Acceleration-v0", [0, 0], r"action \[0, 0\]: allowed 3 numbers in MultiDiscrete"),
-    ("tcenv/AccelerationContinuous-v0", [0.0, np.nan, 0.0], r"contains NaN: allowed Box\(-1, 1, \(3,\)\), finite"),
+    ("tcenv/AccelerationContinuous-v0", [0.0, np.nan, 0.0],
+     r"contains NaN or infinity: allowed Box\(-1, 1, \(3,\)\), finite"),
     ("tcenv/AccelerationContinuous-v0", [0.0, 0.0], r"allowed 3 numbers in Box"),
 ])
 def test_bad_actions_are_refused_naming_the_action_and_the_space(env_id, action, message):

@@ -19,8 +19,10 @@ from tcenv.envs.vector import AccelerationContinuousVectorEnv, AccelerationVecto
 
 # short episodes of every kind: low targets (reached), a 4 s budget (truncated), lock-up at rest (stalls)
 CFG = {"randomize": True, "random_grade_pct": [0.0, 15.0], "random_soils": ["road", "soft"],
-       "random_payload_kg": [0.0, 4000.0], "random_target_speed_kmh": [5.0, 10.0], "time_budget_s": 4.0}
+       "random_payload_kg": [0.0, 4000.0], "random_start_speed_kmh": [0.0, 0.0], "random_target_speed_kmh": [5.0, 10.0],
+       "time_budget_s": 4.0}
 DISCRETE, CONTINUOUS = "tcenv/Acceleration-v0", "tcenv/AccelerationContinuous-v0"
+DISCRETE_V1, CONTINUOUS_V1 = "tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"
 
 
 def discrete_actions(rng, steps, n, gear_choices=2):
@@ -45,24 +47,33 @@ def end_kind(info):
 
 
 def assert_info_row(vinfo, i, info, where):
-    """The single env's info equals row ``i`` of the vector env's info dict (None there is NaN here)."""
+    """The single env's info equals row ``i`` of the vector env's info dict (v0's None there is NaN here)."""
     for key, value in info.items():
         v = vinfo[key][i]
-        if key == "target_time_s" and value is None:
+        if key == "target_time_s" and (value is None or value != value):
             assert np.isnan(v), where
         else:
             assert v == value, f"{where}: {key} {v!r} != {value!r}"
 
 
-@pytest.mark.parametrize("env_id", [DISCRETE, CONTINUOUS])
-def test_same_step_autoreset_equals_single_envs(env_id):
+# v1 (relative gears, protections, thin info): its protections leave no stall to see
+@pytest.mark.parametrize(("env_id", "version", "ends_seen"), [
+    (DISCRETE, 0, ("target", "stall", "time")), (CONTINUOUS, 0, ("target", "stall", "time")),
+    (DISCRETE_V1, 1, ("target", "time")), (CONTINUOUS_V1, 1, ("target", "time"))])
+def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen):
     n, steps, seed = 4, 150, 5
-    cls = AccelerationContinuousVectorEnv if env_id == CONTINUOUS else AccelerationVectorEnv
-    venv = cls(num_envs=n, config=CFG, autoreset_mode=AutoresetMode.SAME_STEP)
+    continuous = "Continuous" in env_id
+    cls = AccelerationContinuousVectorEnv if continuous else AccelerationVectorEnv
+    venv = cls(num_envs=n, config=CFG, autoreset_mode=AutoresetMode.SAME_STEP, version=version)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     singles = [gym.make(env_id, config=CFG) for _ in range(n)]
     rng = np.random.default_rng(0)
-    actions = continuous_actions(rng, steps, n) if env_id == CONTINUOUS else discrete_actions(rng, steps, n)
+    if continuous:
+        actions = continuous_actions(rng, steps, n)
+        if version == 1:  # relative gears: down / hold / up in equal parts
+            actions[..., 0] = rng.uniform(-1.0, 1.0, (steps, n))
+    else:
+        actions = discrete_actions(rng, steps, n, gear_choices=3 if version == 1 else 2)
     v_obs, v_info = venv.reset(seed=seed)
     for i, e in enumerate(singles):
         o, info = e.reset(seed=seed + i)
@@ -88,8 +99,9 @@ def test_same_step_autoreset_equals_single_envs(env_id):
                 assert "final_info" not in v_info or not v_info["_final_info"][i], where
                 assert_info_row(v_info, i, info, where)
             np.testing.assert_array_equal(v_obs[i], o, err_msg=where)
-    # every kind of episode end happened, several times
-    assert min(ends[k] for k in ("target", "stall", "time")) >= 2, ends
+    # every kind of episode end happened, several times (v1: never a stall)
+    assert min(ends[k] for k in ends_seen) >= 2, ends
+    assert version == 0 or ends["stall"] == 0, ends
     venv.close()
 
 
@@ -121,7 +133,9 @@ def test_native_vec_env_follows_sb3_semantics(relative_gear):
     venv = NativeVecEnv(n, config=CFG, relative_gear=relative_gear)
     venv.seed(seed)  # SB3: sub-env i gets seed + i
     obs = venv.reset()
-    singles = [gym.make(DISCRETE, config=CFG) for _ in range(n)]
+    # relative gears are the env's own mode: the adapter hands the actions through
+    single_cfg = {**CFG, "gear_action": "relative"} if relative_gear else CFG
+    singles = [gym.make(DISCRETE, config=single_cfg) for _ in range(n)]
     last = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
     np.testing.assert_array_equal(obs, np.array(last))
     rng = np.random.default_rng(1)
@@ -134,11 +148,7 @@ def test_native_vec_env_follows_sb3_semantics(relative_gear):
         assert rew.dtype == np.float32 and dones.dtype == bool and len(infos) == n
         for i, e in enumerate(singles):
             where = f"step {t} env {i}"
-            a = actions[t, i].copy()
-            if relative_gear:  # from the single env's own observation: entry 5 = (target gear - 1) / 5
-                target_gear = round(float(last[i][5]) * 5) + 1
-                a[0] = min(max(target_gear + int(a[0]) - 1, 1), 6) - 1
-            o, r, te, tr, info = e.step(a)
+            o, r, te, tr, info = e.step(actions[t, i])
             assert rew[i] == np.float32(r) and dones[i] == (te or tr), where
             if te or tr:
                 np.testing.assert_array_equal(infos[i]["terminal_observation"], o, err_msg=where)

@@ -1,0 +1,139 @@
+"""``tcenv/Acceleration-v1``: its defaults, the gear-action modes, one type per info value, bad actions.
+
+v0 keeps its semantics (absolute gears, no protections, full info, ``target_time_s`` None before the
+target); the vector env equals single envs bit for bit in v1 too (``test_vector.py``).
+"""
+
+import math
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import tcenv  # noqa: F401  (registers the ids)
+from tcenv.envs.config import V1_DEFAULTS, EnvConfig
+from tcenv.envs.registration import ENV_IDS, NEWEST_ENV_ID
+from tcenv.envs.vector import AccelerationVectorEnv
+from tcenv.sim import layout as L
+
+V1, V1C = "tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"
+FLAT = {"randomize": False, "scenario": {"name": "flat-0-60", "target_speed_kmh": 60.0}}
+
+
+def test_ids_and_defaults():
+    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == V1
+    v1 = gym.make(V1).unwrapped
+    for key, value in V1_DEFAULTS.items():
+        assert getattr(v1.config, key) == (tuple(value) if isinstance(value, tuple) else value), key
+    assert v1.action_space == gym.spaces.MultiDiscrete([3, 2, 11])
+    assert gym.make(V1C).action_space == gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    v0 = gym.make("tcenv/Acceleration-v0").unwrapped
+    assert v0.config == EnvConfig() and v0.action_space == gym.spaces.MultiDiscrete([6, 2, 11])
+    assert not v0.core.sim.protections and v1.core.sim.protections
+    # a user's mapping overrides v1's defaults one by one
+    assert gym.make(V1, config={"gear_action": "absolute"}).unwrapped.config.protections
+
+
+def test_v0_info_is_unchanged_and_v1_thin():
+    v0 = gym.make("tcenv/Acceleration-v0")
+    _, info0 = v0.reset(seed=0)
+    assert info0["target_time_s"] is None and "energy_residual" in info0 and "engine_rpm" in info0
+    v1 = gym.make(V1)
+    _, info1 = v1.reset(seed=0)
+    assert info1["target_time_s"] == math.inf and "energy_residual" not in info1
+    for key in ("is_success", "time_s", "speed_kmh", "stalled", "rejected_shifts", "overridden_lockup",
+                "reward_time", "reward_shaping"):
+        assert key in info1, key
+    full = gym.make(V1, config={"info": "full"})
+    assert "energy_residual" in full.reset(seed=0)[1]
+
+
+@pytest.mark.parametrize("env_id", [V1, V1C, "tcenv/Acceleration-v0"])
+def test_every_info_value_keeps_its_type_for_the_episode(env_id):
+    env = gym.make(env_id, config={"time_budget_s": 30.0})
+    env.action_space.seed(1)
+    seen: dict[str, set] = {}
+    for ep in range(3):
+        _, info = env.reset(seed=ep)
+        done = False
+        while not done:
+            for k, v in info.items():
+                seen.setdefault(k, set()).add(type(v))
+            _, _, te, tr, info = env.step(env.action_space.sample())
+            done = te or tr
+        for k, v in info.items():
+            seen.setdefault(k, set()).add(type(v))
+    changing = {k: t for k, t in seen.items() if len(t) > 1}
+    if env_id.endswith("v0"):
+        assert changing == {"target_time_s": {type(None), float}} or not changing  # v0's documented None
+    else:
+        assert not changing, changing
+
+
+def _target(env):
+    return int(env.unwrapped.core.sim.I[0, L.I_PENDING])
+
+
+def test_relative_gear_steps_from_the_target_gear():
+    env = gym.make(V1, config={**FLAT, "protections": False})
+    env.reset(seed=0)
+    assert _target(env) == 1
+    env.step(np.array([0, 0, 10]))  # down at 1st holds
+    assert _target(env) == 1
+    env.step(np.array([2, 0, 10]))  # up: 2nd, a shift starts
+    assert _target(env) == 2
+    env.step(np.array([2, 0, 10]))  # up during the shift: 3rd is queued behind it
+    assert _target(env) == 3
+    env.step(np.array([1, 0, 10]))  # hold
+    assert _target(env) == 3
+    for _ in range(10):
+        env.step(np.array([2, 0, 10]))
+    assert _target(env) == 6  # up at 6th holds
+
+
+@pytest.mark.parametrize(("a0", "gear"), [(-1.0, 1), (-0.34, 1), (-0.33, 2), (0.0, 2), (0.33, 2), (0.34, 3),
+                                          (1.0, 3)])
+def test_continuous_relative_thresholds(a0, gear):
+    env = gym.make(V1C, config={**FLAT, "protections": False})
+    env.reset(seed=0)
+    env.step(np.array([1.0, -1.0, 1.0], dtype=np.float32))  # up to 2nd
+    assert _target(env) == 2
+    env.step(np.array([a0, -1.0, 1.0], dtype=np.float32))
+    assert _target(env) == gear
+
+
+def test_action_masks_mark_what_the_simulator_refuses():
+    env = AccelerationVectorEnv(num_envs=1, config={**FLAT, "scenario": {"start_speed_kmh": 8.0}}, version=1)
+    env.reset(seed=0)
+    masks = env.action_masks()[0]
+    down, hold, up = masks[:3]
+    assert hold
+    assert not down  # 1st gear: down would hold
+    sim = env.core.sim
+    before = int(sim.I[0, L.I_REJECTED])
+    env.step(np.array([[2, 0, 10]]))
+    refused = int(sim.I[0, L.I_REJECTED]) > before
+    assert refused == (not up), (up, refused)  # the mask says up is invalid exactly when the upshift is refused
+
+
+@pytest.mark.parametrize(("env_id", "action", "words"), [
+    (V1C, np.array([np.nan, 0.0, 0.0], dtype=np.float32), "NaN"),
+    (V1C, np.array([0.0, np.inf, 0.0], dtype=np.float32), "infinity"),
+    (V1, np.array([1.0, np.nan, 3.0]), "not integer"),
+    (V1, np.array([1.0, np.inf, 3.0]), "not integer"),
+    (V1, np.array([1.5, 0.0, 3.0]), "not integer"),
+    (V1, np.array([3, 0, 3]), "outside MultiDiscrete([3, 2, 11])"),
+    (V1, np.array([1, 0]), "allowed 3 numbers"),
+    (V1C, np.array([0.0, 0.0]), "allowed 3 numbers"),
+])
+def test_bad_actions_are_refused_clearly(env_id, action, words):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=re.escape(words)):
+        env.step(action)
+    venv = AccelerationVectorEnv(num_envs=2, version=1)
+    venv.reset(seed=0)
+    if action.shape == (3,) and env_id == V1:
+        with pytest.raises(ValueError, match=r"integer|outside"):
+            venv.step(np.stack([action, action]))
