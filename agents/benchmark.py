@@ -251,20 +251,20 @@ class RecordStore:
 
     An interrupted benchmark (Ctrl-C, a crash) leaves every finished policy on disk; ``resume=True``
     reads them back, and ``run_benchmark`` skips a policy whose ``run_key`` is stored. Without
-    ``resume`` the file starts empty.
+    ``resume`` the file starts afresh with the first record written.
     """
 
     def __init__(self, path: Path, resume: bool = False) -> None:
         self.path = path
         self.done: dict[str, list[dict[str, Any]]] = {}
+        # without resume, the file is started afresh at the first record (not before: a run that fails
+        # on a bad spec leaves an earlier run's records alone)
+        self._append = resume
         if resume and path.is_file():
             for line in path.read_text().splitlines():
                 if line.strip():
                     entry = json.loads(line)
                     self.done[self._id(entry["key"])] = entry["records"]
-        else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text("")
 
     @staticmethod
     def _id(key: dict[str, Any]) -> str:
@@ -275,5 +275,7 @@ class RecordStore:
 
     def add(self, key: dict[str, Any], records: list[dict[str, Any]]) -> None:
         self.done[self._id(key)] = records
-        with self.path.open("a") as fh:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a" if self._append else "w") as fh:
             fh.write(json.dumps({"key": key, "records": records}) + "\n")
+        self._append = True

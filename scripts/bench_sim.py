@@ -1,10 +1,11 @@
 """Simulator throughput beside Gymnasium's CartPole, measured in one run on this machine.
 
-    python scripts/bench_sim.py [--seconds 2]
+    python scripts/bench_sim.py [--seconds 1] [--repeats 3]
 
 Prints control periods (0.1 s, 20 sub-steps of 5 ms) per second and sub-steps per second of the
 simulator at N = 1 and N = 4096, next to CartPole-v1 steps/s (unwrapped) and CartPoleVectorEnv
-env-steps/s at N = 4096, and the ratios to the targets of the simulator issue.
+env-steps/s at N = 4096, and the ratios to the targets of the simulator issue; each figure the median
+of ``--repeats`` measurements.
 """
 
 from __future__ import annotations
@@ -17,7 +18,12 @@ import time
 import numpy as np
 
 
-def rate(fn, seconds: float, units_per_call: float) -> float:
+def rate(fn, seconds: float, units_per_call: float, repeats: int = 3) -> float:
+    """Units per second, the median of ``repeats`` measurements of ``once``."""
+    return float(np.median([once(fn, seconds, units_per_call) for _ in range(repeats)]))
+
+
+def once(fn, seconds: float, units_per_call: float) -> float:
     """Units per second: calls of ``fn`` (after one warm-up call) over ``seconds``, times ``units_per_call``."""
     fn()
     n = 0
@@ -31,7 +37,8 @@ def rate(fn, seconds: float, units_per_call: float) -> float:
 def main() -> None:
     """Measure and print the throughput figures (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=2.0, help="measuring time per figure")
+    ap.add_argument("--seconds", type=float, default=1.0, help="measuring time of one repeat")
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
 
     import gymnasium as gym
@@ -51,7 +58,7 @@ def main() -> None:
         if term:
             env.reset()
 
-    cartpole = rate(cp_step, args.seconds, 1)
+    cartpole = rate(cp_step, args.seconds, 1, args.repeats)
     venv = CartPoleVectorEnv(num_envs=4096)
     venv.reset(seed=0)
     vacts = np.random.default_rng(1).integers(0, 2, (64, 4096))
@@ -61,7 +68,7 @@ def main() -> None:
         venv.step(vacts[j[0] % 64])
         j[0] += 1
 
-    cartpole_vec = rate(cpv_step, args.seconds, 4096)
+    cartpole_vec = rate(cpv_step, args.seconds, 4096, args.repeats)
 
     rows = []
     for n in (1, 4096):
@@ -84,7 +91,7 @@ def main() -> None:
             reset_if_needed()
 
         for label, fn in (("advance (checked)", checked), ("advance_valid", raw)):
-            periods = rate(fn, args.seconds, n)
+            periods = rate(fn, args.seconds, n, args.repeats)
             rows.append((n, label, periods, periods * sub))
 
     print(f"# Simulator throughput ({platform.processor() or platform.machine()}, {os.cpu_count()} cores, "

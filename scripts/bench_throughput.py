@@ -88,7 +88,7 @@ def main() -> None:
 
         from agents.rl.sb3_vec_env import NativeVecEnv
 
-        venv = NativeVecEnv(64, config={"randomize": True})  # the SB3 adapter's v0 env (its relative gears)
+        venv = NativeVecEnv(64, version=int(env_id.rsplit("-v", 1)[1]))  # the env id's version, its defaults
         env_time = [0.0]
         inner = venv.step_wait
 

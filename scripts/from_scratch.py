@@ -1,15 +1,18 @@
-"""From-scratch SB3 PPO on ``tcenv/Acceleration-v1``, as a user trains it; gaps to the oracle.
+"""From-scratch SB3 training on the v1 envs, as a user trains them; gaps to the oracle.
 
-    python scripts/from_scratch.py --seed 0 [--minutes 10] [--out out/from_scratch]
+    python scripts/from_scratch.py --algo ppo --seed 0 [--minutes 10] [--out out/from_scratch]
+    python scripts/from_scratch.py --algo ppo_mask      # sb3-contrib MaskablePPO, the env's action masks
+    python scripts/from_scratch.py --algo sac           # SAC on tcenv/AccelerationContinuous-v1
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
 
-No teacher, no demonstrations, no warm start: Stable-Baselines3 PPO with the hyperparameters of
-``agents/rl/hyperparams/from_scratch.yml`` (RL Zoo format, under the env id) on ``make_vec_env`` of the
-registered id with its defaults. Every ``--eval-every`` timesteps the deterministic policy runs a fixed
-validation set of randomised scenarios drawn from the training distribution (seed ``VALIDATION_SEED``);
-the best model on it is kept. That model then runs the default and the held-out suites once, under
-the same TCU protections as the env, beside the oracle; both gap figures are reported (the gap of the
-mean time and the mean of the per-scenario gaps, failures counted at the scenario's time limit).
+No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
+``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
+name of MaskablePPO) on ``make_vec_env`` of the registered id with its defaults. Every
+``--eval-every`` timesteps the deterministic policy runs a fixed validation set of randomised
+scenarios drawn from the training distribution (seed ``VALIDATION_SEED``); the best model on it is
+kept. That model then runs the default and the held-out suites once, under the same TCU protections
+as the env, beside the oracle; both gap figures are reported (the gap of the mean time and the mean
+of the per-scenario gaps, failures counted at the scenario's time limit).
 Wall time counts everything: numba compilation, training and evaluations.
 """
 
@@ -18,29 +21,29 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-ENV_ID = "tcenv/Acceleration-v1"
 VALIDATION_SEED = 2026
 VALIDATION_SIZE = 32
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "agents" / "rl" / "hyperparams" / "from_scratch.yml"
 
 
-def _policy(model: Any, obs_rms: Any, env_config: Any) -> Any:
+def _times(model: Any, obs_rms: Any, env_config: Any, scenarios: list[Any], continuous: bool) -> np.ndarray:
+    """Time to target per scenario (the time limit where not reached), under the env's protections.
+
+    The deterministic policy; MaskablePPO runs without masks here (a masked action is one the simulator
+    refuses, so a hold).
+    """
     from agents.rl.ppo import PPOPolicy
-
-    return PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": 10.0})
-
-
-def _times(model: Any, obs_rms: Any, env_config: Any, scenarios: list[Any]) -> np.ndarray:
-    """Time to target per scenario (the time limit where not reached), under the env's protections."""
     from tcenv.sim.run import accelerate
 
-    res = accelerate(_policy(model, obs_rms, env_config), scenarios, preset=env_config.preset,
+    policy = PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": 10.0, "continuous": continuous})
+    res = accelerate(policy, scenarios, preset=env_config.preset,
                      substep_s=env_config.substep_s, protections=env_config.protections)
     limits = np.array([s.time_limit_s for s in scenarios])
     return np.where(res.reached, res.target_time, limits)
@@ -51,30 +54,64 @@ def _gaps(times: np.ndarray, oracle: np.ndarray) -> dict[str, float]:
             "mean_scenario_gap_pct": float(100 * np.mean(times / oracle - 1))}
 
 
-def train(seed: int, minutes: float, eval_every: int, out: Path) -> dict[str, Any]:
-    """Train one seed; returns (and writes) its record."""
+#: algorithm -> (SB3 class path, env id, hyperparameter file; RL Zoo's algorithm name)
+ALGOS: dict[str, tuple[str, str, str]] = {
+    "ppo": ("stable_baselines3:PPO", "tcenv/Acceleration-v1", "from_scratch.yml"),
+    "ppo_mask": ("sb3_contrib:MaskablePPO", "tcenv/Acceleration-v1", "from_scratch.yml"),
+    "sac": ("stable_baselines3:SAC", "tcenv/AccelerationContinuous-v1", "from_scratch_sac.yml"),
+}
+
+
+def hyperparameters(algo: str) -> dict[str, Any]:
+    """The RL Zoo entry of the algorithm's env id, with its string fields parsed as RL Zoo parses them."""
+    import ast
+
+    import yaml
+
+    from agents.rl.training import _linear_schedule, _parse_dict_call
+
+    _, env_id, name = ALGOS[algo]
+    hp = dict(yaml.safe_load((HYPERPARAMS.parent / name).read_text())[env_id])
+    norm = hp.get("normalize", False)
+    hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
+    hp["policy_kwargs"] = _parse_dict_call(hp.get("policy_kwargs", "dict()"))
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(hp.get(key), str):
+            hp[key] = _linear_schedule(hp[key], key)
+    return hp
+
+
+def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None
+          ) -> dict[str, Any]:
+    """Train one seed; returns (and writes) its record. ``config``: overrides of the env's defaults (ablations)."""
     t_start = time.perf_counter()
+    import importlib
+
     import gymnasium as gym
-    from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
 
     import tcenv  # noqa: F401  (registers the ids)
     from agents.benchmark import run_benchmark
-    from agents.rl.training import load_hyperparams
     from tcenv.config.suites import load_suite
 
-    hp = load_hyperparams(HYPERPARAMS, ENV_ID)
-    env_config = gym.make(ENV_ID).unwrapped.config
-    core = gym.make(ENV_ID).unwrapped.core
+    cls_path, env_id, _ = ALGOS[algo]
+    module, _, cls_name = cls_path.partition(":")
+    algo_cls = getattr(importlib.import_module(module), cls_name)
+    hp = hyperparameters(algo)
+    made = gym.make(env_id, config=config or {}).unwrapped
+    env_config, core = made.config, made.core
+    continuous = bool(made.continuous)
     rng = np.random.default_rng(VALIDATION_SEED)
     validation = [core.pick_scenario(rng, None) for _ in range(VALIDATION_SIZE)]
-    venv = make_vec_env(ENV_ID, n_envs=int(hp["n_envs"]), seed=seed)
-    venv = VecNormalize(venv, **hp["normalize"]) if hp["normalize"] else venv
-    kwargs = {k: hp[k] for k in ("n_steps", "batch_size", "gamma", "n_epochs", "gae_lambda", "learning_rate",
-                                 "ent_coef", "clip_range", "vf_coef", "max_grad_norm") if k in hp}
-    model = PPO(hp["policy"], venv, seed=seed, verbose=0, policy_kwargs=hp["policy_kwargs"], device="cpu", **kwargs)
+    venv = make_vec_env(env_id, n_envs=int(hp.pop("n_envs", 1)), seed=seed, env_kwargs={"config": config or {}})
+    norm = hp.pop("normalize")
+    venv = VecNormalize(venv, **norm) if norm else venv
+    total = int(hp.pop("n_timesteps"))
+    policy_name = hp.pop("policy")
+    hp.pop("env_kwargs", None)
+    model = algo_cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
     out.mkdir(parents=True, exist_ok=True)
     curve: list[dict[str, float]] = []
     best: dict[str, Any] = {"time": np.inf}
@@ -89,7 +126,7 @@ def train(seed: int, minutes: float, eval_every: int, out: Path) -> dict[str, An
             if self.num_timesteps >= self.next_eval or time.perf_counter() > deadline:
                 self.next_eval += eval_every
                 obs_rms = venv.obs_rms if isinstance(venv, VecNormalize) else None
-                t = _times(self.model, obs_rms, env_config, validation)
+                t = _times(self.model, obs_rms, env_config, validation, continuous)
                 row = {"timesteps": self.num_timesteps, "wall_s": time.perf_counter() - t_start,
                        "validation_mean_time_s": float(t.mean()),
                        "validation_reached": int(np.sum(t < np.array([s.time_limit_s for s in validation])))}
@@ -102,16 +139,16 @@ def train(seed: int, minutes: float, eval_every: int, out: Path) -> dict[str, An
                         venv.save(str(out / "vecnormalize.pkl"))
             return time.perf_counter() < deadline
 
-    model.learn(total_timesteps=int(hp["n_timesteps"]), callback=Validate())
+    model.learn(total_timesteps=total, callback=Validate())
     trained_s = time.perf_counter() - t_start
-    best_model = PPO.load(out / "best_model.zip", device="cpu")
-    obs_rms = VecNormalize.load(str(out / "vecnormalize.pkl"), venv).obs_rms if hp["normalize"] else None
+    best_model = algo_cls.load(out / "best_model.zip", device="cpu")
+    obs_rms = VecNormalize.load(str(out / "vecnormalize.pkl"), venv).obs_rms if norm else None
     suites: dict[str, Any] = {}
     for name in ("default", "heldout"):
         suite = load_suite(name)
         oracle_res = run_benchmark(suite, ["oracle"], protections=env_config.protections)
         oracle = np.array([oracle_res.time("oracle", s.name) or s.time_limit_s for s in suite.scenarios])
-        t = _times(best_model, obs_rms, env_config, list(suite.scenarios))
+        t = _times(best_model, obs_rms, env_config, list(suite.scenarios), continuous)
         limits = np.array([s.time_limit_s for s in suite.scenarios])
         suites[name] = {**_gaps(t, oracle), "failed": int(np.sum(t >= limits)),
                         "oracle_mean_time_s": float(oracle.mean())}
@@ -123,7 +160,8 @@ def train(seed: int, minutes: float, eval_every: int, out: Path) -> dict[str, An
                             protections=env_config.protections)
     val_limits = np.array([s.time_limit_s for s in validation])
     val_oracle = np.where(oracle_val.reached, oracle_val.target_time, val_limits)
-    record = {"algo": "sb3-ppo", "env_id": ENV_ID, "seed": seed, "timesteps": model.num_timesteps,
+    record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {}, "seed": seed,
+              "timesteps": model.num_timesteps,
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
               "total_wall_s": time.perf_counter() - t_start, "validation_seed": VALIDATION_SEED,
               "validation_best_mean_time_s": best["time"], "validation_oracle_mean_time_s": float(val_oracle.mean()),
@@ -134,6 +172,93 @@ def train(seed: int, minutes: float, eval_every: int, out: Path) -> dict[str, An
         w.writeheader()
         w.writerows(curve)
     return record
+
+
+def evaluate_cleanrl(run: Path) -> dict[str, Any]:
+    """Gaps of a ``scripts/cleanrl_ppo.py`` run (its ``agent.pt``) on the default and held-out suites (record.json).
+
+    The greedy action of each component, on observations normalised with the run's statistics (as
+    Gymnasium's ``NormalizeObservation`` does), decoded as the env does.
+    """
+    import gymnasium as gym
+    import torch
+
+    import tcenv  # noqa: F401
+    from agents.base import Policy
+    from agents.benchmark import run_benchmark
+    from tcenv.config.suites import load_suite
+    from tcenv.envs.actions import decode_actions
+    from tcenv.envs.observation import build_observation, observation_scales
+    from tcenv.sim.run import accelerate
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from cleanrl_ppo import Agent
+
+    saved = torch.load(run / "agent.pt", weights_only=False)
+    env_config = gym.make(saved["env_id"]).unwrapped.config
+    agent = Agent(len(saved["obs_mean"]), np.array(saved["nvec"]))
+    agent.load_state_dict(saved["agent"])
+    mean, std = saved["obs_mean"], np.sqrt(saved["obs_var"] + 1e-8)
+
+    class Greedy(Policy):
+        name = "cleanrl-ppo"
+
+        def reset(self, sim: Any) -> None:
+            self.sim = sim
+            self.scales = observation_scales(sim.driveline.engine.omega_rated, env_config.time_budget_s)
+
+        def act(self, readout: Any) -> np.ndarray:
+            obs = (build_observation(self.sim, self.scales) - mean) / std
+            with torch.no_grad():
+                a, *_ = agent.act(torch.as_tensor(obs, dtype=torch.float32), greedy=True)
+            return decode_actions(a.numpy(), False, env_config.throttle_levels, env_config.gear_action,
+                                  readout.pending_gear)
+
+    suites: dict[str, Any] = {}
+    for name in ("default", "heldout"):
+        suite = load_suite(name)
+        oracle_res = run_benchmark(suite, ["oracle"], protections=env_config.protections)
+        oracle = np.array([oracle_res.time("oracle", s.name) or s.time_limit_s for s in suite.scenarios])
+        res = accelerate(Greedy(), list(suite.scenarios), preset=env_config.preset, substep_s=env_config.substep_s,
+                         protections=env_config.protections)
+        limits = np.array([s.time_limit_s for s in suite.scenarios])
+        t = np.where(res.reached, res.target_time, limits)
+        suites[name] = {**_gaps(t, oracle), "failed": int(np.sum(t >= limits)),
+                        "oracle_mean_time_s": float(oracle.mean())}
+    record = {"algo": "cleanrl-style ppo", "env_id": saved["env_id"], "seed": int(run.name.rsplit("seed", 1)[-1]),
+              "timesteps": int(saved["timesteps"]), "total_wall_s": float(saved["wall_s"]), "suites": suites}
+    (run / "record.json").write_text(json.dumps(record, indent=2))
+    return record
+
+
+def plot(root: Path, out: Path) -> None:
+    """Validation mean time against wall time of every SB3 run under ``root``, the oracle's as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    oracle = None
+    for p in sorted(root.glob("*/learning_curve.csv")):
+        rows = list(csv.DictReader(p.open()))
+        if not rows or "validation_mean_time_s" not in rows[0]:
+            continue
+        ax.plot([float(r["wall_s"]) / 60 for r in rows], [float(r["validation_mean_time_s"]) for r in rows],
+                label=p.parent.name, marker=".")
+        rec = p.parent / "record.json"
+        if rec.is_file():
+            oracle = json.loads(rec.read_text()).get("validation_oracle_mean_time_s", oracle)
+    if oracle is not None:
+        ax.axhline(oracle, color="k", ls="--", lw=1, label="oracle")
+    ax.set_xlabel("wall time, min (2 cores)")
+    ax.set_ylabel(f"validation mean time, s ({VALIDATION_SIZE} random scenarios)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
 
 
 def table(root: Path) -> str:
@@ -152,16 +277,29 @@ def table(root: Path) -> str:
 def main() -> None:
     """Parse the arguments; train a seed or print the table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--minutes", type=float, default=10.0, help="wall-time budget of the training (default 10)")
     ap.add_argument("--eval-every", type=int, default=100_000, help="timesteps between validation runs")
     ap.add_argument("--out", type=Path, default=Path("out/from_scratch"))
+    ap.add_argument("--config", type=json.loads, default=None,
+                    help='overrides of the env defaults as JSON, for ablations (e.g. \'{"throttle_levels": 2}\')')
+    ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
+    ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
+    ap.add_argument("--evaluate-cleanrl", type=Path, default=None,
+                    help="evaluate a scripts/cleanrl_ppo.py run directory and write its record.json")
     args = ap.parse_args()
     if args.table is not None:
         print(table(args.table))
+        if args.plot is not None:
+            plot(args.table, args.plot)
         return
-    rec = train(args.seed, args.minutes, args.eval_every, args.out / f"sb3-ppo-seed{args.seed}")
+    if args.evaluate_cleanrl is not None:
+        print(json.dumps(evaluate_cleanrl(args.evaluate_cleanrl), indent=2))
+        return
+    rec = train(args.algo, args.seed, args.minutes, args.eval_every,
+                args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config)
     print(json.dumps(rec, indent=2))
 
 

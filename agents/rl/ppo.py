@@ -140,9 +140,10 @@ class PPOPolicy(Policy):
         if self.meta.get("relative_gear", False) and self.env_config.gear_action == "absolute":
             # a 0.3 model: the SB3 adapter turned its relative gears into absolute ones from the target gear
             return decode_actions(relative_to_absolute(a, readout.target_gear), False, self.env_config.throttle_levels)
-        # a v1 model's relative gear steps from the gear the simulator heads for, as in the env
-        return decode_actions(a, False, self.env_config.throttle_levels, self.env_config.gear_action,
-                              readout.pending_gear)
+        # a v1 model's relative gear steps from the gear the simulator heads for, as in the env; a model of a
+        # Continuous id (SAC, say; ``meta["continuous"]``) acts in its Box
+        return decode_actions(a, bool(self.meta.get("continuous", False)), self.env_config.throttle_levels,
+                              self.env_config.gear_action, readout.pending_gear)
 
 
 def load_ppo_policy(path: str | Path | None = None) -> PPOPolicy:

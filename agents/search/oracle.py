@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -75,10 +76,12 @@ def encode(lockup_kmh: Sequence[float], upshift_kmh: Sequence[float], release: b
 def schedule_from_run(res: RunResult, k: int = 0) -> tuple[list[float], list[float], bool]:
     """The speeds at which a run engaged the lock-up in each gear and commanded each upshift.
 
-    Speeds in km/h, inf where never; also whether the lock-up clutch was opened during a shift.
+    Speeds in km/h, inf where never; also whether the lock-up clutch was opened during a shift. Only
+    vehicle ``k``'s own run counts (up to its ``end_index``), not what it did while others ran on.
     """
-    v = res.trace["speed"][:-1, k] * M_S_TO_KMH
-    cmd = res.commands[:, k, :]
+    end = int(res.end_index[k])
+    v = res.trace["speed"][:end, k] * M_S_TO_KMH
+    cmd = res.commands[:end, k, :]
     lockups = []
     for g in range(1, N_GEARS + 1):
         hit = np.nonzero((cmd[:, 0] == g) & (cmd[:, 1] > 0.5))[0]
@@ -87,7 +90,7 @@ def schedule_from_run(res: RunResult, k: int = 0) -> tuple[list[float], list[flo
     for g in range(1, N_GEARS):
         hit = np.nonzero(cmd[:, 0] > g)[0]
         ups.append(float(v[hit[0]]) if hit.size else float("inf"))
-    shifting = res.trace["shifting"][:-1, k]
+    shifting = res.trace["shifting"][:end, k]
     locked_once = np.nonzero(cmd[:, 1] > 0.5)[0]
     released = bool(locked_once.size and np.any((cmd[locked_once[0]:, 1] < 0.5) & shifting[locked_once[0]:]))
     return lockups, list(np.maximum.accumulate(ups)), released
@@ -143,11 +146,7 @@ class OraclePolicy(SchedulePolicy):
                 "seeds": sorted(getattr(p, "name", getattr(p, "__name__", "?")) for p in self.seed_policies)}
 
     def reset(self, sim: Simulator) -> None:
-        from tqdm import tqdm
-
-        self.results = [self.solve(sim.config, sc, sim.substep_s, sim.protections)
-                        for sc in tqdm(sim.scenarios, desc="oracle", unit="scenario", leave=False,
-                                       disable=not self.progress)]
+        self.results = self.solve_many(sim.config, list(sim.scenarios), sim.substep_s, sim.protections)
         self.lockup_kmh = np.array([r.lockup_kmh for r in self.results])
         self.upshift_kmh = np.array([r.upshift_kmh for r in self.results])
         self.release = np.array([r.release_lockup_in_shift for r in self.results])
@@ -161,49 +160,123 @@ class OraclePolicy(SchedulePolicy):
     def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005,
               protections: bool = False) -> OracleResult:
         """The best schedule for one scenario (from the cache when there), under the given TCU rules."""
-        path = cache_dir() / "oracle" / f"{self._key(config, scenario, substep_s, protections)}.json"
-        if self.use_cache and path.is_file():
-            return OracleResult(**json.loads(path.read_text()))
-        cap = scenario.target_speed_kmh + 1.0
-        seeds: dict[str, float | None] = {}
-        seed_rows = []
+        return self.solve_many(config, [scenario], substep_s, protections)[0]
+
+    def solve_many(self, config: DrivelineConfig, scenarios: Sequence[Scenario], substep_s: float = 0.005,
+                   protections: bool = False) -> list[OracleResult]:
+        """``solve`` for every scenario, the searches of those not cached run side by side.
+
+        Every scenario's search is its own differential evolution, as if run alone; the seed policies run
+        once on all scenarios, and each generation of every search is one batched simulator run of all
+        the populations together (vehicles are independent, so the results are those of separate runs).
+        """
+        paths = [cache_dir() / "oracle" / f"{self._key(config, sc, substep_s, protections)}.json" for sc in scenarios]
+        results: list[OracleResult | None] = [
+            OracleResult(**json.loads(p.read_text())) if self.use_cache and p.is_file() else None for p in paths]
+        todo = [i for i, r in enumerate(results) if r is None]
+        if todo:
+            solved = self._search([scenarios[i] for i in todo], config, substep_s, protections)
+            for i, res in zip(todo, solved, strict=True):
+                results[i] = res
+                if self.use_cache:
+                    paths[i].parent.mkdir(parents=True, exist_ok=True)
+                    paths[i].write_text(json.dumps(dataclasses.asdict(res), indent=2))
+        return [r for r in results if r is not None]
+
+    def _seed_rows(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool
+                   ) -> tuple[list[dict[str, float | None]], list[np.ndarray]]:
+        """Per scenario: each seed policy's time (s, None where not reached) and its schedule as search vectors."""
+        seeds: list[dict[str, float | None]] = [{} for _ in scenarios]
+        rows: list[list[np.ndarray]] = [[] for _ in scenarios]
         for make in self.seed_policies:
             pol = make()
-            res = accelerate(pol, scenario, preset=config, substep_s=substep_s, protections=protections)
-            seeds[pol.name] = float(res.target_time[0]) if res.reached[0] else None
-            if isinstance(pol, SchedulePolicy) and pol.lockup_kmh.shape[0] == 1:
-                # a schedule policy's own speeds: exact, where a run's would be rounded to control periods
-                seed_rows.append(encode(pol.lockup_kmh[0], pol.upshift_kmh[0], bool(pol.release[0]), cap))
-            else:
-                lk, ups, rel = schedule_from_run(res)
-                seed_rows.append(encode(lk, ups, rel, cap))
-        finite = [t for t in seeds.values() if t is not None]
-        limit = min(scenario.time_limit_s, 1.5 * max(finite) + 5.0) if finite else scenario.time_limit_s
-        trial = scenario.replace(time_limit_s=limit)
-        evaluations = 0
-        sims: dict[int, Simulator] = {}
+            res = accelerate(pol, scenarios, preset=config, substep_s=substep_s, protections=protections)
+            for k, sc in enumerate(scenarios):
+                cap = sc.target_speed_kmh + 1.0
+                seeds[k][pol.name] = float(res.target_time[k]) if res.reached[k] else None
+                if isinstance(pol, SchedulePolicy) and pol.lockup_kmh.shape[0] == len(scenarios):
+                    # a schedule policy's own speeds: exact, where a run's would be rounded to control periods
+                    rows[k].append(encode(pol.lockup_kmh[k], pol.upshift_kmh[k], bool(pol.release[k]), cap))
+                else:
+                    lk, ups, rel = schedule_from_run(res, k)
+                    rows[k].append(encode(lk, ups, rel, cap))
+        return seeds, [np.array(r) if r else np.zeros((0, N_PARAMS)) for r in rows]
 
-        def objective(x: np.ndarray) -> np.ndarray:
-            nonlocal evaluations
-            pop = np.asarray(x).T  # scipy hands (N, S)
-            n = pop.shape[0]
-            evaluations += n
-            lk, ups, rel = decode(pop)
+    def _search(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool
+                ) -> list[OracleResult]:
+        from tqdm import tqdm
+
+        seeds, seed_rows = self._seed_rows(scenarios, config, substep_s, protections)
+        trials, limits = [], []
+        for sc, sd in zip(scenarios, seeds, strict=True):
+            finite = [t for t in sd.values() if t is not None]
+            limit = min(sc.time_limit_s, 1.5 * max(finite) + 5.0) if finite else sc.time_limit_s
+            limits.append(limit)
+            trials.append(sc.replace(time_limit_s=limit))
+        sims: dict[int, Simulator] = {}
+        # a generation of every search is started: 1 (initial population) + maxiter, + 1 (final candidates)
+        bar = tqdm(total=self.maxiter + 2, desc="oracle", unit="generation", leave=False, disable=not self.progress)
+
+        def run_batch(requests: dict[int, np.ndarray]) -> dict[int, np.ndarray]:
+            """Scores of every search's population (requests: search index -> (S, 12) vectors), in one run."""
+            order = sorted(requests)
+            pops = [requests[i] for i in order]
+            n = sum(len(p) for p in pops)
             if n not in sims:
                 sims[n] = Simulator(config, n=n, substep_s=substep_s, protections=protections)
-            res = accelerate(SchedulePolicy(lk, ups, rel), [trial] * n, sim=sims[n])
-            v_end = res.trace["speed"][-1] * M_S_TO_KMH
-            # not reached: the limit plus the speed still missing, so that the search sees the way
-            gap = np.maximum(scenario.target_speed_kmh - v_end, 0.0) / M_S_TO_KMH
-            return np.where(res.reached, res.target_time, limit + gap)
+            lk, ups, rel = decode(np.vstack(pops))
+            batch = [trials[i] for i in order for _ in range(len(requests[i]))]
+            res = accelerate(SchedulePolicy(lk, ups, rel), batch, sim=sims[n])
+            # each vehicle's speed when its own run ended (not when the batch did)
+            v_end = res.trace["speed"][res.end_index, np.arange(n)] * M_S_TO_KMH
+            out, at = {}, 0
+            for i, p in zip(order, pops, strict=True):
+                sl = slice(at, at + len(p))
+                # not reached: the limit plus the speed still missing, so that the search sees the way
+                gap = np.maximum(scenarios[i].target_speed_kmh - v_end[sl], 0.0) / M_S_TO_KMH
+                out[i] = np.where(res.reached[sl], res.target_time[sl], limits[i] + gap)
+                at += len(p)
+            if 0 in requests:
+                bar.update(1)
+            return out
 
+        lockstep = _Lockstep(len(scenarios), run_batch)
+        evaluations = [0] * len(scenarios)
+        results: list[OracleResult | None] = [None] * len(scenarios)
+
+        def search(i: int) -> None:
+            def objective(x: np.ndarray) -> np.ndarray:
+                pop = np.asarray(x).T  # scipy hands (N, S)
+                evaluations[i] += pop.shape[0]
+                return lockstep.evaluate(i, pop)
+
+            try:
+                results[i] = self._one_search(i, scenarios[i], seeds[i], seed_rows[i], limits[i], objective,
+                                              evaluations)
+            finally:
+                lockstep.leave(i)
+
+        threads = [threading.Thread(target=search, args=(i,), name=f"oracle-{i}") for i in range(len(scenarios))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        bar.close()
+        lockstep.raise_error()
+        return [r for r in results if r is not None]
+
+    def _one_search(self, i: int, scenario: Scenario, seeds: dict[str, float | None], seeds_arr: np.ndarray,
+                    limit: float, objective: Callable[[np.ndarray], np.ndarray], evaluations: list[int]
+                    ) -> OracleResult:
+        """One scenario's differential evolution, seeded with the seed policies' schedules."""
+        cap = scenario.target_speed_kmh + 1.0
         bounds = [(0.0, cap)] * N_GEARS + [(1.0, cap)] + [(0.0, cap)] * (N_GEARS - 2) + [(0.0, 1.0)]
         rng = np.random.default_rng(self.seed)
         size = self.popsize * N_PARAMS
         lo = np.array([b[0] for b in bounds])
         hi = np.array([b[1] for b in bounds])
         init = lo + rng.random((size, N_PARAMS)) * (hi - lo)
-        seeds_arr = np.clip(np.array(seed_rows), lo, hi) if seed_rows else np.zeros((0, N_PARAMS))
+        seeds_arr = np.clip(seeds_arr, lo, hi)
         init[: len(seeds_arr)] = seeds_arr
         de = differential_evolution(objective, bounds, init=init, maxiter=self.maxiter, seed=self.seed, polish=False,
                                     vectorized=True, updating="deferred", tol=0.0, atol=0.0)
@@ -213,9 +286,49 @@ class OraclePolicy(SchedulePolicy):
         best = int(np.argmin(scores))
         best_lk, best_ups, best_rel = decode(candidates[best])
         ok = scores[best] < limit
-        result = OracleResult(float(scores[best]) if ok else None, [float(x) for x in best_lk[0]],
-                              [float(u) for u in best_ups[0]], bool(best_rel[0]), evaluations, seeds)
-        if self.use_cache:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(dataclasses.asdict(result), indent=2))
-        return result
+        return OracleResult(float(scores[best]) if ok else None, [float(x) for x in best_lk[0]],
+                            [float(u) for u in best_ups[0]], bool(best_rel[0]), evaluations[i], seeds)
+
+
+class _Lockstep:
+    """Gathers one population from every running search, scores them all in one batched run, hands back each.
+
+    The searches run in threads only to be written as ordinary scipy calls; one thread at a time simulates
+    (the last to submit), the others wait. A search that ends leaves, so the rest are not kept waiting.
+    """
+
+    def __init__(self, n: int, run_batch: Callable[[dict[int, np.ndarray]], dict[int, np.ndarray]]) -> None:
+        self._cond = threading.Condition()
+        self._active = set(range(n))
+        self._pending: dict[int, np.ndarray] = {}
+        self._done: dict[int, np.ndarray] = {}
+        self._run = run_batch
+        self._error: BaseException | None = None
+
+    def _run_if_complete(self) -> None:
+        if self._pending and set(self._pending) >= self._active:
+            batch, self._pending = self._pending, {}
+            try:
+                self._done.update(self._run(batch))
+            except BaseException as exc:  # handed to every waiting search, and re-raised by the caller
+                self._error = exc
+            self._cond.notify_all()
+
+    def evaluate(self, i: int, pop: np.ndarray) -> np.ndarray:
+        with self._cond:
+            self._pending[i] = pop
+            self._run_if_complete()
+            while i not in self._done and self._error is None:
+                self._cond.wait()
+            if self._error is not None:
+                raise RuntimeError("the oracle's batched run failed") from self._error
+            return self._done.pop(i)
+
+    def leave(self, i: int) -> None:
+        with self._cond:
+            self._active.discard(i)
+            self._run_if_complete()
+
+    def raise_error(self) -> None:
+        if self._error is not None:
+            raise self._error

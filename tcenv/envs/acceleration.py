@@ -83,16 +83,19 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     with an extra penalty equal to the unused time budget, so a stalled episode returns ``-time_budget``,
     the same as running out of time: stalling never pays. Optional potential-based shaping
     (``shaping=True``): ``gamma*Phi(s') - Phi(s)`` with ``Phi = -(v_target - v)/a_ref`` and ``Phi = 0``
-    at episode end, which leaves the optimal policy unchanged; on in v1 with ``gamma = 0.99``, the
-    discount of the common PPO defaults. ``info`` carries the terms (``reward_time``, ``reward_stall``,
+    at episode end, which leaves the optimal policy unchanged. On in v1 with ``shaping_gamma = 1``: the
+    terms then sum to ``-Phi(s0)`` in the undiscounted return, the task's measure, and standing still earns
+    nothing (with 0.99 each step would earn ``0.01 * gap / a_ref``, more than the time penalty for speed
+    gaps above 10 m/s, and PPO learnt to idle). ``info`` carries the terms (``reward_time``, ``reward_stall``,
     ``reward_shaping``).
 
     ## Info
 
     ``info = "full"`` (v0's default): every readout of ``tcenv.envs.info.INFO`` and the energy residual,
-    recomputed each step. ``"thin"`` (v1's default): time, speed, gear, the counts, the outcome
-    (``is_success``, ``target_time_s``, ``stalled``) and the reward terms. Each value keeps one type
-    for the whole episode in v1 (``target_time_s`` is +inf before the target; v0 gives None there).
+    recomputed each step, and the scenario's name. ``"thin"`` (v1's default): time, speed, gear, the
+    counts, the outcome (``is_success``, ``target_time_s``, ``stalled``) and the reward terms, all numbers.
+    Each value keeps one type for the whole episode in v1 (``target_time_s`` is +inf before the target;
+    v0 gives None there).
 
     ## Starting State
 
@@ -122,7 +125,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     * v1 (tcenv 0.4): TCU protections on, relative gear actions, thin info with one type per value,
       randomised scenarios by default (grades 0-40 %, road and soft soil, payload 0-8 t, rolling starts
       to 30 km/h, half the episodes at rest, targets 12-80 km/h that the vehicle can reach), shaping on
-      with gamma 0.99. Same observation, control period and reward.
+      with ``shaping_gamma = 1``. Same observation, control period and reward.
     * v0: initial version (tcenv 0.2: randomised targets stay below the reachable top speed, optional
       standing starts, observation 17: speed / target speed). Kept as it was.
     """
@@ -161,7 +164,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     def _info(self, terms: RewardTerms, row: list[float] | None = None) -> dict[str, Any]:
         info = self.core.info_one(row)
         info.update(terms.info())
-        info["scenario"] = self.scenario.name
+        if self.core.info.full:  # a string: batched readers (TorchRL's) cannot stack it, so not in the thin info
+            info["scenario"] = self.scenario.name
         return info
 
     def action_masks(self) -> np.ndarray:

@@ -39,7 +39,8 @@ class EnvConfig(Config):
         shaping: add potential-based shaping ``gamma*Phi(s') - Phi(s)`` with
             ``Phi = -(v_target - v)/shaping_accel_m_s2`` (an estimate of the time still needed, s);
             ``Phi = 0`` at episode end, so the optimal policy does not change (Ng et al. 1999).
-        shaping_gamma: the discount the shaping assumes (use the agent's gamma).
+        shaping_gamma: the discount the shaping assumes: 1 keeps the undiscounted return's ranking of
+            policies exactly (v1's default), the agent's gamma its discounted return's.
         shaping_accel_m_s2: the acceleration that converts the speed gap into seconds.
         protections: the transmission controller's protections (``tcenv.sim.simulator.Simulator``):
             no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
@@ -130,7 +131,10 @@ V1_DEFAULTS: dict[str, Any] = {
     "random_target_speed_kmh": (12.0, 80.0),
     "random_standing_start_probability": 0.5,
     "shaping": True,
-    "shaping_gamma": 0.99,  # the discount of SB3's, CleanRL's and RLlib's PPO defaults
+    # gamma_F = 1: the shaping telescopes to -Phi(s0) in the undiscounted return, the task's own measure, and
+    # standing still earns nothing. With gamma_F = 0.99 each step earned (1 - 0.99) * gap / a_ref, more than
+    # the 0.1 s time penalty for gaps above 10 m/s: two of three PPO seeds settled on idling (docs/results.md)
+    "shaping_gamma": 1.0,
 }
 DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS}
 

@@ -41,6 +41,7 @@ from tcenv.sim.borrow import borrowed
 from tcenv.sim.layout import (
     I_A_RELEASED,
     I_DIR,
+    I_FROZEN,
     I_GA,
     I_GB,
     I_LU_CMD,
@@ -661,7 +662,7 @@ def _advance_one(Srow, Irow, Urow, X, P, T, duration, wk):
     holder catch the vehicle, take Heun's step (cut at a slip crossing), account energy and fuel,
     update the state and readouts, and test for the target speed and for a stall.
     """
-    if Irow[I_STALLED] != 0:
+    if Irow[I_STALLED] != 0 or Irow[I_FROZEN] != 0:
         return
     lu_cmd, thr = _take_commands(Srow, Irow, Urow)
     overridden = False

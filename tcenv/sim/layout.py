@@ -102,10 +102,11 @@ I_FIELDS: tuple[tuple[str, int], ...] = (
     ("I_REJECTED", 1),  # gear commands rejected (a downshift's over-speed; with protections an upshift's under-speed)
     ("I_QUEUED", 1),  # gear commands that arrived during a shift and were held
     ("I_OVERRIDDEN", 1),  # control periods in which the TCU protections released or withheld the lock-up
+    ("I_FROZEN", 1),  # 1: not advanced any more (its run has ended; set by tcenv.sim.run.accelerate)
 )
 I_INDEX, NI = columns(I_FIELDS)
 (I_GA, I_GB, I_STUCK, I_DIR, I_A_RELEASED, I_PENDING, I_LU_CMD, I_STALLED, I_SHIFTS, I_REJECTED,
- I_QUEUED, I_OVERRIDDEN) = I_INDEX.values()
+ I_QUEUED, I_OVERRIDDEN, I_FROZEN) = I_INDEX.values()
 
 # --- U: commands -----------------------------------------------------------------------------
 U_FIELDS = tuple(_one("U_GEAR", "U_LOCKUP", "U_THROTTLE"))  # gear 1..N_GEARS, lock-up 0/1, throttle 0..1

@@ -10,6 +10,7 @@ import numpy as np
 
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
+from tcenv.sim import layout as L
 from tcenv.sim.simulator import Readout, Simulator
 from tcenv.units import M_S_TO_KMH
 
@@ -44,6 +45,8 @@ class RunResult:
         milestone_times: {km/h: times (s)} for 20/40/60 km/h, NaN where not reached.
         energy: the energy audit (``Simulator.energy_audit``) at the end.
         shifts, fuel_kg, rejected, queued: per vehicle.
+        end_index: per vehicle, the trace row at which its run ended (its state is frozen after it
+            while others run; rows after it are not its run's).
     """
 
     scenarios: list[Scenario]
@@ -57,6 +60,7 @@ class RunResult:
     fuel_kg: np.ndarray
     rejected: np.ndarray
     queued: np.ndarray
+    end_index: np.ndarray
 
     @property
     def reached(self) -> np.ndarray:
@@ -118,8 +122,8 @@ def accelerate(
     limit = np.array([s.time_limit_s for s in scen])
     rows: list[Readout] = [sim.readout()]
     cmds: list[np.ndarray] = []
-    # a vehicle's outcome is read when it finishes, not when the batch does: it keeps being stepped while
-    # others run, and what it does then must not depend on which scenarios share its batch
+    # a vehicle's outcome is read when it finishes, not when the batch does, and it is frozen from then on:
+    # what it does or reports must not depend on which scenarios share its batch
     done_at = np.full(n, -1)
     state_at_end = sim.S.copy()  # each vehicle's float state when it finished, for its energy audit
     while True:
@@ -129,6 +133,9 @@ def accelerate(
         if np.any(newly):
             done_at[newly] = len(rows) - 1
             state_at_end[newly] = sim.S[newly]
+            # its run is over: the kernel skips it from now on (nothing after its end row is read; a batch
+            # of short and long runs costs no more than the runs alone)
+            sim.I[newly, L.I_FROZEN] = 1
         if not np.any(active):
             break
         u = np.asarray(act(ro), dtype=float).reshape(n, 3)
@@ -147,4 +154,4 @@ def accelerate(
     milestones = {m: np.array([_crossing_times(t[:, k], v[:, k], m) for k in range(n)]) for m in MILESTONES_KMH}
     return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), target_time, reasons, milestones,
                      sim.energy_audit(state_at_end),
-                     at_end("shifts"), at_end("fuel"), at_end("rejected"), at_end("queued"))
+                     at_end("shifts"), at_end("fuel"), at_end("rejected"), at_end("queued"), done_at.copy())

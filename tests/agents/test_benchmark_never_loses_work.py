@@ -6,7 +6,8 @@ import textwrap
 import jsonschema
 import pytest
 
-from agents.benchmark import RESULTS_SCHEMA, RecordStore, run_benchmark
+from agents.benchmark import RESULTS_SCHEMA, RecordStore, run_benchmark, run_key
+from agents.registry import make_policy
 from tcenv.cli import main
 from tcenv.config.suites import load_suite
 
@@ -49,6 +50,10 @@ class FlatOnly(PaperPolicy):
     def incompatibility(self, config, protections):
         return None if not protections else "drives without the TCU protections only"
 '''
+
+
+def run_key_of(spec, suite_path):
+    return run_key(load_suite(suite_path), "paper-14t", False, spec, make_policy(spec))
 
 
 @pytest.fixture
@@ -121,9 +126,12 @@ def test_resume_reuses_records_under_an_equal_key_only(tiny, tmp_path):
     # other rules: a different key, so it runs
     run_benchmark(load_suite(tiny), [spec], protections=True, store=RecordStore(path, resume=True))
     assert bench_test_policies.CALLS["n"] > calls
-    # without --resume the store starts empty
-    RecordStore(path)
-    assert path.read_text() == ""
+    # without --resume the store starts afresh with its first record
+    before = path.read_text()
+    fresh = RecordStore(path)
+    assert path.read_text() == before and fresh.get(run_key_of(spec, tiny)) is None
+    run_benchmark(load_suite(tiny), ["paper"], store=fresh)
+    assert [json.loads(x)["key"]["policy"] for x in path.read_text().splitlines()] == ["paper"]
 
 
 def test_cli_resume_writes_the_same_leaderboard(tiny, tmp_path, monkeypatch, capsys):
@@ -135,3 +143,16 @@ def test_cli_resume_writes_the_same_leaderboard(tiny, tmp_path, monkeypatch, cap
     assert main([*args, "--resume"]) == 0
     assert (out / "leaderboard.md").read_text() == board
     assert (out / "records.jsonl").read_text().count("\n") == 2
+
+
+def test_cli_protections_run_every_policy_under_the_rules(tiny, tmp_path, monkeypatch):
+    monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path / "cache"))
+    out = tmp_path / "bench"
+    assert main(["bench", "--suite", str(tiny), "--policies", "paper,shift-map", "--out", str(out), "--no-progress",
+                 "--protections"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["protections"] is True and doc["skipped"] == []
+    assert "TCU protections on" in (out / "leaderboard.md").read_text()
+    plain = run_benchmark(load_suite(tiny), ["paper", "shift-map"])
+    # the paper schedule never asks for what the protections refuse on these scenarios: same times
+    assert [r["time_s"] for r in doc["records"]] == [r["time_s"] for r in plain.records]

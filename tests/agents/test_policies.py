@@ -99,6 +99,22 @@ def test_oracle_is_never_slower_than_the_schedule_policies(tmp_path, monkeypatch
     assert again.results[0].evaluations == oracle.results[0].evaluations
 
 
+def test_batched_oracle_searches_equal_separate_ones():
+    """Searches run side by side (one batched run per generation) give what each gives alone, bit for bit.
+
+    The scenarios differ in time limits and lengths, so vehicles of a short search keep being stepped while
+    a long one runs; none of that may reach a result.
+    """
+    scen = [*SMALL, Scenario(name="grade25-soft-0-10", grade_pct=25.0, soil="soft", target_speed_kmh=10.0,
+                             time_limit_s=30.0)]
+    config = load_preset("paper-14t")
+    oracle = OraclePolicy(popsize=3, maxiter=3, use_cache=False, progress=False)
+    together = oracle.solve_many(config, scen)
+    alone = [oracle.solve(config, sc) for sc in scen]
+    assert together == alone
+    assert len({r.time_s for r in together}) == len(scen)
+
+
 LOCKUP = [[8.0, 0.0, 0.0, 0.0, 0.0, 0.0], [12.0, 22.0, 0.0, 0.0, 0.0, 0.0], [np.inf, 14.0, 24.0, 0.0, 0.0, 0.0]]
 UPSHIFT = [[12.0, 25.0, 40.0, 55.0, 70.0], [15.0, 30.0, 45.0, 60.0, 75.0], [18.0, 28.0, 38.0, 50.0, 62.0]]
 THREE = [Scenario(target_speed_kmh=80.0), Scenario(payload_kg=5000.0, target_speed_kmh=80.0),

@@ -3,7 +3,7 @@
 #   python -m rl_zoo3.train --algo ppo --env tcenv/Acceleration-v1 --gym-packages tcenv \
 #       -conf agents/rl/hyperparams/from_scratch.yml
 # v1's defaults do the rest: relative gear actions, the TCU protections, the randomised training
-# distribution and potential-based shaping with gamma 0.99 (tcenv.envs.config.V1_DEFAULTS).
+# distribution and potential-based shaping with shaping_gamma = 1 (tcenv.envs.config.V1_DEFAULTS).
 # SB3's PPO defaults except the vector size, the rollout length and observation normalisation.
 tcenv/Acceleration-v1:
   n_envs: 16

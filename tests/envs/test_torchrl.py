@@ -1,0 +1,33 @@
+"""TorchRL consumes the v1 envs: ``check_env_specs`` single and batched, with a rollout.
+
+TorchRL reads ``info`` into specs from a dummy rollout and stacks the values of a batch; v1's info is
+numbers only, each of one type for the whole episode. (v0's single env gives ``target_time_s`` None
+before the target, which TorchRL's batched reader cannot stack: use v1 there.)
+"""
+
+import numpy as np
+import pytest
+
+torchrl_envs = pytest.importorskip("torchrl.envs")
+from torchrl.envs.utils import check_env_specs  # noqa: E402
+
+import tcenv  # noqa: E402,F401  (registers the ids)
+
+
+@pytest.mark.parametrize("env_id", ["tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"])
+def test_single_env_passes_check_env_specs(env_id):
+    env = torchrl_envs.GymEnv(env_id, categorical_action_encoding=True)
+    check_env_specs(env)
+    td = env.rollout(30)
+    assert td["next", "reward"].shape == (30, 1)
+    assert np.isfinite(td["next", "reward"].numpy()).all()
+
+
+@pytest.mark.parametrize("env_id", ["tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"])
+def test_batched_env_passes_check_env_specs(env_id):
+    env = torchrl_envs.GymEnv(env_id, num_envs=3, categorical_action_encoding=True)
+    check_env_specs(env)
+    td = env.rollout(30)
+    assert td.batch_size == (3, 30)
+    assert td["next", "time_s"].shape == (3, 30)
+    assert np.isfinite(td["next", "reward"].numpy()).all()
