@@ -23,7 +23,9 @@ def test_single_env_passes_check_env_specs(env_id):
     assert np.isfinite(td["next", "reward"].numpy()).all()
 
 
-@pytest.mark.parametrize("env_id", ["tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"])
+# batched: TorchRL steps gymnasium's AsyncVectorEnv, whose worker processes import nothing by themselves; the
+# "module:id" form makes gymnasium import tcenv there (a bare id fails with "Namespace tcenv not found")
+@pytest.mark.parametrize("env_id", ["tcenv:tcenv/Acceleration-v1", "tcenv:tcenv/AccelerationContinuous-v1"])
 def test_batched_env_passes_check_env_specs(env_id):
     env = torchrl_envs.GymEnv(env_id, num_envs=3, categorical_action_encoding=True)
     check_env_specs(env)
