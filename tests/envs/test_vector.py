@@ -160,6 +160,5 @@ def test_native_vec_env_follows_sb3_semantics(relative_gear):
             else:
                 assert infos[i] == {}, where
             np.testing.assert_array_equal(obs[i], o, err_msg=where)
-            last[i] = o
     assert min(ends[k] for k in ("target", "stall", "time")) >= 2, ends
     venv.close()
