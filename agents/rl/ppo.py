@@ -87,7 +87,7 @@ class PPOPolicy(Policy):
     name = "ppo"
 
     def __init__(self, path: str | Path | None = None) -> None:
-        self.path = Path(path) if path is not None else SHIPPED
+        self.path: Path | None = Path(path) if path is not None else SHIPPED
         self.model, self.obs_rms, self.meta = load_ppo(path)
         self.env_config = EnvConfig.from_mapping(self.meta["env_config"])
         self._sim: Simulator | None = None
@@ -97,7 +97,7 @@ class PPOPolicy(Policy):
                    path: Path | None = None) -> PPOPolicy:
         """A policy of a model in memory (during training), with the env config it trains on."""
         pol = cls.__new__(cls)
-        pol.path = path if path is not None else Path(".")
+        pol.path = path  # None: a model in memory, with no files to fingerprint
         pol.model, pol.obs_rms, pol.env_config, pol._sim = model, obs_rms, env_config, None
         pol.meta = dict(meta or {})
         return pol
@@ -112,6 +112,8 @@ class PPOPolicy(Policy):
 
     def fingerprint(self) -> str:
         """The SHA-256 of the model's weights and observation statistics (first 16 hex digits)."""
+        if self.path is None:
+            return ""
         h = hashlib.sha256()
         for name in ("model.zip", "vecnormalize.pkl", "metadata.json"):
             f = self.path / name
