@@ -33,9 +33,22 @@ class Policy(abc.ABC):
         """
         return None
 
+    #: whether a vehicle's commands depend only on its own scenario and readout, not on the others of its
+    #: batch: a distributed benchmark may then split the suite into chunks without changing a result.
+    #: False by default (one generator for the batch, batched inference whose rounding depends on the
+    #: batch size): such a policy runs the whole suite in one task.
+    batch_invariant: bool = False
+
     def fingerprint(self) -> str:
         """What identifies this policy's behaviour beyond its spec (a model file's hash; default none)."""
         return ""
+
+    def cache_files(self) -> dict[str, str]:
+        """Files the last run computed for tcenv's on-disk cache, as ``{path relative to the cache: text}``.
+
+        A distributed benchmark writes them on the machine that gathers the results (default: none).
+        """
+        return {}
 
     @abc.abstractmethod
     def act(self, readout: Readout) -> np.ndarray:

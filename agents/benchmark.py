@@ -6,16 +6,19 @@ import csv
 import dataclasses
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from agents.base import Policy
+from agents.gaps import gap_of_mean_time_pct, mean_scenario_gap_pct
 from agents.registry import MissingExtraError, make_policy
 from tcenv import __version__
+from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.presets import load_preset
+from tcenv.config.scenario import Scenario
 from tcenv.config.suites import Suite
 from tcenv.sim.run import RunResult, accelerate
 
@@ -123,7 +126,6 @@ class BenchmarkResult:
                     for r in self.records if r["policy"] == policy}
 
         oracle = times("oracle") if "oracle" in self.policies else None
-        oracle_mean = float(np.mean(list(oracle.values()))) if oracle else None
         rows = []
         for p in self.policies:
             rec = [r for r in self.records if r["policy"] == p]
@@ -134,8 +136,9 @@ class BenchmarkResult:
                 "reached": sum(r["reached"] for r in rec), "failed": sum(not r["reached"] for r in rec),
                 "mean_shifts": float(np.mean([r["shifts"] for r in rec])),
                 "mean_fuel_kg": float(np.mean([r["fuel_kg"] for r in rec])),
-                "gap_to_oracle_pct": 100.0 * (mean / oracle_mean - 1.0) if oracle_mean else None,
-                "mean_scenario_gap_pct": 100.0 * float(np.mean([t[s] / oracle[s] - 1.0 for s in t])) if oracle
+                "gap_to_oracle_pct": gap_of_mean_time_pct(list(t.values()), [oracle[s] for s in t]) if oracle
+                else None,
+                "mean_scenario_gap_pct": mean_scenario_gap_pct(list(t.values()), [oracle[s] for s in t]) if oracle
                 else None,
             })
         return rows
@@ -182,9 +185,33 @@ class BenchmarkResult:
         return "\n".join(lines) + "\n"
 
 
+def policy_records(spec: str, scenarios: Sequence[Scenario], res: RunResult) -> list[dict[str, Any]]:
+    """The benchmark's records of one policy's run of ``scenarios`` (one per scenario, in their order)."""
+    return [{
+        "policy": spec, "scenario": sc.name, "time_s": float(res.target_time[k])
+        if math.isfinite(res.target_time[k]) else None,
+        "reached": bool(math.isfinite(res.target_time[k])), "end_reason": res.end_reason[k],
+        "shifts": int(res.shifts[k]), "fuel_kg": float(res.fuel_kg[k]),
+        "energy_residual": float(res.energy["residual_relative"][k]),
+    } for k, sc in enumerate(scenarios)]
+
+
+#: what a distributor yields per policy: its records in scenario order, or the exception its run raised
+Outcome = list[dict[str, Any]] | BaseException
+
+
+class Distributor(Protocol):
+    """Runs policies' suites elsewhere (``agents.cluster.bench.RayDistributor``); results as they finish."""
+
+    def run(self, jobs: Sequence[tuple[str, Policy]], scenarios: Sequence[Scenario], config: DrivelineConfig,
+            substep_s: float, protections: bool) -> Iterator[tuple[str, Outcome]]:
+        """Yield ``(spec, records or exception)`` for every job, in the order they finish."""
+        ...
+
+
 def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = None, substep_s: float = 0.005,
                   progress: Callable[[str], None] | None = None, protections: bool = False,
-                  store: RecordStore | None = None) -> BenchmarkResult:
+                  store: RecordStore | None = None, distributor: Distributor | None = None) -> BenchmarkResult:
     """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run).
 
     ``progress(name)`` is called after each policy. ``protections``: every policy runs under the
@@ -192,11 +219,13 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
     A bad spec raises before anything runs. A policy that cannot drive the preset under these rules
     (``Policy.incompatibility``), needs a missing extra, or raises during its run is reported in
     ``skipped`` with the reason, and the others go on. ``store``: finished records are written to it
-    as they finish, and records already there under an equal ``run_key`` are reused.
+    as they finish, and records already there under an equal ``run_key`` are reused. ``distributor``:
+    the policies run there (on a Ray cluster, say) instead of here; the records are the same, and
+    ``runs`` (the traces) stays empty for them.
     """
     preset_name = preset or suite.preset
     config = load_preset(preset_name)
-    records: list[dict[str, Any]] = []
+    scenarios = list(suite.scenarios)
     runs: dict[str, RunResult] = {}
     skipped: list[dict[str, str]] = []
     made: dict[str, Policy] = {}
@@ -211,32 +240,44 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
             skipped.append({"policy": spec, "reason": reason})
         else:
             made[spec] = policy
-    for spec, policy in made.items():
-        key = run_key(suite, preset_name, protections, spec, policy)
-        stored = store.get(key) if store is not None else None
-        if stored is not None:
-            records += stored
+    done: dict[str, list[dict[str, Any]]] = {}
+    keys = {spec: run_key(suite, preset_name, protections, spec, policy) for spec, policy in made.items()}
+
+    def finish(spec: str, outcome: Outcome) -> None:
+        if isinstance(outcome, BaseException):  # one policy's failure must not throw away the others' results
+            skipped.append({"policy": spec,
+                            "reason": f"error during its run: {type(outcome).__name__}: {outcome}"})
         else:
-            try:
-                res = accelerate(policy, list(suite.scenarios), preset=config, substep_s=substep_s,
-                                 protections=protections)
-            except Exception as exc:  # one policy's failure must not throw away the others' results
-                skipped.append({"policy": spec, "reason": f"error during its run: {type(exc).__name__}: {exc}"})
-                continue
-            runs[spec] = res
-            mine = [{
-                "policy": spec, "scenario": sc.name, "time_s": float(res.target_time[k])
-                if math.isfinite(res.target_time[k]) else None,
-                "reached": bool(math.isfinite(res.target_time[k])), "end_reason": res.end_reason[k],
-                "shifts": int(res.shifts[k]), "fuel_kg": float(res.fuel_kg[k]),
-                "energy_residual": float(res.energy["residual_relative"][k]),
-            } for k, sc in enumerate(suite.scenarios)]
-            records += mine
+            done[spec] = outcome
             if store is not None:
-                store.add(key, mine)
+                store.add(keys[spec], outcome)
         if progress:
             progress(spec)
-    ran = [p for p in policies if p in made and not any(s["policy"] == p for s in skipped)]
+
+    todo: list[tuple[str, Policy]] = []
+    for spec, policy in made.items():
+        stored = store.get(keys[spec]) if store is not None else None
+        if stored is not None:
+            done[spec] = stored
+            if progress:
+                progress(spec)
+        else:
+            todo.append((spec, policy))
+    if distributor is not None:
+        for spec, outcome in distributor.run(todo, scenarios, config, substep_s, protections):
+            finish(spec, outcome)
+    else:
+        for spec, policy in todo:
+            try:
+                res = accelerate(policy, scenarios, preset=config, substep_s=substep_s, protections=protections)
+            except Exception as exc:
+                finish(spec, exc)
+                continue
+            runs[spec] = res
+            finish(spec, policy_records(spec, scenarios, res))
+    # records in the order of the policies, however the runs finished
+    ran = [p for p in policies if p in done]
+    records = [r for p in ran for r in done[p]]
     return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped)
 
 

@@ -28,6 +28,7 @@ class SchedulePolicy(Policy):
     """
 
     name = "schedule"
+    batch_invariant = True  # each vehicle's commands come from its own scenario and readout
 
     def __init__(self, lockup_kmh: ArrayLike, upshift_kmh: ArrayLike, release_lockup_in_shift: ArrayLike = False,
                  name: str = "schedule") -> None:

@@ -22,6 +22,7 @@ class PaperPolicy(Policy):
     """The paper's sequence. ``upshift_rpm`` defaults to the preset's rated engine speed."""
 
     name = "paper"
+    batch_invariant = True  # each vehicle's commands come from its own scenario and readout
 
     def __init__(self, upshift_rpm: float | None = None) -> None:
         self.upshift_rpm = upshift_rpm

@@ -20,6 +20,7 @@ class RpmThresholdPolicy(Policy):
     """
 
     name = "rpm-threshold"
+    batch_invariant = True  # each vehicle's commands come from its own scenario and readout
 
     def __init__(self, upshift_rpm: float = 2250.0, downshift_rpm: float = 1300.0, lockup_ratio: float = 0.85,
                  unlock_rpm: float = 1100.0, hold_s: float = 1.0) -> None:

@@ -38,6 +38,7 @@ class ShiftMapPolicy(Policy):
     """Full throttle; gear and lock-up from the map's lines at that throttle, with their hysteresis."""
 
     name = "shift-map"
+    batch_invariant = True  # each vehicle's commands come from its own scenario and readout
 
     def __init__(self, path: str | Path | None = None, throttle: float = 1.0) -> None:
         p = Path(path) if path is not None else MAPS_DIR / "default.toml"

@@ -36,7 +36,6 @@ from agents.baselines.tractive_envelope import TractiveEnvelopePolicy
 from agents.baselines.tractive_optimal import TractiveOptimalPolicy
 from agents.schedule import SchedulePolicy
 from agents.search.envelope_search import EnvelopeSearchPolicy
-from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.physics.gearbox import N_GEARS
@@ -54,9 +53,22 @@ SEED_POLICIES: tuple[Callable[[], Policy], ...] = (
 )
 
 
+#: the tcenv version whose simulator numerics and search produced the cached schedules: part of the cache
+#: key. Bumped when either changes (not with every release: 0.5.0 changed neither, and reads 0.4.0's cache).
+SEARCH_VERSION = "0.4.0"
+
+
 def cache_dir() -> Path:
     """Directory of the oracle's JSON cache: ``$TCENV_CACHE_DIR``, default ``~/.cache/tcenv``."""
     return Path(os.environ.get("TCENV_CACHE_DIR", Path.home() / ".cache" / "tcenv"))
+
+
+def write_cache_file(path: Path, text: str) -> None:
+    """Write one cache file atomically (a reader, or a second writer of the same result, never sees half)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def decode(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -140,6 +152,7 @@ class OraclePolicy(SchedulePolicy):
         self.progress = sys.stderr.isatty() if progress is None else progress
         self.seed_policies = list(SEED_POLICIES if seed_policies is None else seed_policies)
         self.results: list[OracleResult] = []
+        self._files: dict[str, str] = {}
 
     def settings(self) -> dict[str, Any]:
         return {"space": "per-gear lock-up", "popsize": self.popsize, "maxiter": self.maxiter, "seed": self.seed,
@@ -153,7 +166,7 @@ class OraclePolicy(SchedulePolicy):
 
     def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: bool = False) -> str:
         blob = json.dumps({"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
-                           "protections": protections, "settings": self.settings(), "version": __version__},
+                           "protections": protections, "settings": self.settings(), "version": SEARCH_VERSION},
                           sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
@@ -179,9 +192,14 @@ class OraclePolicy(SchedulePolicy):
             for i, res in zip(todo, solved, strict=True):
                 results[i] = res
                 if self.use_cache:
-                    paths[i].parent.mkdir(parents=True, exist_ok=True)
-                    paths[i].write_text(json.dumps(dataclasses.asdict(res), indent=2))
+                    write_cache_file(paths[i], json.dumps(dataclasses.asdict(res), indent=2))
+        self._files = {f"oracle/{p.name}": json.dumps(dataclasses.asdict(r), indent=2)
+                       for p, r in zip(paths, results, strict=True) if r is not None}
         return [r for r in results if r is not None]
+
+    def cache_files(self) -> dict[str, str]:
+        """The cache files of the scenarios of the last ``solve_many`` (or ``reset``), searched or read."""
+        return dict(self._files)
 
     def _seed_rows(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool
                    ) -> tuple[list[dict[str, float | None]], list[np.ndarray]]:

@@ -99,6 +99,23 @@ def test_oracle_is_never_slower_than_the_schedule_policies(tmp_path, monkeypatch
     assert again.results[0].evaluations == oracle.results[0].evaluations
 
 
+def test_oracle_cache_files_are_what_it_wrote_and_the_key_follows_the_search(tmp_path, monkeypatch):
+    import agents.search.oracle as oracle_module
+
+    monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path))
+    oracle = OraclePolicy(popsize=3, maxiter=2, progress=False)
+    accelerate(oracle, SMALL)
+    files = oracle.cache_files()  # what a Ray worker hands back to the driver
+    assert sorted(files) == sorted(f"oracle/{p.name}" for p in (tmp_path / "oracle").glob("*.json"))
+    assert all((tmp_path / rel).read_text() == text for rel, text in files.items())
+    config, sc = load_preset("paper-14t"), SMALL[0]
+    key = oracle._key(config, sc, 0.005)
+    assert oracle._key(config, sc, 0.005, protections=True) != key  # other rules, another search
+    assert OraclePolicy(popsize=4)._key(config, sc, 0.005) != key  # other settings
+    monkeypatch.setattr(oracle_module, "SEARCH_VERSION", "9.9.9")
+    assert oracle._key(config, sc, 0.005) != key  # new numerics or search: searched again
+
+
 def test_batched_oracle_searches_equal_separate_ones():
     """Searches run side by side (one batched run per generation) give what each gives alone, bit for bit.
 

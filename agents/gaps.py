@@ -1,0 +1,26 @@
+"""The two gap figures of a policy against the oracle, over the same scenarios.
+
+A failed scenario counts as its time limit, in both figures and for both policies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+def gap_of_mean_time_pct(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray) -> float:
+    """``100 * (mean(times) / mean(oracle) - 1)``: long scenarios weigh most."""
+    return 100.0 * (float(np.mean(times_s)) / float(np.mean(oracle_s)) - 1.0)
+
+
+def mean_scenario_gap_pct(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray) -> float:
+    """``100 * mean(times / oracle - 1)``: every scenario counts equally (short climbs do not hide)."""
+    return 100.0 * float(np.mean(np.asarray(times_s, dtype=float) / np.asarray(oracle_s, dtype=float) - 1.0))
+
+
+def gaps(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray) -> dict[str, float]:
+    """Mean time and both gap figures, as the benchmark's summary names them."""
+    return {"mean_time_s": float(np.mean(times_s)), "gap_mean_time_pct": gap_of_mean_time_pct(times_s, oracle_s),
+            "mean_scenario_gap_pct": mean_scenario_gap_pct(times_s, oracle_s)}

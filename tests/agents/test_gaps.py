@@ -1,0 +1,20 @@
+"""The two gap figures against hand calculations."""
+
+import pytest
+
+from agents.gaps import gap_of_mean_time_pct, gaps, mean_scenario_gap_pct
+
+
+def test_a_short_scenario_counts_as_much_as_a_long_one():
+    # a 60 s scenario run 1 % slow and a 5 s one run 10 % slow
+    times, oracle = [60.6, 5.5], [60.0, 5.0]
+    # gap of the mean time: 66.1 / 65 - 1 = 1.692 %; the mean of the per-scenario gaps: (1 + 10) / 2 = 5.5 %
+    assert gap_of_mean_time_pct(times, oracle) == pytest.approx(100 * (66.1 / 65.0 - 1))
+    assert mean_scenario_gap_pct(times, oracle) == pytest.approx(5.5)
+    assert gaps(times, oracle) == {"mean_time_s": pytest.approx(33.05),
+                                   "gap_mean_time_pct": pytest.approx(1.6923, abs=1e-4),
+                                   "mean_scenario_gap_pct": pytest.approx(5.5)}
+
+
+def test_equal_times_have_no_gap():
+    assert gap_of_mean_time_pct([3.0, 7.0], [3.0, 7.0]) == 0.0 == mean_scenario_gap_pct([3.0, 7.0], [3.0, 7.0])
