@@ -28,8 +28,9 @@ from typing import Any
 
 import numpy as np
 
-VALIDATION_SEED = 2026
-VALIDATION_SIZE = 32
+from agents.gaps import gaps
+from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
+
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "agents" / "rl" / "hyperparams" / "from_scratch.yml"
 
 
@@ -47,11 +48,6 @@ def _times(model: Any, obs_rms: Any, env_config: Any, scenarios: list[Any], cont
                      substep_s=env_config.substep_s, protections=env_config.protections)
     limits = np.array([s.time_limit_s for s in scenarios])
     return np.where(res.reached, res.target_time, limits)
-
-
-def _gaps(times: np.ndarray, oracle: np.ndarray) -> dict[str, float]:
-    return {"mean_time_s": float(times.mean()), "gap_mean_time_pct": float(100 * (times.mean() / oracle.mean() - 1)),
-            "mean_scenario_gap_pct": float(100 * np.mean(times / oracle - 1))}
 
 
 #: algorithm -> (SB3 class path, env id, hyperparameter file; RL Zoo's algorithm name)
@@ -101,10 +97,9 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     algo_cls = getattr(importlib.import_module(module), cls_name)
     hp = hyperparameters(algo)
     made = gym.make(env_id, config=config or {}).unwrapped
-    env_config, core = made.config, made.core
+    env_config = made.config
     continuous = bool(made.continuous)
-    rng = np.random.default_rng(VALIDATION_SEED)
-    validation = [core.pick_scenario(rng, None) for _ in range(VALIDATION_SIZE)]
+    validation = validation_scenarios(env_config)
     venv = make_vec_env(env_id, n_envs=int(hp.pop("n_envs", 1)), seed=seed, env_kwargs={"config": config or {}})
     norm = hp.pop("normalize")
     venv = VecNormalize(venv, **norm) if norm else venv
@@ -150,7 +145,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
         oracle = np.array([oracle_res.time("oracle", s.name) or s.time_limit_s for s in suite.scenarios])
         t = _times(best_model, obs_rms, env_config, list(suite.scenarios), continuous)
         limits = np.array([s.time_limit_s for s in suite.scenarios])
-        suites[name] = {**_gaps(t, oracle), "failed": int(np.sum(t >= limits)),
+        suites[name] = {**gaps(t, oracle), "failed": int(np.sum(t >= limits)),
                         "oracle_mean_time_s": float(oracle.mean())}
     # the oracle on the validation set, for scale (cached after the first run: the set is fixed)
     from agents.search.oracle import OraclePolicy
@@ -223,7 +218,7 @@ def evaluate_cleanrl(run: Path) -> dict[str, Any]:
                          protections=env_config.protections)
         limits = np.array([s.time_limit_s for s in suite.scenarios])
         t = np.where(res.reached, res.target_time, limits)
-        suites[name] = {**_gaps(t, oracle), "failed": int(np.sum(t >= limits)),
+        suites[name] = {**gaps(t, oracle), "failed": int(np.sum(t >= limits)),
                         "oracle_mean_time_s": float(oracle.mean())}
     record = {"algo": "cleanrl-style ppo", "env_id": saved["env_id"], "seed": int(run.name.rsplit("seed", 1)[-1]),
               "timesteps": int(saved["timesteps"]), "total_wall_s": float(saved["wall_s"]), "suites": suites}

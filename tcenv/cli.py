@@ -54,10 +54,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=bench.run)
 
     p = sub.add_parser("train", help="train the PPO shift policy (needs the training extra)",
-                       description="Train (or --resume) Stable-Baselines3 PPO on tcenv/Acceleration-v0 with the "
-                                   "native vector env, VecNormalize, evaluation on a fixed suite, checkpoints, "
-                                   "TensorBoard logs; writes model.zip, vecnormalize.pkl, metadata.json and "
-                                   "learning_curve.png to --out.")
+                       description="Train (or --resume) Stable-Baselines3 PPO on the env id of the hyperparameter "
+                                   "file (tcenv/Acceleration-v1 by default) with the native vector env, VecNormalize, "
+                                   "the warm start, evaluation on the fixed validation set, checkpoints, TensorBoard "
+                                   "logs; writes model.zip, vecnormalize.pkl, metadata.json and learning_curve.png "
+                                   "to --out.")
     train.add_arguments(p)
     p.set_defaults(func=train.run)
 

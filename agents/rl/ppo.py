@@ -25,7 +25,8 @@ from tcenv.envs.observation import OBSERVATION, build_observation, observation_s
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
-SHIPPED = MODELS_DIR / "ppo_acceleration"
+SHIPPED = MODELS_DIR / "ppo_acceleration"  # the v0 model (tcenv/Acceleration-v0, no protections)
+SHIPPED_V1 = MODELS_DIR / "ppo_acceleration_v1"  # the v1 model (tcenv/Acceleration-v1, the TCU protections)
 ENV_ID = "tcenv/Acceleration-v0"
 
 
@@ -105,9 +106,9 @@ class PPOPolicy(Policy):
     def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
         if config.name != self.env_config.preset:
             return f"the model was trained on preset {self.env_config.preset!r}, the run uses {config.name!r}"
-        if protections != self.env_config.protections:
-            return (f"the model was trained with protections = {self.env_config.protections}, the run has "
-                    f"{protections} (tcenv bench --protections runs v1's rules)")
+        if self.env_config.protections and not protections:
+            # it never learnt to keep the engine above its minimum speed: the TCU did that for it
+            return "the model was trained with the TCU protections, the run has none (tcenv bench --protections)"
         return None
 
     def fingerprint(self) -> str:
@@ -149,9 +150,14 @@ class PPOPolicy(Policy):
 
 
 def load_ppo_policy(path: str | Path | None = None) -> PPOPolicy:
-    """The shipped (or a given) PPO model as a policy for ``tcenv bench --policies ppo``."""
+    """The shipped v0 (or a given) PPO model as a policy for ``tcenv bench --policies ppo``."""
     return PPOPolicy(path)
 
 
-__all__ = ["ENV_ID", "SHIPPED", "ModelMismatchError", "PPOPolicy", "__version__", "check_metadata", "load_ppo",
-           "load_ppo_policy"]
+def load_ppo_v1_policy() -> PPOPolicy:
+    """The shipped v1 PPO model as a policy for ``tcenv bench --protections --policies ppo-v1``."""
+    return PPOPolicy(SHIPPED_V1)
+
+
+__all__ = ["ENV_ID", "SHIPPED", "SHIPPED_V1", "ModelMismatchError", "PPOPolicy", "__version__", "check_metadata",
+           "load_ppo", "load_ppo_policy", "load_ppo_v1_policy"]

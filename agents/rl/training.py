@@ -1,11 +1,13 @@
-"""Reproducible PPO training on ``tcenv/Acceleration-v0`` (Stable-Baselines3).
+"""Reproducible PPO training on a ``tcenv/Acceleration-v<N>`` id (Stable-Baselines3).
 
-``train(run_dir, ...)``: the native vector env (one batched simulator for all envs) with domain
-randomisation from the hyperparameter file's ``env_kwargs.config``, ``VecNormalize`` (statistics saved
-with the model), a deterministic evaluation on a fixed scenario suite every ``eval_freq`` steps (best
-model kept, ``evaluations.npz``), checkpoints that ``resume=True`` continues from, TensorBoard logs, a
-progress bar and seeds. Artifacts in ``run_dir``: ``model.zip``, ``vecnormalize.pkl``,
-``metadata.json``, ``learning_curve.png``.
+``train(run_dir, ...)``: the native vector env (one batched simulator for all envs) of the env id that
+the hyperparameter file names, with that version's defaults under the file's ``env_kwargs.config``;
+``VecNormalize`` (statistics saved with the model); a deterministic evaluation every ``eval_freq``
+steps on a fixed evaluation set (by default the validation set of ``agents.rl.validation``: randomised
+scenarios of the training distribution, never the default or held-out suite), the best model kept
+(``evaluations.npz``); checkpoints that ``resume=True`` continues from; TensorBoard logs; a progress bar
+and seeds. Artifacts in ``run_dir``: ``model.zip``, ``vecnormalize.pkl``, ``metadata.json``,
+``learning_curve.png``.
 """
 
 from __future__ import annotations
@@ -23,25 +25,39 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.rl.defaults import CHECKPOINT_FREQ, EVAL_FREQ, EVAL_SUITE
-from agents.rl.ppo import ENV_ID, normalise_observation
+from agents.gaps import gaps
+from agents.rl.defaults import CHECKPOINT_FREQ, EVAL_FREQ, EVAL_SUITE, VALIDATION
+from agents.rl.ppo import normalise_observation
 from agents.rl.sb3_vec_env import NativeVecEnv
+from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
 from tcenv import __version__
-from tcenv.config.suites import load_suite
+from tcenv.config.scenario import Scenario
+from tcenv.config.suites import Suite, load_suite
+from tcenv.envs import config as env_configs
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.observation import OBSERVATION
 
-HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams" / "ppo.yml"
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+HYPERPARAMS = HYPERPARAMS_DIR / "ppo_v1.yml"  # the shipped v1 policy's (the default of `tcenv train`)
+HYPERPARAMS_V0 = HYPERPARAMS_DIR / "ppo.yml"  # the shipped v0 policy's, kept to reproduce it
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "learning_rate", "ent_coef", "clip_range",
             "vf_coef", "max_grad_norm")
 PRETRAIN_KEYS = ("pretrain_teacher", "pretrain_teacher_options", "pretrain_scenarios", "pretrain_epochs",
                  "pretrain_dagger_rounds", "pretrain_dagger_epochs")
 
 
-def load_hyperparams(path: str | Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
-    """The hyperparameters of ``env_id`` from an RL-Zoo-format YAML file, with its string fields parsed."""
+def load_hyperparams(path: str | Path | None = None, env_id: str | None = None) -> dict[str, Any]:
+    """The hyperparameters of ``env_id`` from an RL-Zoo-format YAML file, with its string fields parsed.
+
+    Without ``env_id``, the file's one ``tcenv/Acceleration-v<N>`` entry; ``hp["env_id"]`` names it.
+    """
     p = Path(path) if path is not None else HYPERPARAMS
     data = yaml.safe_load(p.read_text())
+    if env_id is None:
+        ids = [k for k in data if re.fullmatch(r"tcenv/Acceleration-v\d+", str(k))]
+        if len(ids) != 1:
+            raise ValueError(f"{p}: needs exactly one tcenv/Acceleration-v<N> entry, has {ids}")
+        env_id = ids[0]
     if env_id not in data:
         raise ValueError(f"{p}: no entry for {env_id!r} (entries: {sorted(data)})")
     hp = dict(data[env_id])
@@ -64,6 +80,7 @@ def load_hyperparams(path: str | Path | None = None, env_id: str = ENV_ID) -> di
             hp[key] = _linear_schedule(hp[key], key)
     pk = hp.get("policy_kwargs", "dict()")
     hp["policy_kwargs"] = _parse_dict_call(pk) if isinstance(pk, str) else (pk or {})
+    hp["env_id"] = env_id
     return hp
 
 
@@ -109,9 +126,16 @@ def library_versions() -> dict[str, str]:
             "tcenv": __version__}
 
 
-def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, suite_name: str, clip_obs: float = 10.0,
-                      relative_gear: bool = False) -> tuple[float, np.ndarray, np.ndarray]:
-    """Deterministic run of ``model`` on every scenario of a suite.
+def evaluation_scenarios(eval_suite: str, env_config: EnvConfig) -> list[Scenario]:
+    """The fixed evaluation set: ``"validation"`` (drawn from ``env_config``'s training distribution) or a suite."""
+    if eval_suite == VALIDATION:
+        return validation_scenarios(env_config)
+    return list(load_suite(eval_suite).scenarios)
+
+
+def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, scenarios: str | list[Scenario],
+                      clip_obs: float = 10.0, relative_gear: bool = False) -> tuple[float, np.ndarray, np.ndarray]:
+    """Deterministic run of ``model`` on every scenario of a suite (a name) or of a list.
 
     Returns:
         (mean time with failures as the time limit, times (NaN = not reached), reached).
@@ -120,12 +144,22 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, suite_nam
     from tcenv.sim.run import accelerate
 
     pol = PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": clip_obs, "relative_gear": relative_gear})
-    suite = load_suite(suite_name)
-    res = accelerate(pol, list(suite.scenarios), preset=env_config.preset, substep_s=env_config.substep_s,
+    chosen = evaluation_scenarios(scenarios, env_config) if isinstance(scenarios, str) else scenarios
+    res = accelerate(pol, chosen, preset=env_config.preset, substep_s=env_config.substep_s,
                      protections=env_config.protections)
-    limits = np.array([s.time_limit_s for s in suite.scenarios])
+    limits = np.array([s.time_limit_s for s in chosen])
     times = np.where(res.reached, res.target_time, limits)
     return float(np.mean(times)), res.target_time, res.reached
+
+
+def oracle_times(scenarios: list[Scenario], env_config: EnvConfig) -> np.ndarray:
+    """The oracle's time per scenario under the env's rules (the time limit where it fails); cached on disk."""
+    from agents.search.oracle import OraclePolicy
+    from tcenv.sim.run import accelerate
+
+    res = accelerate(OraclePolicy(progress=False), scenarios, preset=env_config.preset,
+                     substep_s=env_config.substep_s, protections=env_config.protections)
+    return np.where(res.reached, res.target_time, np.array([s.time_limit_s for s in scenarios]))
 
 
 def _latest_checkpoint(ckpt_dir: Path) -> tuple[Path, Path, int] | None:
@@ -206,8 +240,14 @@ def _frozen_actor(model: Any) -> Iterator[None]:
 def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | Path | None = None, seed: int = 0,
           resume: bool = False, eval_suite: str = EVAL_SUITE, eval_freq: int = EVAL_FREQ,
           checkpoint_freq: int = CHECKPOINT_FREQ,
-          progress_bar: bool = True, n_envs: int | None = None, verbose: int = 0) -> dict[str, Any]:
-    """Train (or resume) a PPO policy; returns the metadata written to ``run_dir/metadata.json``."""
+          progress_bar: bool = True, n_envs: int | None = None, verbose: int = 0,
+          select_on: str = "mean_scenario_gap") -> dict[str, Any]:
+    """Train (or resume) a PPO policy; returns the metadata written to ``run_dir/metadata.json``.
+
+    ``select_on``: the figure on the evaluation set by which the shipped model is chosen,
+    ``"mean_scenario_gap"`` (the mean of the per-scenario gaps to the oracle, which runs once on the set
+    and is cached) or ``"mean_time"`` (no oracle needed).
+    """
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
     from stable_baselines3.common.utils import set_random_seed
@@ -216,9 +256,13 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     t_start = time.perf_counter()
     run = Path(run_dir)
     run.mkdir(parents=True, exist_ok=True)
+    if select_on not in ("mean_scenario_gap", "mean_time"):
+        raise ValueError(f"select_on = {select_on!r}: allowed 'mean_scenario_gap' or 'mean_time'")
     hp = load_hyperparams(hyperparams)
+    env_id = str(hp["env_id"])
+    version = int(env_id.rsplit("-v", 1)[1])
     total = int(timesteps if timesteps is not None else hp["n_timesteps"])
-    env_config = EnvConfig.from_mapping((hp.get("env_kwargs") or {}).get("config", {}))
+    env_config = env_configs.env_config((hp.get("env_kwargs") or {}).get("config", {}), version)
     n = int(n_envs or hp.get("n_envs", 8))
     norm = hp["normalize"] if isinstance(hp["normalize"], dict) else {"norm_obs": bool(hp["normalize"]),
                                                                       "norm_reward": False}
@@ -226,7 +270,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     relative = bool(hp.get("relative_gear", False))
     if relative:  # the env's own relative gear actions (recorded in the model's env_config)
         env_config = env_config.replace(gear_action="relative")
-    venv = NativeVecEnv(n, config=env_config, relative_gear=relative)
+    venv = NativeVecEnv(n, config=env_config, relative_gear=relative, version=version)
     venv.seed(seed)
     ckpt_dir = run / "checkpoints"
     latest = _latest_checkpoint(ckpt_dir) if resume else None
@@ -250,20 +294,30 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
             # the clone was fitted to the demonstrations' observation statistics: keep them, or the running
             # statistics of PPO's own rollouts drift and shift every input of the clone under it
             env.training = False
+            # kept beside the shipped model, so that what PPO adds to it can be measured
+            model.save(run / "warm_start_model.zip")
+            env.save(str(run / "warm_start_vecnormalize.pkl"))
 
+    scenarios = evaluation_scenarios(eval_suite, env_config)
+    oracle = oracle_times(scenarios, env_config) if select_on == "mean_scenario_gap" else None
     evals_path = run / "evaluations.npz"
-    history: dict[str, list[float]] = {"timesteps": [], "mean_time_s": [], "reached": []}
+    history: dict[str, list[float]] = {"timesteps": [], "mean_time_s": [], "reached": [],
+                                       "gap_mean_time_pct": [], "mean_scenario_gap_pct": []}
     if resume and evals_path.is_file():
         old = np.load(evals_path)
-        history = {k: list(old[k]) for k in history}
+        history = {k: list(old[k]) if k in old else [np.nan] * len(old["timesteps"]) for k in history}
 
     class SuiteEval(BaseCallback):
         """Every ``eval_freq`` steps: deterministic run on the fixed evaluation suite; keeps the best model."""
 
         def __init__(self) -> None:
             super().__init__()
-            self.best = min(history["mean_time_s"]) if history["mean_time_s"] else np.inf
+            self.best = min(history[self.key()]) if history[self.key()] else np.inf
             self.next_eval = (self.num_timesteps_start() // eval_freq + 1) * eval_freq
+
+        @staticmethod
+        def key() -> str:
+            return "mean_time_s" if oracle is None else "mean_scenario_gap_pct"
 
         @staticmethod
         def num_timesteps_start() -> int:
@@ -276,16 +330,24 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
             return True
 
         def evaluate(self, log: bool = True) -> None:
-            mean, _, reached = evaluate_on_suite(self.model, env.obs_rms, env_config, eval_suite, env.clip_obs,
+            mean, t, reached = evaluate_on_suite(self.model, env.obs_rms, env_config, scenarios, env.clip_obs,
                                                  relative)
+            times = np.where(reached, t, [s.time_limit_s for s in scenarios])
+            figures = gaps(times, oracle) if oracle is not None else {"gap_mean_time_pct": np.nan,
+                                                                       "mean_scenario_gap_pct": np.nan}
             history["timesteps"].append(float(self.num_timesteps))
             history["mean_time_s"].append(mean)
             history["reached"].append(float(np.sum(reached)))
+            history["gap_mean_time_pct"].append(figures["gap_mean_time_pct"])
+            history["mean_scenario_gap_pct"].append(figures["mean_scenario_gap_pct"])
+            score = history[self.key()][-1]
             np.savez(evals_path, **{k: np.array(v) for k, v in history.items()})  # type: ignore[arg-type]
             if log:
                 self.logger.record("eval/mean_acceleration_time_s", mean)
-            if mean < self.best:
-                self.best = mean
+                if oracle is not None:
+                    self.logger.record("eval/mean_scenario_gap_pct", score)
+            if score < self.best:
+                self.best = score
                 self.model.save(run / "best_model.zip")
                 env.save(str(run / "best_vecnormalize.pkl"))
 
@@ -327,29 +389,39 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         env.save(str(run / "vecnormalize.pkl"))
     prev = json.loads((run / "metadata.json").read_text()) if (resume and (run / "metadata.json").is_file()) else {}
     meta = {
-        "tcenv_version": __version__, "env_id": ENV_ID, "env_config": env_config.to_mapping(),
+        "tcenv_version": __version__, "env_id": env_id, "env_config": env_config.to_mapping(),
         "observation_size": len(OBSERVATION), "training": "domain randomisation over env_config's random_* ranges"
         if env_config.randomize else f"suite {env_config.suite}", "evaluation_suite": eval_suite,
         "timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n, "hyperparameters": str(hyperparams or
                                                                                                   HYPERPARAMS.name),
         "libraries": library_versions(), "wall_time_s": wall + float(prev.get("wall_time_s", 0.0)),
         "learn_wall_time_s": learn_wall + float(prev.get("learn_wall_time_s", 0.0)),
-        "clip_obs": float(env.clip_obs), "relative_gear": relative, "best_eval_mean_time_s": float(evaluator.best),
+        "clip_obs": float(env.clip_obs), "relative_gear": relative, "selected_on": evaluator.key(),
+        "best_eval_mean_time_s": float(history["mean_time_s"][int(np.argmin(history[evaluator.key()]))]),
         # the timestep of the evaluation whose weights are shipped (0: the warm start itself)
-        "best_eval_timesteps": float(history["timesteps"][int(np.argmin(history["mean_time_s"]))]),
+        "best_eval_timesteps": float(history["timesteps"][int(np.argmin(history[evaluator.key()]))]),
         "evaluations": {k: [float(x) for x in v] for k, v in history.items()},
+        "evaluation_set": {"name": eval_suite, "scenarios": len(scenarios),
+                           **({"seed": VALIDATION_SEED, "size": VALIDATION_SIZE} if eval_suite == VALIDATION else {}),
+                           "oracle_mean_time_s": None if oracle is None else float(np.mean(oracle))},
     }
     (run / "metadata.json").write_text(json.dumps(meta, indent=2))
     return meta
 
 
-def reference_times(suite_name: str) -> dict[str, float]:
-    """Mean acceleration times (failures as the time limit) of the oracle and the best rule-based policy."""
+def reference_times(eval_suite: str, env_config: EnvConfig) -> dict[str, float]:
+    """Mean times (failures as the time limit) of the oracle and the best rule-based policy on the evaluation set.
+
+    Under the env's rules (its protections), as the trained model is evaluated.
+    """
     from agents.benchmark import run_benchmark
     from agents.registry import RULE_BASED
 
+    scenarios = evaluation_scenarios(eval_suite, env_config)
+    suite = Suite(name=eval_suite, version="-", description=f"the evaluation set {eval_suite}",
+                  preset=env_config.preset, scenarios=tuple(scenarios))
     rule = list(RULE_BASED)
-    res = run_benchmark(load_suite(suite_name), [*rule, "oracle"])
+    res = run_benchmark(suite, [*rule, "oracle"], protections=env_config.protections)
     summary = {r["policy"]: r["mean_time_s"] for r in res.summary()}
     best = min(rule, key=lambda p: summary[p])
     return {"oracle": summary["oracle"], f"best rule-based ({best})": summary[best]}

@@ -77,6 +77,17 @@ def test_ppo_on_another_preset_is_skipped_and_the_rest_runs(tiny):
     assert "Skipped" in res.leaderboard() and "ppo" in res.leaderboard()
 
 
+def test_the_v1_model_needs_the_protections_and_the_v0_model_runs_under_them(tiny):
+    pytest.importorskip("stable_baselines3")
+    res = run_benchmark(load_suite(tiny), ["ppo", "ppo-v1"])
+    assert res.policies == ["ppo"]
+    assert res.skipped == [{"policy": "ppo-v1", "reason": "the model was trained with the TCU protections, the "
+                                                          "run has none (tcenv bench --protections)"}]
+    res = run_benchmark(load_suite(tiny), ["ppo", "ppo-v1"], protections=True)
+    assert res.policies == ["ppo", "ppo-v1"] and res.skipped == []
+    assert all(r["reached"] for r in res.records)
+
+
 def test_a_policy_incompatible_with_the_rules_is_skipped(tiny):
     res = run_benchmark(load_suite(tiny), ["paper", "bench_test_policies:FlatOnly"], protections=True)
     assert res.policies == ["paper"]

@@ -10,8 +10,10 @@ import time
 import numpy as np
 import pytest
 
+from agents.rl import training
 from agents.rl.ppo import SHIPPED, ModelMismatchError, PPOPolicy, check_metadata, load_ppo
-from agents.rl.training import HYPERPARAMS, load_hyperparams, train
+from agents.rl.training import HYPERPARAMS, HYPERPARAMS_V0, load_hyperparams, train
+from agents.rl.validation import VALIDATION_SIZE
 from tcenv.config.scenario import Scenario
 from tcenv.envs.config import EnvConfig
 from tcenv.sim.run import accelerate
@@ -36,10 +38,16 @@ def hyperparams(tmp_path_factory):
     return path
 
 
+#: stands in for the oracle's times on the validation set (its search is minutes, too long for CI)
+FAKE_ORACLE_S = np.linspace(3.0, 9.0, VALIDATION_SIZE)
+
+
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory, hyperparams):
     run = tmp_path_factory.mktemp("ppo_run")
-    meta = train(run, timesteps=4096, seed=1, hyperparams=hyperparams, **SMALL)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(training, "oracle_times", lambda scenarios, config: FAKE_ORACLE_S[:len(scenarios)])
+        meta = train(run, timesteps=4096, seed=1, hyperparams=hyperparams, **SMALL)
     return run, meta
 
 
@@ -47,7 +55,8 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
     run, meta = trained
     for name in ("model.zip", "vecnormalize.pkl", "metadata.json", "evaluations.npz"):
         assert (run / name).is_file(), name
-    assert meta["timesteps"] == 4096 and meta["seed"] == 1 and meta["env_id"] == "tcenv/Acceleration-v0"
+    assert meta["timesteps"] == 4096 and meta["seed"] == 1 and meta["env_id"] == "tcenv/Acceleration-v1"
+    assert EnvConfig.from_mapping(meta["env_config"]).protections  # v1's defaults
     assert {"torch", "stable_baselines3", "gymnasium", "numpy", "tcenv"} <= set(meta["libraries"])
     assert meta["wall_time_s"] > 0 and len(meta["evaluations"]["timesteps"]) >= 2
     assert list((run / "tb").iterdir())  # TensorBoard logs
@@ -58,7 +67,14 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
     # the warm start is evaluated before PPO changes it, at timestep 0
     assert meta["evaluations"]["timesteps"][0] == 0.0
     ev = meta["evaluations"]
-    assert meta["best_eval_timesteps"] == ev["timesteps"][int(np.argmin(ev["mean_time_s"]))]
+    # chosen on the validation set by the mean of the per-scenario gaps, whose figures are the oracle's
+    assert meta["selected_on"] == "mean_scenario_gap_pct"
+    assert meta["evaluation_set"] == {"name": "validation", "scenarios": VALIDATION_SIZE, "seed": 2026,
+                                      "size": VALIDATION_SIZE, "oracle_mean_time_s": pytest.approx(6.0)}
+    assert meta["best_eval_timesteps"] == ev["timesteps"][int(np.argmin(ev["mean_scenario_gap_pct"]))]
+    for mean, gap in zip(ev["mean_time_s"], ev["gap_mean_time_pct"], strict=True):
+        assert gap == pytest.approx(100.0 * (mean / 6.0 - 1.0))
+    assert all(np.isfinite(ev["mean_scenario_gap_pct"]))
     # PPO kept the observation statistics the clone was fitted to (the teacher's demonstrations)
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -66,7 +82,8 @@ def test_smoke_training_saves_reloads_and_evaluates(trained):
 
     vn = VecNormalize.load(str(run / "vecnormalize.pkl"), NativeVecEnv(1, relative_gear=True))
     assert vn.obs_rms.count == pre["teacher_samples"] < pre["samples"]
-    res = accelerate(PPOPolicy(run), [Scenario(target_speed_kmh=20.0), Scenario(grade_pct=10.0, target_speed_kmh=10.0)])
+    res = accelerate(PPOPolicy(run), [Scenario(target_speed_kmh=20.0), Scenario(grade_pct=10.0, target_speed_kmh=10.0)],
+                     protections=True)
     assert res.commands.shape[1:] == (2, 3)
 
 
@@ -122,7 +139,7 @@ def test_resume_continues_from_the_checkpoint(trained, hyperparams, tmp_path, mo
 
     monkeypatch.setattr(PPO, "learn", spy)
     t0 = time.perf_counter()
-    meta = train(copy, timesteps=8192, seed=1, resume=True, hyperparams=hyperparams, **SMALL)
+    meta = train(copy, timesteps=8192, seed=1, resume=True, hyperparams=hyperparams, select_on="mean_time", **SMALL)
     elapsed = time.perf_counter() - t0
     start, weights, obs_mean = seen[0]
     assert start == 4096 and meta["timesteps"] == 8192
@@ -134,6 +151,7 @@ def test_resume_continues_from_the_checkpoint(trained, hyperparams, tmp_path, mo
     n = len(old["timesteps"])
     assert old["timesteps"][0] == 0.0 and old["timesteps"][-1] == 4096.0
     assert {k: v[:n] for k, v in new.items()} == old
+    assert np.isnan(new["mean_scenario_gap_pct"][n:]).all()  # selected on the mean time: no oracle figures
     assert set(new["timesteps"][n:]) == {6144.0, 8192.0}
     # the wall time is the stored one plus this run's
     assert 1e4 < meta["wall_time_s"] <= 1e4 + elapsed
@@ -141,6 +159,8 @@ def test_resume_continues_from_the_checkpoint(trained, hyperparams, tmp_path, mo
     assert "rl_model_8192_steps.zip" in ckpts and "rl_model_4096_steps.zip" in ckpts
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         train(tmp_path / "empty", timesteps=1024, resume=True, hyperparams=hyperparams, **SMALL)
+    with pytest.raises(ValueError, match="select_on"):
+        train(tmp_path / "bad", timesteps=1024, hyperparams=hyperparams, select_on="luck", **SMALL)
 
 
 def test_shipped_model_loads_and_acts_deterministically():
@@ -154,6 +174,25 @@ def test_shipped_model_loads_and_acts_deterministically():
     assert obs_rms is not None and model.observation_space.shape == (18,)
     assert meta["env_id"] == "tcenv/Acceleration-v0" and meta["timesteps"] > 0
     assert "heldout" not in json.dumps(meta["env_config"])  # never trained on the held-out suite
+
+
+def test_shipped_v1_model_is_ppo_trained_and_chosen_on_the_validation_set():
+    from agents.rl.ppo import SHIPPED_V1
+
+    pol = PPOPolicy(SHIPPED_V1)
+    meta = pol.meta
+    assert meta["env_id"] == "tcenv/Acceleration-v1" and pol.env_config.protections
+    assert pol.env_config.gear_action == "relative"
+    # the shipped weights come after PPO's policy updates (which start after the critic's warm-up), and were
+    # chosen on the validation set
+    assert meta["best_eval_timesteps"] > load_hyperparams()["critic_warmup_steps"] > 0
+    assert meta["selected_on"] == "mean_scenario_gap_pct" and meta["hyperparameters"] == "ppo_v1.yml"
+    assert meta["evaluation_set"]["name"] == "validation" and meta["evaluation_set"]["seed"] == 2026
+    assert "heldout" not in json.dumps(meta) and "default" not in json.dumps(meta["evaluation_set"])
+    cmp = json.loads((SHIPPED_V1 / "comparison.json").read_text())
+    assert cmp["chosen_seed"] == meta["seed"] and {"validation", "default", "heldout"} <= set(cmp)
+    a = accelerate(pol, Scenario(grade_pct=12.0, target_speed_kmh=26.0), protections=True)
+    assert a.reached[0]
 
 
 def test_metadata_mismatch_is_refused(trained, tmp_path):
@@ -179,11 +218,16 @@ def test_metadata_mismatch_is_refused(trained, tmp_path):
 
 def test_hyperparameter_file(tmp_path):
     hp = load_hyperparams()
+    assert hp["env_id"] == "tcenv/Acceleration-v1" and "env_kwargs" not in hp  # v1's own defaults
     assert hp["policy_kwargs"] == {"net_arch": {"pi": [64, 64], "vf": [64, 64]}}
     assert hp["normalize"] == {"norm_obs": True, "norm_reward": False}
-    assert EnvConfig.from_mapping(hp["env_kwargs"]["config"]).randomize
     assert hp["relative_gear"] and hp["pretrain"]["pretrain_teacher"] == "envelope-search"
     assert hp["critic_warmup_steps"] > 0
+    v0 = load_hyperparams(HYPERPARAMS_V0)  # the shipped v0 model's file still loads
+    assert v0["env_id"] == "tcenv/Acceleration-v0" and EnvConfig.from_mapping(v0["env_kwargs"]["config"]).randomize
+    (tmp_path / "two.yml").write_text("tcenv/Acceleration-v0:\n  n_steps: 64\ntcenv/Acceleration-v1:\n  n_steps: 64\n")
+    with pytest.raises(ValueError, match="exactly one"):
+        load_hyperparams(tmp_path / "two.yml")
     (tmp_path / "bad.yml").write_text("tcenv/Acceleration-v0:\n  n_stepz: 64\n")
     with pytest.raises(ValueError, match="n_stepz"):
         load_hyperparams(tmp_path / "bad.yml")
