@@ -184,7 +184,7 @@ def test_train_runs_on_a_tiny_budget(tmp_path, monkeypatch, capsys, tiny_suite):
 
     monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path / "cache"))  # the references run the oracle
     hp = yaml.safe_load(HYPERPARAMS.read_text())
-    hp["tcenv/Acceleration-v0"].update(n_envs=4, n_steps=32, batch_size=64, n_epochs=1)
+    hp["tcenv/Acceleration-v1"].update(n_envs=4, n_steps=32, batch_size=64, n_epochs=1)
     hp["tcenv"] = {"relative_gear": True}  # no warm start, no critic warm-up
     path = tmp_path / "ppo.yml"
     path.write_text(yaml.safe_dump(hp))
@@ -199,6 +199,7 @@ def test_train_runs_on_a_tiny_budget(tmp_path, monkeypatch, capsys, tiny_suite):
     assert not (run / "pretrain.json").exists()
     meta = json.loads((run / "metadata.json").read_text())
     assert meta["timesteps"] == 256 and meta["n_envs"] == 4 and meta["seed"] == 0
+    assert meta["env_id"] == "tcenv/Acceleration-v1" and meta["selected_on"] == "mean_scenario_gap_pct"
     assert meta["evaluation_suite"] == str(tiny_suite) and meta["hyperparameters"] == str(path)
     assert '"timesteps": 256' in text
     # evaluated before learning, every 128 steps and at the end
@@ -207,3 +208,29 @@ def test_train_runs_on_a_tiny_budget(tmp_path, monkeypatch, capsys, tiny_suite):
                                                                                    "rl_model_256_steps.zip"}
     model, obs_rms, _ = load_ppo(run)  # the YAML's settings, and the statistics saved beside the model
     assert (model.n_steps, model.batch_size, model.n_epochs) == (32, 64, 1) and obs_rms is not None
+
+
+def test_train_sweep_options_are_checked():
+    from tcenv.commands.train import parse_grid, trial_name
+
+    assert parse_grid(["learning_rate=lin_1e-4,lin_3e-5", "gamma=0.99"]) == {
+        "learning_rate": ["lin_1e-4", "lin_3e-5"], "gamma": [0.99]}
+    assert trial_name(3, {"gamma": 0.99}) == "seed3-gamma=0.99" and trial_name(0, {}) == "seed0"
+    with pytest.raises(SystemExit, match="KEY=V1,V2"):
+        parse_grid(["gamma"])
+    pytest.importorskip("stable_baselines3")
+    with pytest.raises(SystemExit, match="for a --ray sweep"):
+        main(["train", "--seeds", "0,1"])
+
+
+def test_ray_options_without_the_ray_extra_say_what_to_install(monkeypatch, tmp_path):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
+    for name in [m for m in sys.modules if m.startswith("agents.cluster")]:
+        monkeypatch.delitem(sys.modules, name)
+    with pytest.raises(SystemExit, match=r"needs the ray extra: pip install -e '\.\[ray\]'"):
+        main(["bench", "--suite", "default", "--policies", "paper", "--ray", "--out", str(tmp_path)])
+    pytest.importorskip("stable_baselines3")
+    with pytest.raises(SystemExit, match=r"needs the ray extra"):
+        main(["train", "--ray", "--seeds", "0,1", "--out", str(tmp_path)])

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
-DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo"
+DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -25,7 +26,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="reuse the records of policies that finished in an earlier run into --out (same tcenv "
                         "version, suite and its version, preset, rules, policy spec and model file); every "
                         "finished policy is written to OUT/records.jsonl as it finishes")
+    p.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                   help="spread the policies and scenario chunks over a Ray cluster (ADDRESS from `ray start --head`, "
+                        "or 'auto'); without ADDRESS a local Ray instance of this machine's cores. The same results as "
+                        "the local run (needs the ray extra)")
+    p.add_argument("--ray-chunk", type=int, default=4, metavar="N",
+                   help="scenarios per Ray task for policies whose results do not depend on their batch (default 4)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _distributor(args: argparse.Namespace) -> Any:
+    """The Ray distributor of ``--ray`` (None without it)."""
+    if args.ray is None:
+        return None
+    try:
+        from agents.cluster.bench import RayDistributor
+    except ImportError as exc:
+        raise SystemExit(f"tcenv bench --ray needs the ray extra: pip install -e '.[ray]' ({exc})") from None
+    return RayDistributor(address=args.ray or None, chunk_size=args.ray_chunk)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,23 +71,28 @@ def run(args: argparse.Namespace) -> int:
 
         store = RecordStore(args.out / "records.jsonl", resume=args.resume)
         result = run_benchmark(suite, policies, preset=args.preset, progress=done, protections=args.protections,
-                               store=store)
+                               store=store, distributor=_distributor(args))
     out: Path = args.out
     files = result.write(out)
     k = names.index(sc)
-    # traces exist for the policies run now (not for those resumed from records.jsonl)
-    traced = [p for p in result.policies if p in result.runs]
-    reached = [p for p in traced if result.runs[p].reached[k]]
-    best: str | None = min(reached, key=lambda p: result.runs[p].target_time[k]) if reached else \
-        (traced[0] if traced else None)
     if result.policies:
         files.append(plot_gap(result.summary(), out / "gap_to_oracle.png",
                               f"Suite {suite.name} v{suite.version}: gap to the oracle"))
+    # the fastest policy on the trace scenario, beside the paper's schedule
+    reached = [p for p in result.policies if result.time(p, sc) is not None]
+    best = min(reached, key=lambda p: result.time(p, sc) or 0.0) if reached else \
+        (result.policies[0] if result.policies else None)
     if best is not None:
-        shown = {best: result.runs[best]}
-        if "paper" in result.runs and best != "paper":
-            shown["paper"] = result.runs["paper"]
-        files.append(plot_traces(shown, k, sc, out / f"traces_{sc}.png"))
+        show = [p for p in dict.fromkeys([best, "paper"]) if p in result.policies]
+        if all(p in result.runs for p in show):
+            files.append(plot_traces({p: result.runs[p] for p in show}, k, sc, out / f"traces_{sc}.png"))
+        else:  # resumed or run on Ray: no traces here, so the trace scenario runs again, alone
+            from agents.registry import make_policy
+            from tcenv.sim.run import accelerate
+
+            runs = {p: accelerate(make_policy(p), [suite.scenarios[k]], preset=result.preset,
+                                  protections=args.protections) for p in show}
+            files.append(plot_traces(runs, 0, sc, out / f"traces_{sc}.png"))
     print(result.leaderboard())
     print("wrote " + ", ".join(str(f) for f in files))
     return 0
