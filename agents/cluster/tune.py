@@ -35,11 +35,21 @@ def sweep(trial: Trial, grid: Mapping[str, Sequence[Any]], out: Path, address: s
     """
     if not grid:
         raise ValueError("sweep: the grid is empty")
-    if not ray.is_initialized():
+    started = not ray.is_initialized()
+    if started:
         kwargs: dict[str, Any] = {"address": address, "log_to_driver": False}
         if address is None and num_cpus is not None:
             kwargs["num_cpus"] = num_cpus
         ray.init(**kwargs)
+    try:
+        return _fit(trial, grid, out, cpus_per_trial)
+    finally:
+        if started:  # a Ray instance this call started ends with it; a caller's own stays up
+            ray.shutdown()
+
+
+def _fit(trial: Trial, grid: Mapping[str, Sequence[Any]], out: Path, cpus_per_trial: int) -> list[dict[str, Any]]:
+    """The Tune run of ``sweep`` on the Ray instance already up."""
 
     def trainable(point: dict[str, Any]) -> None:
         pin_threads()

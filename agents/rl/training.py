@@ -312,7 +312,9 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
 
         def __init__(self) -> None:
             super().__init__()
-            self.best = min(history[self.key()]) if history[self.key()] else np.inf
+            # nan-safe: a run resumed from before 0.5.0 has no gap figures for its early evaluations
+            self.best = float(np.nanmin(history[self.key()])) if np.any(np.isfinite(history[self.key()])) \
+                else np.inf
             self.next_eval = (self.num_timesteps_start() // eval_freq + 1) * eval_freq
 
         @staticmethod
@@ -387,6 +389,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     else:
         model.save(run / "model.zip")
         env.save(str(run / "vecnormalize.pkl"))
+    best_index = int(np.nanargmin(history[evaluator.key()]))
     prev = json.loads((run / "metadata.json").read_text()) if (resume and (run / "metadata.json").is_file()) else {}
     meta = {
         "tcenv_version": __version__, "env_id": env_id, "env_config": env_config.to_mapping(),
@@ -397,9 +400,9 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         "libraries": library_versions(), "wall_time_s": wall + float(prev.get("wall_time_s", 0.0)),
         "learn_wall_time_s": learn_wall + float(prev.get("learn_wall_time_s", 0.0)),
         "clip_obs": float(env.clip_obs), "relative_gear": relative, "selected_on": evaluator.key(),
-        "best_eval_mean_time_s": float(history["mean_time_s"][int(np.argmin(history[evaluator.key()]))]),
+        "best_eval_mean_time_s": float(history["mean_time_s"][best_index]),
         # the timestep of the evaluation whose weights are shipped (0: the warm start itself)
-        "best_eval_timesteps": float(history["timesteps"][int(np.argmin(history[evaluator.key()]))]),
+        "best_eval_timesteps": float(history["timesteps"][best_index]),
         "evaluations": {k: [float(x) for x in v] for k, v in history.items()},
         "evaluation_set": {"name": eval_suite, "scenarios": len(scenarios),
                            **({"seed": VALIDATION_SEED, "size": VALIDATION_SIZE} if eval_suite == VALIDATION else {}),

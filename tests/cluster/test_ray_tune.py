@@ -47,3 +47,6 @@ def test_a_two_trial_sweep_writes_two_runs(tmp_path, capsys):
         assert yaml.safe_load((run / "hyperparams.yml").read_text())["tcenv/Acceleration-v1"]["n_epochs"] == 2
         assert meta["hyperparameters"] == str(run / "hyperparams.yml")
     assert (out / "tune" / "sweep").is_dir()  # Tune's own records
+    import ray
+
+    assert not ray.is_initialized()  # the sweep's own Ray instance ended with it

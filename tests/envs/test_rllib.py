@@ -26,6 +26,7 @@ def test_rllib_ppo_trains_two_iterations_on_a_remote_env_runner():
 
     # the creator goes to the remote runner by reference (tcenv.envs.creator), as a user's would
     tune_registry.register_env("tcenv-newest", make_env)
+    assert not ray.is_initialized(), "an earlier test left its Ray instance up"
     ray.init(num_cpus=2, log_to_driver=False)
     try:
         config = (
