@@ -15,37 +15,21 @@ ray = require("ray")
 from agents.benchmark import run_benchmark  # noqa: E402
 from agents.cluster.bench import RayDistributor, chunks  # noqa: E402
 from agents.registry import make_policy  # noqa: E402
-from tcenv.config.suites import load_suite  # noqa: E402
+from tcenv.config.scenario import Scenario  # noqa: E402
+from tcenv.config.suites import Suite  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-SUITE = """
-name = "ray-tiny"
-version = "1"
-preset = "paper-14t"
-
-[[scenario]]
-name = "flat-0-25"
-target_speed_kmh = 25.0
-
-[[scenario]]
-name = "hill-0-12"
-grade_pct = 15.0
-target_speed_kmh = 12.0
-
-[[scenario]]
-name = "soft-0-15"
-soil = "soft"
-target_speed_kmh = 15.0
-"""
 POLICIES = ["paper", "rpm-threshold", "shift-map", "tractive-optimal", "tractive-envelope", "envelope-search",
             "random", "oracle", "ppo"]
 
 
 @pytest.fixture(scope="module")
-def suite(tmp_path_factory):
-    path = tmp_path_factory.mktemp("suite") / "ray-tiny.toml"
-    path.write_text(SUITE)
-    return load_suite(path)
+def suite():
+    """Three short scenarios: a flat run, a climb and soft soil."""
+    return Suite("ray-tiny", "1", "the Ray tests' suite", "paper-14t", (
+        Scenario(name="flat-0-25", target_speed_kmh=25.0),
+        Scenario(name="hill-0-12", grade_pct=15.0, target_speed_kmh=12.0),
+        Scenario(name="soft-0-15", soil="soft", target_speed_kmh=15.0)))
 
 
 @pytest.fixture(scope="module")
