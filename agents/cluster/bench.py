@@ -21,15 +21,13 @@ import ray
 
 from agents.base import Policy
 from agents.benchmark import Outcome, policy_records
+from agents.cluster import DEFAULT_CHUNK
 from agents.registry import make_policy
 from agents.search.oracle import cache_dir, write_cache_file
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.sim.run import accelerate
 
-#: scenarios per task for batch-invariant policies: a task costs Ray about a millisecond to schedule,
-#: a scenario of a rule-based policy about 0.1 s and one of the oracle's searches several seconds
-DEFAULT_CHUNK = 4
 #: retries of a task whose worker process died (Ray's default is 3)
 MAX_RETRIES = 3
 

@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
+
+from agents.cluster import DEFAULT_CHUNK  # a constant: the package imports no Ray
+
+if TYPE_CHECKING:
+    from agents.benchmark import Distributor
 
 DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1"
 
@@ -30,12 +35,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="spread the policies and scenario chunks over a Ray cluster (ADDRESS from `ray start --head`, "
                         "or 'auto'); without ADDRESS a local Ray instance of this machine's cores. The same results as "
                         "the local run (needs the ray extra)")
-    p.add_argument("--ray-chunk", type=int, default=4, metavar="N",
-                   help="scenarios per Ray task for policies whose results do not depend on their batch (default 4)")
+    p.add_argument("--ray-chunk", type=int, default=DEFAULT_CHUNK, metavar="N",
+                   help="scenarios per Ray task for policies whose results do not depend on their batch "
+                        f"(default {DEFAULT_CHUNK})")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _distributor(args: argparse.Namespace) -> Any:
+def _distributor(args: argparse.Namespace) -> Distributor | None:
     """The Ray distributor of ``--ray`` (None without it)."""
     if args.ray is None:
         return None
