@@ -50,7 +50,7 @@ def main() -> None:
 
     from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 
-    from tcenv.envs.registration import NEWEST_ENV_ID
+    from tcenv.envs.registration import NEWEST_ENV_ID, env_version
 
     env_id = args.env_id or NEWEST_ENV_ID
     rng = np.random.default_rng(0)
@@ -88,7 +88,7 @@ def main() -> None:
 
         from agents.rl.sb3_vec_env import NativeVecEnv
 
-        venv = NativeVecEnv(64, version=int(env_id.rsplit("-v", 1)[1]))  # the env id's version, its defaults
+        venv = NativeVecEnv(64, version=env_version(env_id))  # the env id's version, its defaults
         env_time = [0.0]
         inner = venv.step_wait
 

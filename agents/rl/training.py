@@ -36,6 +36,7 @@ from tcenv.config.suites import Suite, load_suite
 from tcenv.envs import config as env_configs
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.observation import OBSERVATION
+from tcenv.envs.registration import env_version
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 HYPERPARAMS = HYPERPARAMS_DIR / "ppo_v1.yml"  # the shipped v1 policy's (the default of `tcenv train`)
@@ -260,7 +261,7 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
         raise ValueError(f"select_on = {select_on!r}: allowed 'mean_scenario_gap' or 'mean_time'")
     hp = load_hyperparams(hyperparams)
     env_id = str(hp["env_id"])
-    version = int(env_id.rsplit("-v", 1)[1])
+    version = env_version(env_id)
     total = int(timesteps if timesteps is not None else hp["n_timesteps"])
     env_config = env_configs.env_config((hp.get("env_kwargs") or {}).get("config", {}), version)
     n = int(n_envs or hp.get("n_envs", 8))

@@ -191,11 +191,13 @@ class OraclePolicy(SchedulePolicy):
             solved = self._search([scenarios[i] for i in todo], config, substep_s, protections)
             for i, res in zip(todo, solved, strict=True):
                 results[i] = res
-                if self.use_cache:
-                    write_cache_file(paths[i], json.dumps(dataclasses.asdict(res), indent=2))
-        self._files = {f"oracle/{p.name}": json.dumps(dataclasses.asdict(r), indent=2)
-                       for p, r in zip(paths, results, strict=True) if r is not None}
-        return [r for r in results if r is not None]
+        done = [r for r in results if r is not None]
+        texts = [json.dumps(dataclasses.asdict(r), indent=2) for r in done]
+        if self.use_cache:
+            for i in todo:
+                write_cache_file(paths[i], texts[i])
+        self._files = {f"oracle/{p.name}": text for p, text in zip(paths, texts, strict=True)}
+        return done
 
     def cache_files(self) -> dict[str, str]:
         """The cache files of the scenarios of the last ``solve_many`` (or ``reset``), searched or read."""

@@ -23,3 +23,12 @@ def register_envs() -> None:
                 continue
             gym.register(id=env_id, entry_point=entry, vector_entry_point=vector_entry,
                          max_episode_steps=MAX_EPISODE_STEPS, kwargs={"version": version})
+
+
+def env_version(env_id: str) -> int:
+    """The env version (0, 1, ...) of a registered tcenv id, as its registration records it."""
+    register_envs()
+    spec = gym.spec(env_id)
+    if not env_id.startswith("tcenv/") or "version" not in spec.kwargs:
+        raise ValueError(f"{env_id!r} is not a tcenv id: allowed {list(ENV_IDS)}")
+    return int(spec.kwargs["version"])

@@ -13,7 +13,7 @@ import pytest
 
 import tcenv  # noqa: F401  (registers the ids)
 from tcenv.envs.config import V1_DEFAULTS, EnvConfig
-from tcenv.envs.registration import ENV_IDS, NEWEST_ENV_ID
+from tcenv.envs.registration import ENV_IDS, NEWEST_ENV_ID, env_version
 from tcenv.envs.vector import AccelerationVectorEnv
 from tcenv.sim import layout as L
 
@@ -137,3 +137,9 @@ def test_bad_actions_are_refused_clearly(env_id, action, words):
     if action.shape == (3,) and env_id == V1:
         with pytest.raises(ValueError, match=r"integer|outside"):
             venv.step(np.stack([action, action]))
+
+
+def test_env_version_reads_the_registration():
+    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1]
+    with pytest.raises(ValueError, match="not a tcenv id"):
+        env_version("CartPole-v1")

@@ -1,0 +1,29 @@
+"""The validation set: drawn from the training distribution of the env config, the same every time."""
+
+import pytest
+
+from agents.rl.validation import VALIDATION_SIZE, validation_scenarios
+from tcenv.envs.config import V1_DEFAULTS, env_config
+
+
+def test_the_validation_set_lies_in_v1s_training_ranges_and_is_fixed():
+    cfg = env_config({}, 1)
+    a, b = validation_scenarios(cfg), validation_scenarios(cfg)
+    assert a == b and len(a) == VALIDATION_SIZE
+    assert len({s.name for s in a}) == VALIDATION_SIZE  # one benchmark record per scenario
+    lo, hi = V1_DEFAULTS["random_grade_pct"]
+    assert all(lo <= s.grade_pct <= hi for s in a)
+    assert {s.soil for s in a} == set(V1_DEFAULTS["random_soils"])
+    assert all(0.0 <= s.payload_kg <= V1_DEFAULTS["random_payload_kg"][1] for s in a)
+    assert all(s.start_speed_kmh < s.target_speed_kmh <= V1_DEFAULTS["random_target_speed_kmh"][1] for s in a)
+    # about half the starts at rest (v1's standing-start probability 0.5)
+    standing = sum(s.start_speed_kmh == 0.0 for s in a) / len(a)
+    assert 0.35 < standing < 0.65
+    # a smaller set is the start of the same draw, another seed another draw
+    assert validation_scenarios(cfg, size=32) == a[:32]
+    assert validation_scenarios(cfg, seed=7, size=32) != a[:32]
+
+
+def test_a_fixed_scenario_config_has_no_validation_set():
+    with pytest.raises(ValueError, match="randomize"):
+        validation_scenarios(env_config({"randomize": False}, 1))
