@@ -58,8 +58,11 @@ ALGOS: dict[str, tuple[str, str, str]] = {
 }
 
 
-def hyperparameters(algo: str) -> dict[str, Any]:
-    """The RL Zoo entry of the algorithm's env id, with its string fields parsed as RL Zoo parses them."""
+def hyperparameters(algo: str, path: Path | None = None) -> dict[str, Any]:
+    """The RL Zoo entry of the algorithm's env id, with its string fields parsed as RL Zoo parses them.
+
+    ``path``: another RL-Zoo-format file holding that entry (an ablation); default the algorithm's own.
+    """
     import ast
 
     import yaml
@@ -67,7 +70,7 @@ def hyperparameters(algo: str) -> dict[str, Any]:
     from agents.rl.training import _linear_schedule, _parse_dict_call
 
     _, env_id, name = ALGOS[algo]
-    hp = dict(yaml.safe_load((HYPERPARAMS.parent / name).read_text())[env_id])
+    hp = dict(yaml.safe_load((path or HYPERPARAMS.parent / name).read_text())[env_id])
     norm = hp.get("normalize", False)
     hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
     hp["policy_kwargs"] = _parse_dict_call(hp.get("policy_kwargs", "dict()"))
@@ -77,9 +80,12 @@ def hyperparameters(algo: str) -> dict[str, Any]:
     return hp
 
 
-def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None
-          ) -> dict[str, Any]:
-    """Train one seed; returns (and writes) its record. ``config``: overrides of the env's defaults (ablations)."""
+def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
+          hyperparams: Path | None = None) -> dict[str, Any]:
+    """Train one seed; returns (and writes) its record.
+
+    ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations).
+    """
     t_start = time.perf_counter()
     import importlib
 
@@ -95,7 +101,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     cls_path, env_id, _ = ALGOS[algo]
     module, _, cls_name = cls_path.partition(":")
     algo_cls = getattr(importlib.import_module(module), cls_name)
-    hp = hyperparameters(algo)
+    hp = hyperparameters(algo, hyperparams)
     made = gym.make(env_id, config=config or {}).unwrapped
     env_config = made.config
     continuous = bool(made.continuous)
@@ -155,7 +161,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
                             protections=env_config.protections)
     val_limits = np.array([s.time_limit_s for s in validation])
     val_oracle = np.where(oracle_val.reached, oracle_val.target_time, val_limits)
-    record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {}, "seed": seed,
+    record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {},
+              "hyperparams": str(hyperparams) if hyperparams else ALGOS[algo][2], "seed": seed,
               "timesteps": model.num_timesteps,
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
               "total_wall_s": time.perf_counter() - t_start, "validation_seed": VALIDATION_SEED,
@@ -279,6 +286,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("out/from_scratch"))
     ap.add_argument("--config", type=json.loads, default=None,
                     help='overrides of the env defaults as JSON, for ablations (e.g. \'{"throttle_levels": 2}\')')
+    ap.add_argument("--hyperparams", type=Path, default=None,
+                    help="an RL-Zoo-format file with the env id's entry, for ablations (default: the algorithm's own)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -294,7 +303,7 @@ def main() -> None:
         print(json.dumps(evaluate_cleanrl(args.evaluate_cleanrl), indent=2))
         return
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
-                args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config)
+                args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams)
     print(json.dumps(rec, indent=2))
 
 

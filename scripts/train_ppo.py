@@ -65,7 +65,8 @@ def main() -> int:
     ap.add_argument("--seeds", default="0,1")
     ap.add_argument("--ray", action="store_true", help="the seeds as Ray Tune trials on a local Ray instance")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "ppo_v1_shipped")
-    ap.add_argument("--eval-freq", type=int, default=32768)
+    ap.add_argument("--eval-freq", type=int, default=65536,
+                    help="timesteps between validation runs (default 65536: every other 32k-step rollout)")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     common = ["--eval-freq", str(args.eval_freq), "--no-progress"]

@@ -24,8 +24,9 @@ SMALL = dict(n_envs=8, eval_freq=2048, checkpoint_freq=2048, progress_bar=False)
 
 @pytest.fixture(scope="module")
 def hyperparams(tmp_path_factory):
-    """The shipped hyperparameters with a CI-sized warm start."""
-    small = {"pretrain_scenarios: 256": "pretrain_scenarios: 6", "pretrain_epochs: 30": "pretrain_epochs: 3",
+    """The shipped hyperparameters with a CI-sized warm start and rollouts (8 envs x 128 steps)."""
+    small = {"n_steps: 512": "n_steps: 128", "batch_size: 4096": "batch_size: 512",
+             "pretrain_scenarios: 256": "pretrain_scenarios: 6", "pretrain_epochs: 30": "pretrain_epochs: 3",
              "pretrain_dagger_rounds: 8": "pretrain_dagger_rounds: 1",
              "pretrain_dagger_epochs: 10": "pretrain_dagger_epochs: 2",
              "critic_warmup_steps: 65536": "critic_warmup_steps: 1024"}

@@ -8,11 +8,15 @@
 # (tcenv.envs.config.V1_DEFAULTS); env_kwargs.config would override them.
 tcenv/Acceleration-v1:
   n_envs: 64
-  n_timesteps: !!float 1.5e6
+  n_timesteps: !!float 6.0e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
-  n_steps: 128
-  batch_size: 2048
+  # 32k-step rollouts (several hundred episodes) in minibatches of 4096: what PPO changes on a good clone is
+  # a few tenths of a per cent of the time to target, so each update averages over many episodes. 0.5.0's
+  # 8k-step rollouts over 1.5 M steps stopped improving on validation after 0.4 M steps (docs/results.md,
+  # 0.6.0; rollout size and run length were changed together)
+  n_steps: 512
+  batch_size: 4096
   n_epochs: 5
   # the shaped reward is dense (the step's gain of speed), so a 10 s horizon sees what a shift costs
   gamma: 0.99
