@@ -22,12 +22,16 @@ import numba
 import ray
 
 from agents.benchmark import run_benchmark
+from agents.cluster import DEFAULT_CHUNK
 from agents.cluster.bench import RayDistributor
 from agents.rl.validation import validation_scenarios
 from tcenv.config.suites import Suite
 from tcenv.envs.config import env_config
 
 T = TypeVar("T")
+
+#: empty Ray tasks timed for the scheduling overhead per task
+EMPTY_TASKS = 1000
 
 
 def _timed(fn: Callable[[], T]) -> tuple[T, float]:
@@ -54,7 +58,6 @@ def main() -> None:
     numba.set_num_threads(1)
     local, t_local = _timed(lambda: run_benchmark(suite, policies, protections=True))
     rows = [{"how": "local, one process, 1 numba thread", "workers": 0, "chunk": "-", "wall_s": t_local}]
-    default_chunk = 4
     per_worker: dict[int, float] = {}
     for workers in (1, 2):
         ray.init(num_cpus=workers, log_to_driver=False)
@@ -62,13 +65,13 @@ def main() -> None:
         run_benchmark(Suite("warm", "-", "", cfg.preset, suite.scenarios[:workers]), policies, protections=True,
                       distributor=RayDistributor(chunk_size=1))
         res, t = _timed(lambda: run_benchmark(suite, policies, protections=True,
-                                              distributor=RayDistributor(chunk_size=default_chunk)))
+                                              distributor=RayDistributor(chunk_size=DEFAULT_CHUNK)))
         assert res.records == local.records, "a Ray run differs from the local one"
-        rows.append({"how": "ray", "workers": workers, "chunk": default_chunk, "wall_s": t})
+        rows.append({"how": "ray", "workers": workers, "chunk": DEFAULT_CHUNK, "wall_s": t})
         per_worker[workers] = t
         if workers == 2:
             for size in (int(c) for c in args.chunks.split(",")):
-                if size == default_chunk:
+                if size == DEFAULT_CHUNK:
                     continue
                 res, t = _timed(lambda size=size: run_benchmark(suite, policies, protections=True,
                                                                 distributor=RayDistributor(chunk_size=size)))
@@ -80,7 +83,7 @@ def main() -> None:
                 return None
 
             ray.get([nothing.remote() for _ in range(50)])
-            _, t_empty = _timed(lambda: ray.get([nothing.remote() for _ in range(1000)]))
+            _, t_empty = _timed(lambda: ray.get([nothing.remote() for _ in range(EMPTY_TASKS)]))
         ray.shutdown()
     print(f"{args.scenarios} scenarios x {len(policies)} policies ({', '.join(policies)}) = {runs} scenario runs; "
           "the same records in every run")
@@ -89,8 +92,8 @@ def main() -> None:
     for r in rows:
         print(f"| {r['how']} | {r['workers']} | {r['chunk']} | {r['wall_s']:.1f} | {runs / r['wall_s']:.2f} | "
               f"{per_worker[1] / r['wall_s']:.2f}x |")
-    overhead_ms = 1000 * t_empty / 1000
-    print(f"empty task, 2 workers: {overhead_ms:.2f} ms per task (1000 tasks)")
+    overhead_ms = 1000.0 * t_empty / EMPTY_TASKS
+    print(f"empty task, 2 workers: {overhead_ms:.2f} ms per task ({EMPTY_TASKS} tasks)")
     per_scenario_s = per_worker[1] / runs
     print(json.dumps({"seconds_per_scenario_run_one_worker": per_scenario_s, "task_overhead_ms": overhead_ms,
                       "speedup_2_workers": per_worker[1] / per_worker[2]}))

@@ -34,20 +34,44 @@ from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_sc
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "agents" / "rl" / "hyperparams" / "from_scratch.yml"
 
 
-def _times(model: Any, obs_rms: Any, env_config: Any, scenarios: list[Any], continuous: bool) -> np.ndarray:
-    """Time to target per scenario (the time limit where not reached), under the env's protections.
-
-    The deterministic policy; MaskablePPO runs without masks here (a masked action is one the simulator
-    refuses, so a hold).
-    """
-    from agents.rl.ppo import PPOPolicy
+def _run_times(policy: Any, scenarios: list[Any], env_config: Any) -> np.ndarray:
+    """Time to target per scenario (the time limit where not reached), under the env's protections."""
     from tcenv.sim.run import accelerate
 
-    policy = PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": 10.0, "continuous": continuous})
     res = accelerate(policy, scenarios, preset=env_config.preset,
                      substep_s=env_config.substep_s, protections=env_config.protections)
     limits = np.array([s.time_limit_s for s in scenarios])
     return np.where(res.reached, res.target_time, limits)
+
+
+def _sb3_policy(model: Any, obs_rms: Any, env_config: Any, continuous: bool) -> Any:
+    """An SB3 model's deterministic policy as a tcenv policy.
+
+    MaskablePPO runs without masks here (a masked action is one the simulator refuses, so a hold).
+    """
+    from agents.rl.ppo import PPOPolicy
+
+    return PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": 10.0, "continuous": continuous})
+
+
+def suite_figures(policy: Any, env_config: Any) -> dict[str, Any]:
+    """Both gap figures, the failures and the oracle's mean of ``policy`` on the default and held-out suites.
+
+    Under the env's rules, beside the oracle's times (``agents.rl.training.oracle_times``, cached on disk);
+    a failure counts as the scenario's time limit.
+    """
+    from agents.rl.training import oracle_times
+    from tcenv.config.suites import load_suite
+
+    figures: dict[str, Any] = {}
+    for name in ("default", "heldout"):
+        scenarios = list(load_suite(name).scenarios)
+        oracle = oracle_times(scenarios, env_config)
+        t = _run_times(policy, scenarios, env_config)
+        limits = np.array([s.time_limit_s for s in scenarios])
+        figures[name] = {**gaps(t, oracle), "failed": int(np.sum(t >= limits)),
+                         "oracle_mean_time_s": float(oracle.mean())}
+    return figures
 
 
 #: algorithm -> (SB3 class path, env id, hyperparameter file; RL Zoo's algorithm name)
@@ -95,8 +119,6 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     from stable_baselines3.common.vec_env import VecNormalize
 
     import tcenv  # noqa: F401  (registers the ids)
-    from agents.benchmark import run_benchmark
-    from tcenv.config.suites import load_suite
 
     cls_path, env_id, _ = ALGOS[algo]
     module, _, cls_name = cls_path.partition(":")
@@ -127,7 +149,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
             if self.num_timesteps >= self.next_eval or time.perf_counter() > deadline:
                 self.next_eval += eval_every
                 obs_rms = venv.obs_rms if isinstance(venv, VecNormalize) else None
-                t = _times(self.model, obs_rms, env_config, validation, continuous)
+                t = _run_times(_sb3_policy(self.model, obs_rms, env_config, continuous), validation, env_config)
                 row = {"timesteps": self.num_timesteps, "wall_s": time.perf_counter() - t_start,
                        "validation_mean_time_s": float(t.mean()),
                        "validation_reached": int(np.sum(t < np.array([s.time_limit_s for s in validation])))}
@@ -144,23 +166,11 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     trained_s = time.perf_counter() - t_start
     best_model = algo_cls.load(out / "best_model.zip", device="cpu")
     obs_rms = VecNormalize.load(str(out / "vecnormalize.pkl"), venv).obs_rms if norm else None
-    suites: dict[str, Any] = {}
-    for name in ("default", "heldout"):
-        suite = load_suite(name)
-        oracle_res = run_benchmark(suite, ["oracle"], protections=env_config.protections)
-        oracle = np.array([oracle_res.time("oracle", s.name) or s.time_limit_s for s in suite.scenarios])
-        t = _times(best_model, obs_rms, env_config, list(suite.scenarios), continuous)
-        limits = np.array([s.time_limit_s for s in suite.scenarios])
-        suites[name] = {**gaps(t, oracle), "failed": int(np.sum(t >= limits)),
-                        "oracle_mean_time_s": float(oracle.mean())}
-    # the oracle on the validation set, for scale (cached after the first run: the set is fixed)
-    from agents.search.oracle import OraclePolicy
-    from tcenv.sim.run import accelerate
+    from agents.rl.training import oracle_times
 
-    oracle_val = accelerate(OraclePolicy(), validation, preset=env_config.preset, substep_s=env_config.substep_s,
-                            protections=env_config.protections)
-    val_limits = np.array([s.time_limit_s for s in validation])
-    val_oracle = np.where(oracle_val.reached, oracle_val.target_time, val_limits)
+    suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config)
+    # the oracle on the validation set, for scale (cached after the first run: the set is fixed)
+    val_oracle = oracle_times(validation, env_config)
     record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {},
               "hyperparams": str(hyperparams) if hyperparams else ALGOS[algo][2], "seed": seed,
               "timesteps": model.num_timesteps,
@@ -187,11 +197,8 @@ def evaluate_cleanrl(run: Path) -> dict[str, Any]:
 
     import tcenv  # noqa: F401
     from agents.base import Policy
-    from agents.benchmark import run_benchmark
-    from tcenv.config.suites import load_suite
     from tcenv.envs.actions import decode_actions
     from tcenv.envs.observation import build_observation, observation_scales
-    from tcenv.sim.run import accelerate
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from cleanrl_ppo import Agent
@@ -216,17 +223,7 @@ def evaluate_cleanrl(run: Path) -> dict[str, Any]:
             return decode_actions(a.numpy(), False, env_config.throttle_levels, env_config.gear_action,
                                   readout.pending_gear)
 
-    suites: dict[str, Any] = {}
-    for name in ("default", "heldout"):
-        suite = load_suite(name)
-        oracle_res = run_benchmark(suite, ["oracle"], protections=env_config.protections)
-        oracle = np.array([oracle_res.time("oracle", s.name) or s.time_limit_s for s in suite.scenarios])
-        res = accelerate(Greedy(), list(suite.scenarios), preset=env_config.preset, substep_s=env_config.substep_s,
-                         protections=env_config.protections)
-        limits = np.array([s.time_limit_s for s in suite.scenarios])
-        t = np.where(res.reached, res.target_time, limits)
-        suites[name] = {**gaps(t, oracle), "failed": int(np.sum(t >= limits)),
-                        "oracle_mean_time_s": float(oracle.mean())}
+    suites = suite_figures(Greedy(), env_config)
     record = {"algo": "cleanrl-style ppo", "env_id": saved["env_id"], "seed": int(run.name.rsplit("seed", 1)[-1]),
               "timesteps": int(saved["timesteps"]), "total_wall_s": float(saved["wall_s"]), "suites": suites}
     (run / "record.json").write_text(json.dumps(record, indent=2))

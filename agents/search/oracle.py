@@ -54,7 +54,8 @@ SEED_POLICIES: tuple[Callable[[], Policy], ...] = (
 
 
 #: the tcenv version whose simulator numerics and search produced the cached schedules: part of the cache
-#: key. Bumped when either changes (not with every release: 0.5.0 changed neither, and reads 0.4.0's cache).
+#: key. Bumped when either changes (not with every release: 0.5.0 and 0.6.0 changed neither, and read 0.4.0's
+#: cache).
 SEARCH_VERSION = "0.4.0"
 
 
