@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 
 import numpy as np
 
@@ -181,12 +182,54 @@ class TopSpeed:
     Equal to ``slope_speed(driveline.with_mass(mass), alpha, f_roll, adhesion).v``.
     """
 
-    def __init__(self, driveline: Driveline, converter: Converter | None = None, n: int = 400) -> None:
+    def __init__(self, driveline: Driveline, converter: Converter | None = None, n: int = 400,
+                 curves: list[TractiveCurve] | None = None) -> None:
         self.driveline = driveline
-        self.curves = tractive_curves(driveline, converter=converter, n=n)
+        # ``curves``: ``tractive_curves(driveline, converter=converter, n=n)`` computed already
+        self.curves = curves if curves is not None else tractive_curves(driveline, converter=converter, n=n)
 
     def __call__(self, mass: float, alpha: float, f_roll: float, adhesion: float | None = None) -> float:
         return _best_slope_speed(self.driveline, self.curves, mass, alpha, f_roll, adhesion).v
+
+
+class SteepestGrade:
+    """The steepest slope (rad) on which full throttle holds a given speed, for any mass, soil and adhesion.
+
+    The inverse of ``TopSpeed`` at one speed: the largest ``alpha`` with ``F(v) >= R(v, alpha)``, where
+    ``F(v)`` is the best wheel force of all gears and modes at ``v`` (capped by the adhesion limit
+    ``phi*m*g*cos(alpha)``) and ``R`` the road load of ``physics.vehicle``. Rolling and grade resistance,
+    ``m*g*(f*cos(alpha) + sin(alpha)) = m*g*sqrt(1 + f^2)*sin(alpha + atan(f))``, give ``alpha`` in
+    closed form; so does the adhesion cap, ``(phi - f)*cos(alpha) - sin(alpha) >= F_aero/(m*g)``. The
+    environment draws a random episode's grade below it for a drawn target (``random_target_first_probability``).
+    """
+
+    def __init__(self, driveline: Driveline, converter: Converter | None = None, n: int = 400,
+                 curves: list[TractiveCurve] | None = None) -> None:
+        self.driveline = driveline
+        curves = curves if curves is not None else tractive_curves(driveline, converter=converter, n=n)
+        self._curves = [(c.v, c.force) for c in curves]
+
+    def force(self, v: float) -> float:
+        """The best full-throttle wheel force at speed ``v`` (m/s) over every gear and mode (N; 0 beyond them)."""
+        inside = [float(np.interp(v, cv, cf)) for cv, cf in self._curves if cv[0] <= v <= cv[-1]]
+        return max(inside, default=0.0)
+
+    def __call__(self, mass: float, v: float, f_roll: float, adhesion: float | None = None) -> float:
+        """The steepest slope (rad; negative: not even downhill to ``-pi/2``, -inf) holding ``v`` (m/s)."""
+        b = self.driveline.body
+        aero = veh.aero_drag(b.air_density, b.drag_area, v) / (mass * b.gravity)
+        s = (self.force(v) / (mass * b.gravity) - aero) / math.hypot(1.0, f_roll)
+        if s < -1.0:
+            return -math.inf
+        alpha = math.asin(min(s, 1.0)) - math.atan(f_roll)
+        if adhesion is not None:
+            # (phi - f)*cos(alpha) - sin(alpha) = R*cos(alpha + delta), R = hypot(1, phi - f), delta = atan2(1, phi - f)
+            k = adhesion - f_roll
+            r = math.hypot(1.0, k)
+            if aero > r:
+                return -math.inf
+            alpha = min(alpha, math.acos(aero / r) - math.atan2(1.0, k))
+        return alpha
 
 
 def _first_crossing(v: np.ndarray, a: np.ndarray, v2: np.ndarray, a2: np.ndarray) -> float | None:

@@ -86,7 +86,10 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     at episode end, which leaves the optimal policy unchanged. On in v1 with ``shaping_gamma = 1``: the
     terms then sum to ``-Phi(s0)`` in the undiscounted return, the task's measure, and standing still earns
     nothing (with 0.99 each step would earn ``0.01 * gap / a_ref``, more than the time penalty for speed
-    gaps above 10 m/s, and PPO learnt to idle). ``info`` carries the terms (``reward_time``, ``reward_stall``,
+    gaps above 10 m/s, and PPO learnt to idle). Opt-in, ``shaping_potential = "envelope"``: ``Phi = -T(v)``,
+    the time the tractive envelope of the episode's grade, soil and mass needs from the speed ``v`` to the
+    target (``tcenv.analysis.time_to_go``), so that a step's reward ``-dt + T(v) - T(v')`` is minus the
+    time it lost against that envelope. ``info`` carries the terms (``reward_time``, ``reward_stall``,
     ``reward_shaping``).
 
     ## Info
@@ -104,7 +107,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     scenario is the configured one, a sample of the ``random_*`` ranges (``randomize=True``; the target
     is drawn below ``random_target_top_speed_fraction`` = 95 % of the vehicle's steady top speed on the
     drawn grade and soil, so that it can be reached, and ``random_standing_start_probability`` of the
-    episodes start at rest), a sample of a suite (``suite=...``), or
+    episodes start at rest; ``random_target_first_probability`` of them, opt-in, draw the target first and
+    then a grade that can reach it), a sample of a suite (``suite=...``), or
     ``reset(options={"scenario": Scenario | mapping | name})``.
 
     ## Episode End

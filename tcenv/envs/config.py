@@ -33,15 +33,26 @@ class EnvConfig(Config):
         random_target_top_speed_fraction: a drawn target stays below this fraction of the vehicle's
             highest steady speed on the drawn grade and soil (so that every random episode can reach
             its target; grade, soil and payload are drawn again until it can); None: no such limit.
+        random_target_first_probability: the share of random episodes drawn target first (0 in v0 and v1): soil,
+            payload and a target uniform in ``random_target_speed_kmh``, then the grade uniform up to the
+            steepest on which full throttle holds ``target / random_target_top_speed_fraction``. The others
+            draw grade, soil and payload first and a target below that fraction of their top speed, which
+            makes most targets low (a steep grade caps them; v1's median is 17 km/h, 3.5 % above 50 km/h);
+            drawn target first, the targets spread over their range as the suites' do, the grades mostly low.
         random_standing_start_probability: the share of random episodes that start at rest, whatever
             ``random_start_speed_kmh`` says (the suites mostly start at rest, a measure-zero point of a range).
         suite: a named scenario suite to sample episodes from (overrides scenario and randomize).
         shaping: add potential-based shaping ``gamma*Phi(s') - Phi(s)`` with
             ``Phi = -(v_target - v)/shaping_accel_m_s2`` (an estimate of the time still needed, s);
             ``Phi = 0`` at episode end, so the optimal policy does not change (Ng et al. 1999).
+        shaping_potential: ``"speed"`` (v0's and v1's ``Phi`` above) or ``"envelope"`` (opt-in):
+            ``Phi = -T(v)``, the time still needed from speed ``v`` to the target along the tractive
+            envelope's acceleration of the episode's grade, soil and mass
+            (``tcenv.analysis.time_to_go``), so that a step's shaped reward is minus the time it lost
+            against that envelope.
         shaping_gamma: the discount the shaping assumes: 1 keeps the undiscounted return's ranking of
             policies exactly (v1's default), the agent's gamma its discounted return's.
-        shaping_accel_m_s2: the acceleration that converts the speed gap into seconds.
+        shaping_accel_m_s2: the acceleration that converts the speed gap into seconds (``"speed"`` only).
         protections: the transmission controller's protections (``tcenv.sim.simulator.Simulator``):
             no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
             no upshift that would put the gearbox input below it.
@@ -66,9 +77,11 @@ class EnvConfig(Config):
     random_target_speed_kmh: tuple[float, float] = numbers((20.0, 60.0), lo=1.0, hi=200.0, min_len=2,
                                                            max_len=2)
     random_target_top_speed_fraction: float | None = number(0.95, lo=0.1, hi=1.0, optional=True)
+    random_target_first_probability: float = number(0.0, lo=0.0, hi=1.0)
     random_standing_start_probability: float = number(0.0, lo=0.0, hi=1.0)
     suite: str | None = text(None)
     shaping: bool = flag(False)
+    shaping_potential: str = choice("speed", ("speed", "envelope"))
     shaping_gamma: float = number(1.0, lo=0.0, hi=1.0)
     shaping_accel_m_s2: float = number(1.0, lo=0.01, hi=20.0, unit="m/s^2")
     protections: bool = flag(False)

@@ -14,7 +14,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from tcenv.analysis.tractive import TopSpeed
+from tcenv.analysis.time_to_go import EnvelopeTimeToGo, lookup, lookup_one
+from tcenv.analysis.tractive import SteepestGrade, TopSpeed, TractiveCurve, tractive_curves
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
@@ -25,10 +26,11 @@ from tcenv.envs.observation import build_observation, observation_one, observati
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
-from tcenv.units import M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
+from tcenv.units import KMH_TO_M_S, M_S_TO_KMH, RPM_TO_RAD_S, angle_to_grade_percent, grade_percent_to_angle
 
 ROLLING_START_MIN_RPM = 1200.0  # the start gear of a random rolling start keeps the engine above this
 ROLLING_START_MAX_FRACTION = 0.95  # ... and below this fraction of the over-speed limit
+TRACTIVE_CURVE_POINTS = 400  # grid points of each gear's tractive curve (TopSpeed's default resolution)
 
 
 class RewardTerms(NamedTuple):
@@ -88,7 +90,13 @@ class AccelerationCore:
         self.ratios = d.gearbox.ratios * d.gearbox.final_drive
         self.w_max = self.sim.P[L.P_W_MAX]
         self.w_min = self.sim.P[L.P_W_MIN] if config.protections else 0.0
+        self._curves: list[TractiveCurve] | None = None
         self._top: TopSpeed | None = None
+        self._steepest: SteepestGrade | None = None
+        # the envelope potential's time-to-go table of each vehicle's episode (built at its reset)
+        self.time_to_go = (EnvelopeTimeToGo(d, curves=self._tractive_curves())
+                           if config.shaping and config.shaping_potential == "envelope" else None)
+        self.ttg_tables = np.zeros((n, self.time_to_go.points if self.time_to_go else 0))
 
     # --- spaces ---------------------------------------------------------------------------------
 
@@ -123,6 +131,9 @@ class AccelerationCore:
             return self.suite[int(rng.integers(len(self.suite)))]
         if not c.randomize:
             return c.scenario
+        # v0 and v1 (probability 0) draw nothing here, so that their scenario sequences stay as they were
+        if c.random_target_first_probability and rng.random() < c.random_target_first_probability:
+            return self._draw_target_first(rng)
         (s_lo, s_hi), (t_lo, t_hi) = c.random_start_speed_kmh, c.random_target_speed_kmh
         for _ in range(1000):
             grade = float(rng.uniform(*c.random_grade_pct))
@@ -144,10 +155,53 @@ class AccelerationCore:
                           f"(random_target_speed_kmh = {list(c.random_target_speed_kmh)}, "
                           f"random_target_top_speed_fraction = {c.random_target_top_speed_fraction})")
 
+    def _draw_target_first(self, rng: np.random.Generator) -> Scenario:
+        """A random scenario whose target is drawn first, uniformly, and the grade below what can reach it.
+
+        Soil and payload, then the target, then the grade uniformly up to the steepest on which full
+        throttle holds ``target / random_target_top_speed_fraction`` (``SteepestGrade``), then the start;
+        conditions that cannot reach the target at the lowest grade are drawn again.
+        """
+        c = self.config
+        (g_lo, g_hi), (s_lo, s_hi), (t_lo, t_hi) = (c.random_grade_pct, c.random_start_speed_kmh,
+                                                    c.random_target_speed_kmh)
+        fraction = c.random_target_top_speed_fraction or 1.0
+        if self._steepest is None:
+            self._steepest = SteepestGrade(self.sim.driveline, curves=self._tractive_curves())
+        d = self.sim.driveline
+        for _ in range(1000):
+            soil = str(c.random_soils[int(rng.integers(len(c.random_soils)))])
+            payload = float(rng.uniform(*c.random_payload_kg))
+            target = float(rng.uniform(max(t_lo, s_lo + 10.0), t_hi))
+            sl = d.soil(soil)
+            alpha = self._steepest(d.body.mass + payload, target * KMH_TO_M_S / fraction, sl.rolling_coefficient,
+                                   sl.adhesion)
+            hi = min(g_hi, float(angle_to_grade_percent(alpha))) if np.isfinite(alpha) else -np.inf
+            if hi < g_lo:
+                continue  # not even the lowest grade lets these conditions reach the target: draw again
+            grade = float(rng.uniform(g_lo, hi))
+            start = float(rng.uniform(s_lo, min(s_hi, target - 10.0)))
+            if c.random_standing_start_probability and rng.random() < c.random_standing_start_probability:
+                start = 0.0
+            return Scenario(name="random", grade_pct=grade, soil=soil, payload_kg=payload, start_speed_kmh=start,
+                            start_gear=self._start_gear(start), target_speed_kmh=target, time_limit_s=self.budget)
+        raise ConfigError("env.random_*: 1000 draws of soil, payload and target gave none the vehicle can reach "
+                          f"on a grade of at least {g_lo} % "
+                          f"(random_target_speed_kmh = {list(c.random_target_speed_kmh)})")
+
+    def _tractive_curves(self) -> list[TractiveCurve]:
+        """The driveline's full-throttle wheel-force curves, computed once for the three users below.
+
+        ``TopSpeed``, ``SteepestGrade`` and ``EnvelopeTimeToGo`` use their wheel forces (flat, no adhesion limit).
+        """
+        if self._curves is None:
+            self._curves = tractive_curves(self.sim.driveline, n=TRACTIVE_CURVE_POINTS)
+        return self._curves
+
     def _top_speed_kmh(self, grade_pct: float, soil: str, payload_kg: float) -> float:
         """Highest steady full-throttle speed of the drawn conditions (km/h)."""
         if self._top is None:
-            self._top = TopSpeed(self.sim.driveline)
+            self._top = TopSpeed(self.sim.driveline, curves=self._tractive_curves())
         d, sl = self.sim.driveline, self.sim.driveline.soil(soil)
         alpha = float(grade_percent_to_angle(grade_pct))
         return M_S_TO_KMH * self._top(d.body.mass + payload_kg, alpha, sl.rolling_coefficient, sl.adhesion)
@@ -164,6 +218,10 @@ class AccelerationCore:
     def reset_rows(self, idx: Sequence[int] | np.ndarray, scenarios: Sequence[Scenario]) -> None:
         self.sim.reset(list(scenarios), indices=np.asarray(idx))
         self.steps[idx] = 0
+        if self.time_to_go is not None:
+            X = self.sim.X[idx]
+            self.ttg_tables[idx] = self.time_to_go.tables(X[:, L.X_MASS], X[:, L.X_ALPHA], X[:, L.X_FROLL],
+                                                          X[:, L.X_PHI], X[:, L.X_VTARGET])
         self.commands[idx] = np.column_stack([[s.start_gear for s in scenarios], np.zeros(len(scenarios)),
                                               np.zeros(len(scenarios))])
         self.prev_phi[idx] = self.potential()[idx]
@@ -200,9 +258,24 @@ class AccelerationCore:
         return StepOutcome(terms.total, terminated, terms)
 
     def potential(self) -> np.ndarray:
-        """Phi(s) = -(v_target - v)/a_ref (s): minus a rough time still needed."""
+        """Phi(s) (s): minus the time still needed, estimated from the speed gap.
+
+        ``"speed"``: ``-(v_target - v)/a_ref``, a rough estimate; ``"envelope"``: ``-T(v)`` along the
+        tractive envelope of the episode (``tcenv.analysis.time_to_go``).
+        """
         v = self.sim.S[:, L.S_WV] * self.sim.P[L.P_R]
-        return -np.maximum(self.sim.X[:, L.X_VTARGET] - v, 0.0) / self.config.shaping_accel_m_s2
+        v_target = self.sim.X[:, L.X_VTARGET]
+        if self.time_to_go is not None:
+            return -lookup(self.ttg_tables, v, v_target)
+        return -np.maximum(v_target - v, 0.0) / self.config.shaping_accel_m_s2
+
+    def potential_one(self, row: list[float]) -> float:
+        """``potential()[0]`` from vehicle 0's state row ``S[0]`` as a list, in Python floats."""
+        v = row[L.S_WV] * float(self.sim.P[L.P_R])
+        v_target = float(self.sim.X[0, L.X_VTARGET])
+        if self.time_to_go is not None:
+            return -lookup_one(self.ttg_tables[0], v, v_target)
+        return -max(v_target - v, 0.0) / self.config.shaping_accel_m_s2
 
     def truncated(self) -> np.ndarray:
         return self.steps >= self.config.max_episode_steps
@@ -228,7 +301,7 @@ class AccelerationCore:
         terminated = bool(reached or stalled)
         r_shape = 0.0
         if self.config.shaping:
-            phi = 0.0 if terminated else float(self.potential()[0])
+            phi = 0.0 if terminated else self.potential_one(row)
             r_shape = self.config.shaping_gamma * phi - float(self.prev_phi[0])
             self.prev_phi[0] = phi
         truncated = (not terminated) and self.steps[0] >= self.config.max_episode_steps

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from tcenv.analysis.tractive import TopSpeed, envelope_schedule, slope_speed, tractive_curves
+from tcenv.analysis.tractive import SteepestGrade, TopSpeed, envelope_schedule, slope_speed, tractive_curves
 from tcenv.config import load_preset
 from tcenv.physics import vehicle as veh
 from tcenv.units import M_S_TO_KMH
@@ -169,3 +169,30 @@ def test_no_top_speed_where_the_grip_cannot_hold_the_climb(paper, mass):
     assert top(mass, alpha, 0.1, 0.3) == 0.0
     assert slope_speed(paper.with_mass(mass), alpha, 0.1, 0.3, n=400).v == 0.0
     assert top(mass, alpha, 0.1, 0.4) > 0.0
+
+
+@pytest.mark.parametrize(("soil", "payload"), [("road", 0.0), ("road", 6000.0), ("soft", 0.0), ("soft", 6000.0)])
+@pytest.mark.parametrize("v_kmh", [12.0, 20.0, 40.0, 80.0])
+def test_steepest_grade_is_where_the_top_speed_falls_to_the_speed(paper, soil, payload, v_kmh):
+    """``SteepestGrade`` inverts ``TopSpeed`` (the highest crossing of force and road load, another path)."""
+    sl, mass, v = paper.soil(soil), paper.body.mass + payload, v_kmh / M_S_TO_KMH
+    alpha = SteepestGrade(paper)(mass, v, sl.rolling_coefficient, sl.adhesion)
+    top = TopSpeed(paper)
+    # a little gentler, the vehicle holds more than v; a little steeper, less (soft soil at 80 km/h: downhill)
+    assert top(mass, alpha - 1e-4, sl.rolling_coefficient, sl.adhesion) > v > top(mass, alpha + 1e-4,
+                                                                                  sl.rolling_coefficient, sl.adhesion)
+
+
+def test_steepest_grade_by_hand_and_under_the_adhesion_limit(paper):
+    """By hand: ``f*cos(a) + sin(a) = (F - F_aero)/(m*g)``; under a low adhesion ``phi``,
+    ``(phi - f)*cos(a) - sin(a) = F_aero/(m*g)``."""
+    sg, b, f = SteepestGrade(paper), paper.body, 0.015
+    v = 3.0  # m/s: 1st gear, converter working
+    force, mass = sg.force(v), b.mass
+    aero = veh.aero_drag(b.air_density, b.drag_area, v)
+    alpha = sg(mass, v, f)
+    assert f * math.cos(alpha) + math.sin(alpha) == pytest.approx((force - aero) / (mass * b.gravity), rel=1e-12)
+    phi = 0.2
+    capped = sg(mass, v, f, phi)
+    assert capped < alpha
+    assert (phi - f) * math.cos(capped) - math.sin(capped) == pytest.approx(aero / (mass * b.gravity), abs=1e-12)

@@ -23,6 +23,9 @@ CFG = {"randomize": True, "random_grade_pct": [0.0, 15.0], "random_soils": ["roa
        "time_budget_s": 4.0}
 DISCRETE, CONTINUOUS = "tcenv/Acceleration-v0", "tcenv/AccelerationContinuous-v0"
 DISCRETE_V1, CONTINUOUS_V1 = "tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"
+#: the opt-in envelope potential and target-first draws, whose per-vehicle tables the vector env must look up
+#: as the single env does
+OPTIONS = {"shaping_potential": "envelope", "random_target_first_probability": 0.5}
 
 
 def discrete_actions(rng, steps, n, gear_choices=2):
@@ -57,16 +60,18 @@ def assert_info_row(vinfo, i, info, where):
 
 
 # v1 (relative gears, protections, thin info): its protections leave no stall to see
-@pytest.mark.parametrize(("env_id", "version", "ends_seen"), [
-    (DISCRETE, 0, ("target", "stall", "time")), (CONTINUOUS, 0, ("target", "stall", "time")),
-    (DISCRETE_V1, 1, ("target", "time")), (CONTINUOUS_V1, 1, ("target", "time"))])
-def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen):
+@pytest.mark.parametrize(("env_id", "version", "ends_seen", "options"), [
+    (DISCRETE, 0, ("target", "stall", "time"), {}), (CONTINUOUS, 0, ("target", "stall", "time"), {}),
+    (DISCRETE_V1, 1, ("target", "time"), {}), (CONTINUOUS_V1, 1, ("target", "time"), {}),
+    (DISCRETE_V1, 1, ("target", "time"), OPTIONS), (CONTINUOUS_V1, 1, ("target", "time"), OPTIONS)])
+def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
     cls = AccelerationContinuousVectorEnv if continuous else AccelerationVectorEnv
-    venv = cls(num_envs=n, config=CFG, autoreset_mode=AutoresetMode.SAME_STEP, version=version)
+    cfg = {**CFG, **options}
+    venv = cls(num_envs=n, config=cfg, autoreset_mode=AutoresetMode.SAME_STEP, version=version)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
-    singles = [gym.make(env_id, config=CFG) for _ in range(n)]
+    singles = [gym.make(env_id, config=cfg) for _ in range(n)]
     rng = np.random.default_rng(0)
     if continuous:
         actions = continuous_actions(rng, steps, n)
