@@ -169,13 +169,15 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     from agents.rl.training import oracle_times
 
     suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config)
-    # the oracle on the validation set, for scale (cached after the first run: the set is fixed)
+    # the run ends here; the oracle's times are the benchmark's reference (cached on disk), not the run's work
+    total_s = time.perf_counter() - t_start
+    # the oracle on the validation set, for scale (searched once per training distribution, then cached)
     val_oracle = oracle_times(validation, env_config)
     record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {},
               "hyperparams": str(hyperparams) if hyperparams else ALGOS[algo][2], "seed": seed,
               "timesteps": model.num_timesteps,
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
-              "total_wall_s": time.perf_counter() - t_start, "validation_seed": VALIDATION_SEED,
+              "total_wall_s": total_s, "validation_seed": VALIDATION_SEED,
               "validation_best_mean_time_s": best["time"], "validation_oracle_mean_time_s": float(val_oracle.mean()),
               "suites": suites}
     (out / "record.json").write_text(json.dumps(record, indent=2))
@@ -262,13 +264,17 @@ def plot(root: Path, out: Path) -> None:
 
 def table(root: Path) -> str:
     """The markdown table of every ``record.json`` under ``root``."""
-    lines = ["| algorithm | seed | timesteps | wall (all) | default: gap of mean / mean per-scenario gap / failed | "
-             "held-out: same |", "|---|---|---|---|---|---|"]
+    lines = ["| algorithm | env | seed | timesteps | wall (all) | "
+             "default: gap of mean / mean per-scenario gap / failed | held-out: same |",
+             "|---|---|---|---|---|---|---|"]
     for p in sorted(root.glob("*/record.json")):
         r = json.loads(p.read_text())
         cells = [f"{r['suites'][s]['gap_mean_time_pct']:+.2f} % / {r['suites'][s]['mean_scenario_gap_pct']:+.2f} % / "
                  f"{r['suites'][s]['failed']}" for s in ("default", "heldout")]
-        lines.append(f"| {r['algo']} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
+        # the env id's version and the config overrides of an ablation
+        overrides = r.get("config_overrides", {})
+        env = " ".join([r["env_id"].rsplit("-", 1)[-1], *(f"{k}={v}" for k, v in overrides.items())])
+        lines.append(f"| {r['algo']} | {env} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
                      f"{cells[0]} | {cells[1]} |")
     return "\n".join(lines)
 

@@ -153,14 +153,23 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, scenarios
     return float(np.mean(times)), res.target_time, res.reached
 
 
+#: scenarios the oracle searches side by side per call: its searches of 128 uncached scenarios at once took
+#: over 24 GB (0.7.0); a search's result does not depend on the others in its batch
+ORACLE_CHUNK = 16
+
+
 def oracle_times(scenarios: list[Scenario], env_config: EnvConfig) -> np.ndarray:
     """The oracle's time per scenario under the env's rules (the time limit where it fails); cached on disk."""
     from agents.search.oracle import OraclePolicy
     from tcenv.sim.run import accelerate
 
-    res = accelerate(OraclePolicy(progress=False), scenarios, preset=env_config.preset,
-                     substep_s=env_config.substep_s, protections=env_config.protections)
-    return np.where(res.reached, res.target_time, np.array([s.time_limit_s for s in scenarios]))
+    times = []
+    for i in range(0, len(scenarios), ORACLE_CHUNK):
+        chunk = scenarios[i:i + ORACLE_CHUNK]
+        res = accelerate(OraclePolicy(progress=False), chunk, preset=env_config.preset,
+                         substep_s=env_config.substep_s, protections=env_config.protections)
+        times.append(np.where(res.reached, res.target_time, np.array([s.time_limit_s for s in chunk])))
+    return np.concatenate(times) if times else np.zeros(0)
 
 
 def _latest_checkpoint(ckpt_dir: Path) -> tuple[Path, Path, int] | None:

@@ -54,7 +54,7 @@ SEED_POLICIES: tuple[Callable[[], Policy], ...] = (
 
 
 #: the tcenv version whose simulator numerics and search produced the cached schedules: part of the cache
-#: key. Bumped when either changes (not with every release: 0.5.0 and 0.6.0 changed neither, and read 0.4.0's
+#: key. Bumped when either changes (not with every release: 0.5.0 to 0.7.0 changed neither, and read 0.4.0's
 #: cache).
 SEARCH_VERSION = "0.4.0"
 
