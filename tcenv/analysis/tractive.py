@@ -215,7 +215,7 @@ class SteepestGrade:
         return max(inside, default=0.0)
 
     def __call__(self, mass: float, v: float, f_roll: float, adhesion: float | None = None) -> float:
-        """The steepest slope (rad; negative: not even downhill to ``-pi/2``, -inf) holding ``v`` (m/s)."""
+        """The steepest slope (rad) that holds ``v`` (m/s): negative where only a downhill does, -inf where none."""
         b = self.driveline.body
         aero = veh.aero_drag(b.air_density, b.drag_area, v) / (mass * b.gravity)
         s = (self.force(v) / (mass * b.gravity) - aero) / math.hypot(1.0, f_roll)
