@@ -47,7 +47,7 @@ def _run_times(policy: Any, scenarios: list[Any], env_config: Any) -> np.ndarray
 def _sb3_policy(model: Any, obs_rms: Any, env_config: Any, continuous: bool) -> Any:
     """An SB3 model's deterministic policy as a tcenv policy.
 
-    MaskablePPO runs without masks here (a masked action is one the simulator refuses, so a hold).
+    A MaskablePPO model gets the env's action masks here too (``PPOPolicy`` passes them), as in training.
     """
     from agents.rl.ppo import PPOPolicy
 

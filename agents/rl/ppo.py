@@ -9,6 +9,7 @@ Needs the training extra (``pip install -e '.[train]'``: stable-baselines3 and t
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import pickle
 from pathlib import Path
@@ -21,6 +22,7 @@ from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.envs.actions import decode_actions, relative_to_absolute
 from tcenv.envs.config import EnvConfig
+from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import OBSERVATION, build_observation, observation_scales
 from tcenv.sim.simulator import Readout, Simulator
 
@@ -122,6 +124,12 @@ class PPOPolicy(Policy):
                 h.update(f.read_bytes())
         return h.hexdigest()[:16]
 
+    @property
+    def _masked(self) -> bool:
+        """Whether the model takes action masks (sb3-contrib's MaskablePPO; a discrete action only)."""
+        return (not self.meta.get("continuous", False)
+                and "action_masks" in inspect.signature(self.model.predict).parameters)
+
     def reset(self, sim: Simulator) -> None:
         reason = self.incompatibility(sim.config, sim.protections)
         if reason is not None:
@@ -138,7 +146,13 @@ class PPOPolicy(Policy):
     def act(self, readout: Readout) -> np.ndarray:
         if self._sim is None:
             raise RuntimeError("PPOPolicy.act before reset(sim)")
-        action, _ = self.model.predict(self.observe(self._sim), deterministic=True)
+        kwargs = {}
+        if self._masked:
+            # a MaskablePPO model chose among the env's valid actions in training: unmasked, its argmax can
+            # fall on a masked action (its logit was never trained), which the simulator refuses, a hold
+            kwargs["action_masks"] = action_masks(self._sim, self.env_config.throttle_levels,
+                                                  self.env_config.gear_action)
+        action, _ = self.model.predict(self.observe(self._sim), deterministic=True, **kwargs)
         a = np.asarray(action).reshape(-1, 3)
         if self.meta.get("relative_gear", False) and self.env_config.gear_action == "absolute":
             # a 0.3 model: the SB3 adapter turned its relative gears into absolute ones from the target gear

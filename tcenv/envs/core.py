@@ -22,6 +22,7 @@ from tcenv.config.suites import load_suite
 from tcenv.envs.actions import action_space, decode_action_one, decode_actions
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.info import InfoReader
+from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import build_observation, observation_one, observation_scales
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
@@ -65,7 +66,6 @@ class AccelerationCore:
         self.n = n
         self.continuous = continuous
         self.version = version
-        self.relative = config.gear_action == "relative"
         self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s, protections=config.protections)
         self.dt = config.control_period_s
         self.budget = config.time_budget_s
@@ -89,7 +89,6 @@ class AccelerationCore:
         self.prev_phi = np.zeros(n)
         self.ratios = d.gearbox.ratios * d.gearbox.final_drive
         self.w_max = self.sim.P[L.P_W_MAX]
-        self.w_min = self.sim.P[L.P_W_MIN] if config.protections else 0.0
         self._curves: list[TractiveCurve] | None = None
         self._top: TopSpeed | None = None
         self._steepest: SteepestGrade | None = None
@@ -327,24 +326,5 @@ class AccelerationCore:
         return self.info.one(self.commands, row)
 
     def action_masks(self) -> np.ndarray:
-        """(N, G + 2 + K) booleans for MaskablePPO (G = 6 gears, or 3 relative gear actions).
-
-        Invalid: a gear that would over-speed the engine (downshifts) or, with the protections on, put
-        the gearbox input below the minimum speed (upshifts), as the simulator would refuse them;
-        holding is always valid. Relative: down at 1st gear and up at 6th are invalid too (they hold).
-        """
-        w_w = self.sim.S[:, L.S_WW]
-        w_in = self.ratios[None, :] * w_w[:, None]
-        rows = np.arange(self.n)
-        current = self.sim.I[:, L.I_GA]
-        gears = np.arange(1, N_GEARS + 1)[None, :]
-        over = (gears < current[:, None]) & (w_in > self.w_max)
-        under = (gears > current[:, None]) & (w_in < self.w_min)
-        gear_ok = ~(over | under)
-        gear_ok[rows, current - 1] = True  # holding the current gear is always allowed
-        if self.relative:
-            target = self.target_gear()
-            down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
-            up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
-            gear_ok = np.column_stack([down_ok, np.ones(self.n, dtype=bool), up_ok])
-        return np.concatenate([gear_ok, np.ones((self.n, 2 + self.k), dtype=bool)], axis=1)
+        """(N, G + 2 + K) booleans for MaskablePPO (``tcenv.envs.masks.action_masks``)."""
+        return action_masks(self.sim, self.k, self.config.gear_action)

@@ -1,0 +1,124 @@
+"""What a trained policy would do along its greedy run of one scenario: each action component's probabilities.
+
+    python scripts/action_probabilities.py RUN [--suite default] [--scenario flat-0-80] [--every 10]
+
+``RUN`` is a run directory of ``scripts/from_scratch.py`` (``record.json``, ``best_model.zip``, and
+``vecnormalize.pkl`` where the observations were normalised) or of ``scripts/cleanrl_ppo.py``
+(``agent.pt``). The env is the run's own id and config overrides, on the named scenario of a suite; the
+greedy action of each component is taken (SB3's ``deterministic=True``, the argmax) and every ``--every``
+steps a row shows the state and the probabilities the policy gave. This is how a greedy policy that
+never upshifts shows itself: a gear component whose "up" stays below "hold" in a state that the
+stochastic policy leaves quickly (docs/results.md, 0.8.0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import tcenv  # noqa: F401  (registers the ids)
+from tcenv.config.suites import load_suite
+from tcenv.envs.observation import OBSERVATION, V_REF_M_S
+from tcenv.physics.gearbox import N_GEARS
+from tcenv.units import M_S_TO_KMH
+
+_NAMES = [o.name for o in OBSERVATION]
+Probabilities = Callable[[np.ndarray], list[np.ndarray]]
+
+
+def sb3_probabilities(run: Path, env: gym.Env) -> Probabilities:
+    """Per-component probabilities of a ``from_scratch.py`` SB3 model, on the run's normalised observations."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    model = PPO.load(run / "best_model.zip", device="cpu")
+    norm = run / "vecnormalize.pkl"
+    vn = VecNormalize.load(str(norm), DummyVecEnv([lambda: env])) if norm.is_file() else None
+
+    def probabilities(obs: np.ndarray) -> list[np.ndarray]:
+        o = vn.normalize_obs(obs[None]) if vn is not None else obs[None]
+        with torch.no_grad():
+            dist = model.policy.get_distribution(torch.as_tensor(o, dtype=torch.float32))
+        return [d.probs.numpy()[0] for d in dist.distribution]
+
+    return probabilities
+
+
+def cleanrl_probabilities(run: Path) -> tuple[str, Probabilities]:
+    """The env id and per-component probabilities of a ``cleanrl_ppo.py`` agent (its own observation statistics)."""
+    import torch
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from cleanrl_ppo import Agent
+
+    saved = torch.load(run / "agent.pt", weights_only=False)
+    agent = Agent(len(saved["obs_mean"]), np.array(saved["nvec"]))
+    agent.load_state_dict(saved["agent"])
+    mean, std = saved["obs_mean"], np.sqrt(saved["obs_var"] + 1e-8)
+
+    def probabilities(obs: np.ndarray) -> list[np.ndarray]:
+        o = torch.as_tensor(((obs - mean) / std)[None], dtype=torch.float32)
+        with torch.no_grad():
+            logits = torch.split(agent.actor(o), agent.nvec, dim=-1)
+        return [torch.softmax(x, -1).numpy()[0] for x in logits]
+
+    return str(saved["env_id"]), probabilities
+
+
+def trace(run: Path, suite: str, scenario: str, every: int) -> list[str]:
+    """The markdown rows of the greedy run (a header, a row per ``every`` steps, the outcome)."""
+    if (run / "agent.pt").is_file():
+        env_id, probabilities = cleanrl_probabilities(run)
+        overrides: dict[str, Any] = {}
+    else:
+        record = json.loads((run / "record.json").read_text())
+        env_id, overrides = record["env_id"], record.get("config_overrides") or {}
+    picked = next((s for s in load_suite(suite).scenarios if s.name == scenario), None)
+    if picked is None:
+        raise SystemExit(f"scenario {scenario!r} is not in suite {suite!r}")
+    env = gym.make(env_id, config=overrides)
+    if not (run / "agent.pt").is_file():
+        probabilities = sb3_probabilities(run, env)
+    obs, _ = env.reset(seed=0, options={"scenario": picked})
+    relative = env.unwrapped.config.gear_action == "relative"
+    gear_head = "down / hold / up" if relative else " / ".join(str(g) for g in range(1, N_GEARS + 1))
+    rows = [f"| step | speed km/h | gear | engine / rated | lock-up | p(gear: {gear_head}) | p(lock-up) | "
+            "throttle level (p) |", "|---|---|---|---|---|---|---|---|"]
+    for step in range(env.unwrapped.config.max_episode_steps):
+        p = probabilities(obs)
+        action = np.array([int(np.argmax(q)) for q in p])
+        if step % every == 0:
+            gear = obs[_NAMES.index("gear")] * (N_GEARS - 1) + 1
+            rows.append(f"| {step} | {obs[_NAMES.index('speed')] * V_REF_M_S * M_S_TO_KMH:.1f} | {gear:.0f} | "
+                        f"{obs[_NAMES.index('engine_speed')]:.2f} | {obs[_NAMES.index('lockup_fraction')]:.2f} | "
+                        f"{' / '.join(f'{x:.3f}' for x in p[0])} | {p[1][1]:.3f} | {action[2]} ({p[2].max():.2f}) |")
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    outcome = (f"reached in {info['target_time_s']:.2f} s" if info["is_success"]
+               else f"not reached ({info['speed_kmh']:.1f} km/h)")
+    rows.append(f"\n{scenario}: {outcome}; {info['shifts']} shifts, {info['rejected_shifts']} refused")
+    return rows
+
+
+def main() -> None:
+    """Print the trace (see the module docstring)."""
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", type=Path)
+    ap.add_argument("--suite", default="default")
+    ap.add_argument("--scenario", default="flat-0-80")
+    ap.add_argument("--every", type=int, default=10, help="steps between rows")
+    args = ap.parse_args()
+    print("\n".join(trace(args.run, args.suite, args.scenario, args.every)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,44 @@
+"""Action masks of the discrete action: which commands the simulator would carry out (MaskablePPO's ``action_masks()``).
+
+One home for the env (``AccelerationEnv.action_masks``, the vector env's) and for a policy that drives the
+simulator outside an env (``agents.rl.ppo.PPOPolicy`` with a MaskablePPO model): a masked policy must
+choose among the same actions in both, or its greedy action differs between training and evaluation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim import layout as L
+from tcenv.sim.simulator import Simulator
+
+
+def action_masks(sim: Simulator, throttle_levels: int, gear_action: str) -> np.ndarray:
+    """(N, G + 2 + K) booleans, a row per vehicle of ``sim`` (G = 6 gears, or 3 relative gear actions).
+
+    Invalid: a gear that would over-speed the engine (downshifts) or, with the simulator's protections on,
+    put the gearbox input below the minimum speed (upshifts), as the simulator would refuse them; holding
+    is always valid. Relative: down at 1st gear and up at 6th are invalid too (they hold), and the step is
+    taken from the gear the simulator heads for (the latest command not refused). The lock-up and
+    throttle components are always valid.
+    """
+    gearbox = sim.driveline.gearbox
+    ratios = gearbox.ratios * gearbox.final_drive
+    w_max = sim.P[L.P_W_MAX]
+    w_min = sim.P[L.P_W_MIN] if sim.protections else 0.0
+    n = sim.n
+    w_in = ratios[None, :] * sim.S[:, L.S_WW][:, None]  # gearbox input speed in each gear, rad/s
+    rows = np.arange(n)
+    current = sim.I[:, L.I_GA]
+    gears = np.arange(1, N_GEARS + 1)[None, :]
+    over = (gears < current[:, None]) & (w_in > w_max)
+    under = (gears > current[:, None]) & (w_in < w_min)
+    gear_ok = ~(over | under)
+    gear_ok[rows, current - 1] = True  # holding the current gear is always allowed
+    if gear_action == "relative":
+        target = sim.I[:, L.I_PENDING]
+        down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
+        up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
+        gear_ok = np.column_stack([down_ok, np.ones(n, dtype=bool), up_ok])
+    return np.concatenate([gear_ok, np.ones((n, 2 + throttle_levels), dtype=bool)], axis=1)
