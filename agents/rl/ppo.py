@@ -146,7 +146,7 @@ class PPOPolicy(Policy):
     def act(self, readout: Readout) -> np.ndarray:
         if self._sim is None:
             raise RuntimeError("PPOPolicy.act before reset(sim)")
-        kwargs = {}
+        kwargs: dict[str, Any] = {}
         if self._masked:
             # a MaskablePPO model chose among the env's valid actions in training: unmasked, its argmax can
             # fall on a masked action (its logit was never trained), which the simulator refuses, a hold

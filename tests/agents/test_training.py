@@ -227,7 +227,8 @@ def test_hyperparameter_file(tmp_path):
     scratch = load_hyperparams(HYPERPARAMS.parent / "from_scratch.yml")  # RL Zoo's file of the from-scratch runs
     assert scratch["env_id"] == "tcenv/Acceleration-v1" and not scratch["pretrain"]  # no warm start
     assert (scratch["n_envs"], scratch["n_steps"], scratch["batch_size"]) == (16, 256, 256)  # SB3's defaults else
-    assert not {"ent_coef", "learning_rate", "n_epochs"} & set(scratch)
+    assert scratch["ent_coef"] == 0.01  # RL Zoo's value for PPO on Atari and LunarLander
+    assert not {"learning_rate", "n_epochs"} & set(scratch)
     v0 = load_hyperparams(HYPERPARAMS_V0)  # the shipped v0 model's file still loads
     assert v0["env_id"] == "tcenv/Acceleration-v0" and EnvConfig.from_mapping(v0["env_kwargs"]["config"]).randomize
     (tmp_path / "two.yml").write_text("tcenv/Acceleration-v0:\n  n_steps: 64\ntcenv/Acceleration-v1:\n  n_steps: 64\n")
