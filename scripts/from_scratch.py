@@ -4,6 +4,7 @@
     python scripts/from_scratch.py --algo ppo_mask      # sb3-contrib MaskablePPO, the env's action masks
     python scripts/from_scratch.py --algo sac           # SAC on tcenv/AccelerationContinuous-v1
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
+    python scripts/from_scratch.py --validate RUN [RUN ...] [--config JSON]   # best models on a validation set
 
 No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
 ``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
@@ -188,6 +189,34 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     return record
 
 
+def validation_figures(run: Path, config: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Both gap figures and the failures of an SB3 run's best model on a validation set, beside the oracle.
+
+    The set is the one drawn from the training distribution of v1 with ``config``'s overrides (seed
+    ``VALIDATION_SEED``), whatever the run trained on: runs of different distributions compared on one set.
+    """
+    import importlib
+
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    import tcenv  # noqa: F401
+    from agents.rl.training import oracle_times
+
+    record = json.loads((run / "record.json").read_text())
+    cls_path, env_id, _ = ALGOS[record["algo"].removeprefix("sb3-")]
+    module, _, cls_name = cls_path.partition(":")
+    model = getattr(importlib.import_module(module), cls_name).load(run / "best_model.zip", device="cpu")
+    norm = run / "vecnormalize.pkl"
+    obs_rms = VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id)])).obs_rms if norm.is_file() else None
+    made = gym.make(env_id, config=config or {}).unwrapped
+    scenarios = validation_scenarios(made.config)
+    t = _run_times(_sb3_policy(model, obs_rms, made.config, bool(made.continuous)), scenarios, made.config)
+    oracle = oracle_times(scenarios, made.config)
+    limits = np.array([s.time_limit_s for s in scenarios])
+    return {**gaps(t, oracle), "failed": int(np.sum(t >= limits)), "oracle_mean_time_s": float(oracle.mean())}
+
+
 def evaluate_cleanrl(run: Path) -> dict[str, Any]:
     """Gaps of a ``scripts/cleanrl_ppo.py`` run (its ``agent.pt``) on the default and held-out suites (record.json).
 
@@ -274,7 +303,12 @@ def table(root: Path) -> str:
         # the env id's version and the config overrides of an ablation
         overrides = r.get("config_overrides", {})
         env = " ".join([r["env_id"].rsplit("-", 1)[-1], *(f"{k}={v}" for k, v in overrides.items())])
-        lines.append(f"| {r['algo']} | {env} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
+        # an ablation's hyperparameter file (a path where --hyperparams gave one; the algorithm's own by name)
+        algo = r["algo"]
+        hp = r.get("hyperparams")
+        if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()}:
+            algo = f"{algo} ({Path(hp).stem})"
+        lines.append(f"| {algo} | {env} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
                      f"{cells[0]} | {cells[1]} |")
     return "\n".join(lines)
 
@@ -296,7 +330,16 @@ def main() -> None:
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
     ap.add_argument("--evaluate-cleanrl", type=Path, default=None,
                     help="evaluate a scripts/cleanrl_ppo.py run directory and write its record.json")
+    ap.add_argument("--validate", type=Path, nargs="+", default=None,
+                    help="run directories whose best models run the validation set of v1 with --config's overrides")
     args = ap.parse_args()
+    if args.validate is not None:
+        print("| run | validation mean time s (oracle) | gap of mean / mean per-scenario gap / failed |\n|---|---|---|")
+        for run in args.validate:
+            f = validation_figures(run, args.config)
+            print(f"| {run} | {f['mean_time_s']:.3f} ({f['oracle_mean_time_s']:.3f}) | "
+                  f"{f['gap_mean_time_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} % / {f['failed']} |")
+        return
     if args.table is not None:
         print(table(args.table))
         if args.plot is not None:

@@ -1,9 +1,11 @@
-"""scripts/from_scratch.py's hyperparameter files: its own, and another one given for an ablation."""
+"""scripts/from_scratch.py: its hyperparameter files, its table, and its validation of saved runs."""
 
 import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
+import pytest
 from extras import require
 
 require("stable_baselines3")
@@ -35,11 +37,40 @@ def test_table_names_the_env_version_and_an_ablations_overrides(tmp_path):
     fs = _script()
     figures = {"gap_mean_time_pct": 1.234, "mean_scenario_gap_pct": -0.5, "failed": 1}
     suites = {s: figures for s in ("default", "heldout")}
-    for name, overrides in (("a", {}), ("b", {"shaping_potential": "envelope"})):
+    for name, overrides, hp in (("a", {}, "from_scratch.yml"), ("b", {"shaping_potential": "envelope"}, None),
+                                ("c", {}, str(ABLATION))):
         (tmp_path / name).mkdir()
         (tmp_path / name / "record.json").write_text(json.dumps(
             {"algo": "sb3-ppo", "env_id": "tcenv/Acceleration-v1", "config_overrides": overrides, "seed": 3,
-             "timesteps": 1234567, "total_wall_s": 600.0, "suites": suites}))
+             "timesteps": 1234567, "total_wall_s": 600.0, "suites": suites, "hyperparams": hp}))
     rows = fs.table(tmp_path).splitlines()
     assert rows[2] == "| sb3-ppo | v1 | 3 | 1,234,567 | 10.0 min | +1.23 % / -0.50 % / 1 | +1.23 % / -0.50 % / 1 |"
     assert rows[3].startswith("| sb3-ppo | v1 shaping_potential=envelope | 3 |")
+    assert rows[4].startswith("| sb3-ppo (sb3_cleanrl_vf) | v1 | 3 |")  # an ablation names its file
+
+
+def test_validate_runs_a_best_model_on_the_validation_set_of_the_given_overrides(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.rl import training
+    from tcenv.config.scenario import Scenario
+
+    fs = _script()
+    venv = VecNormalize(make_vec_env("tcenv/Acceleration-v1", n_envs=2, seed=0), norm_reward=False)
+    PPO("MlpPolicy", venv, n_steps=64, batch_size=64, seed=0, device="cpu").save(tmp_path / "best_model.zip")
+    venv.save(str(tmp_path / "vecnormalize.pkl"))
+    (tmp_path / "record.json").write_text(json.dumps({"algo": "sb3-ppo"}))
+    drawn_for = []
+    # 100 km/h in 5 s cannot be reached: a failure, counted at its 5 s limit
+    scenarios = [Scenario(target_speed_kmh=10.0), Scenario(target_speed_kmh=100.0, time_limit_s=5.0)]
+    monkeypatch.setattr(fs, "validation_scenarios", lambda config: drawn_for.append(config) or scenarios)
+    monkeypatch.setattr(training, "oracle_times", lambda sc, config: np.array([2.0, 4.0]))
+    f = fs.validation_figures(tmp_path, {"random_target_first_probability": 0.5})
+    assert drawn_for[0].random_target_first_probability == 0.5 and drawn_for[0].protections  # v1 + the overrides
+    assert f["failed"] == 1 and f["oracle_mean_time_s"] == 3.0
+    first = 2.0 * f["mean_time_s"] - 5.0  # the reached scenario's time
+    assert 0.0 < first < 60.0
+    assert f["gap_mean_time_pct"] == pytest.approx(100.0 * (f["mean_time_s"] / 3.0 - 1.0))
+    assert f["mean_scenario_gap_pct"] == pytest.approx(50.0 * (first / 2.0 - 1.0 + 5.0 / 4.0 - 1.0))
