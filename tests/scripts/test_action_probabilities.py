@@ -1,12 +1,12 @@
 """scripts/action_probabilities.py: its greedy action is the library's own, its probabilities are distributions."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from extras import require
+from script_module import load_script
 
 torch = require("torch")
 require("stable_baselines3")
@@ -15,11 +15,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("action_probabilities", ROOT / "scripts" / "action_probabilities.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("action_probabilities")
 
 
 def _sb3_run(tmp_path: Path, overrides: dict) -> Path:

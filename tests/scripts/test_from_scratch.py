@@ -1,12 +1,12 @@
 """scripts/from_scratch.py: its hyperparameter files, its table, and its validation of saved runs."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 from extras import require
+from script_module import load_script
 
 require("stable_baselines3")
 
@@ -15,11 +15,7 @@ ABLATION = ROOT / "agents" / "rl" / "hyperparams" / "ablations" / "sb3_cleanrl_v
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("from_scratch", ROOT / "scripts" / "from_scratch.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("from_scratch")
 
 
 def test_hyperparams_file_replaces_the_algorithms_own():
