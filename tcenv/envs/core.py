@@ -87,7 +87,7 @@ class AccelerationCore:
         self.steps = np.zeros(n, dtype=np.int64)
         self.commands = np.zeros((n, 3))
         self.prev_phi = np.zeros(n)
-        self.ratios = d.gearbox.ratios * d.gearbox.final_drive
+        self.ratios = d.gearbox.overall_ratios
         self.w_max = self.sim.P[L.P_W_MAX]
         self._curves: list[TractiveCurve] | None = None
         self._top: TopSpeed | None = None

@@ -23,8 +23,7 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str) -> np.n
     taken from the gear the simulator heads for (the latest command not refused). The lock-up and
     throttle components are always valid.
     """
-    gearbox = sim.driveline.gearbox
-    ratios = gearbox.ratios * gearbox.final_drive
+    ratios = sim.driveline.gearbox.overall_ratios
     w_max = sim.P[L.P_W_MAX]
     w_min = sim.P[L.P_W_MIN] if sim.protections else 0.0
     n = sim.n

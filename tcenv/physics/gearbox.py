@@ -82,9 +82,14 @@ class Gearbox:
     def n_gears(self) -> int:
         return int(self.ratios.size)
 
+    @property
+    def overall_ratios(self) -> np.ndarray:
+        """``ig*i0`` of every gear, 1st first (gearbox input speed per wheel speed)."""
+        return self.ratios * self.final_drive
+
     def overall_ratio(self, gear: int) -> float:
         """``ig*i0`` of gear ``gear`` (1-based)."""
-        return float(self.ratios[self._index(gear)] * self.final_drive)
+        return float(self.overall_ratios[self._index(gear)])
 
     def overall_efficiency(self, gear: int) -> float:
         """Mesh efficiency of gear ``gear`` (1-based) times that of the final drive."""
