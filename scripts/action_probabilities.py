@@ -1,12 +1,16 @@
 """What a trained policy would do along its greedy run of one scenario: each action component's probabilities.
 
     python scripts/action_probabilities.py RUN [--suite default] [--scenario flat-0-80] [--every 10]
+    python scripts/action_probabilities.py RUN --validation 64 [--config JSON]   # scenario 64 of a validation set
 
 ``RUN`` is a run directory of ``scripts/from_scratch.py`` (``record.json``, ``best_model.zip``, and
 ``vecnormalize.pkl`` where the observations were normalised) or of ``scripts/cleanrl_ppo.py``
 (``agent.pt``). The env is the run's own id and config overrides, on the named scenario of a suite; the
 greedy action of each component is taken (SB3's ``deterministic=True``, the argmax) and every ``--every``
-steps a row shows the state and the probabilities the policy gave. This is how a greedy policy that
+steps a row shows the state and the probabilities the policy gave. ``--validation I`` takes the
+``I``-th scenario of the validation set of v1 with ``--config``'s overrides instead (v1's own by default),
+the set and the names of ``scripts/from_scratch.py --validate RUN --worst N [--config JSON]``; the policy
+still runs in its own env. This is how a greedy policy that
 never upshifts shows itself: a gear component whose "up" stays below "hold" in a state that the
 stochastic policy leaves quickly (docs/results.md, 0.8.0).
 """
@@ -24,6 +28,8 @@ import gymnasium as gym
 import numpy as np
 
 import tcenv  # noqa: F401  (registers the ids)
+from agents.rl.validation import validation_scenarios
+from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
 from tcenv.envs.observation import OBSERVATION, V_REF_M_S
 from tcenv.physics.gearbox import N_GEARS
@@ -73,18 +79,30 @@ def cleanrl_probabilities(run: Path) -> tuple[str, Probabilities]:
     return str(saved["env_id"]), probabilities
 
 
-def trace(run: Path, suite: str, scenario: str, every: int) -> list[str]:
-    """The markdown rows of the greedy run (a header, a row per ``every`` steps, the outcome)."""
+def trace(run: Path, suite: str, scenario: str, every: int, validation: int | None = None,
+          validation_config: dict[str, Any] | None = None) -> list[str]:
+    """The markdown rows of the greedy run (a header, a row per ``every`` steps, the outcome).
+
+    ``validation``: the index of a scenario of the validation set of the run's env id with the overrides
+    ``validation_config`` (none: the id's defaults), instead of ``suite``'s ``scenario``.
+    """
     if (run / "agent.pt").is_file():
         env_id, probabilities = cleanrl_probabilities(run)
         overrides: dict[str, Any] = {}
     else:
         record = json.loads((run / "record.json").read_text())
         env_id, overrides = record["env_id"], record.get("config_overrides") or {}
-    picked = next((s for s in load_suite(suite).scenarios if s.name == scenario), None)
+    env = gym.make(env_id, config=overrides)
+    if validation is not None:
+        drawn = validation_scenarios(gym.make(env_id, config=validation_config or {}).unwrapped.config)
+        if not 0 <= validation < len(drawn):
+            raise SystemExit(f"--validation {validation}: allowed 0..{len(drawn) - 1}")
+        picked: Scenario | None = drawn[validation]
+    else:
+        picked = next((s for s in load_suite(suite).scenarios if s.name == scenario), None)
     if picked is None:
         raise SystemExit(f"scenario {scenario!r} is not in suite {suite!r}")
-    env = gym.make(env_id, config=overrides)
+    scenario = picked.name
     if not (run / "agent.pt").is_file():
         probabilities = sb3_probabilities(run, env)
     obs, _ = env.reset(seed=0, options={"scenario": picked})
@@ -116,8 +134,12 @@ def main() -> None:
     ap.add_argument("--suite", default="default")
     ap.add_argument("--scenario", default="flat-0-80")
     ap.add_argument("--every", type=int, default=10, help="steps between rows")
+    ap.add_argument("--validation", type=int, default=None,
+                    help="the index of a scenario of a validation set (instead of --suite/--scenario)")
+    ap.add_argument("--config", type=json.loads, default=None,
+                    help="with --validation: the overrides of v1 whose validation set it is (default none)")
     args = ap.parse_args()
-    print("\n".join(trace(args.run, args.suite, args.scenario, args.every)))
+    print("\n".join(trace(args.run, args.suite, args.scenario, args.every, args.validation, args.config)))
 
 
 if __name__ == "__main__":

@@ -5,6 +5,8 @@
     python scripts/from_scratch.py --algo sac           # SAC on tcenv/AccelerationContinuous-v1
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
     python scripts/from_scratch.py --validate RUN [RUN ...] [--config JSON]   # best models on a validation set
+    python scripts/from_scratch.py --validate RUN --worst 10    # ... and where their per-scenario gap comes from
+    python scripts/from_scratch.py --validate RUN --lockup-within 0.5 [--on default]   # what a last lock-up is worth
 
 No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
 ``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import sys
 import time
@@ -31,6 +34,7 @@ import numpy as np
 
 from agents.gaps import gaps
 from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
+from tcenv.units import kmh_to_m_s
 
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "agents" / "rl" / "hyperparams" / "from_scratch.yml"
 
@@ -64,15 +68,11 @@ def suite_figures(policy: Any, env_config: Any) -> dict[str, Any]:
     from agents.rl.training import oracle_times
     from tcenv.config.suites import load_suite
 
-    figures: dict[str, Any] = {}
+    out: dict[str, Any] = {}
     for name in ("default", "heldout"):
         scenarios = list(load_suite(name).scenarios)
-        oracle = oracle_times(scenarios, env_config)
-        t = _run_times(policy, scenarios, env_config)
-        limits = np.array([s.time_limit_s for s in scenarios])
-        figures[name] = {**gaps(t, oracle), "failed": int(np.sum(t >= limits)),
-                         "oracle_mean_time_s": float(oracle.mean())}
-    return figures
+        out[name] = figures(scenarios, _run_times(policy, scenarios, env_config), oracle_times(scenarios, env_config))
+    return out
 
 
 #: algorithm -> (SB3 class path, env id, hyperparameter file; RL Zoo's algorithm name)
@@ -189,12 +189,44 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     return record
 
 
-def validation_figures(run: Path, config: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Both gap figures and the failures of an SB3 run's best model on a validation set, beside the oracle.
+class LockupNearTarget:
+    """A diagnostic, not a policy to ship: ``policy`` with the lock-up commanded within ``within_kmh`` of the target.
 
-    The set is the one drawn from the training distribution of v1 with ``config``'s overrides (seed
-    ``VALIDATION_SEED``), whatever the run trained on: runs of different distributions compared on one set.
+    What the oracle's last-moment lock-up is worth to a learned policy that never closes it there
+    (docs/results.md, 0.9.0): engaging the lock-up turns the engine's speed above the turbine's into vehicle
+    speed within two control periods, on the short climbs that end near their top speed.
     """
+
+    def __init__(self, policy: Any, within_kmh: float) -> None:
+        self.policy = policy
+        self.within_m_s = float(kmh_to_m_s(within_kmh))
+        self.name = f"{getattr(policy, 'name', 'policy')} + lock-up within {within_kmh:g} km/h"
+
+    def reset(self, sim: Any) -> None:
+        self.policy.reset(sim)
+        self.target_m_s = kmh_to_m_s([s.target_speed_kmh for s in sim.scenarios])
+
+    def act(self, readout: Any) -> np.ndarray:
+        u = np.array(self.policy.act(readout), dtype=float).reshape(-1, 3)
+        u[readout.speed >= self.target_m_s - self.within_m_s, 1] = 1.0
+        return u
+
+
+#: the scenario sets ``best_model_times`` runs on: the validation set, or a named suite
+SETS = ("validation", "default", "heldout")
+
+
+def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = "validation",
+                     lockup_within_kmh: float | None = None) -> tuple[list[Any], np.ndarray, np.ndarray]:
+    """The scenarios, an SB3 run's best model's time on each and the oracle's (limits where failed).
+
+    ``on="validation"``: the set drawn from the training distribution of v1 with ``config``'s overrides
+    (seed ``VALIDATION_SEED``), whatever the run trained on, so that runs of different distributions are
+    compared on one set; models are chosen on it. ``"default"`` / ``"heldout"``: that suite, to diagnose a
+    chosen model. ``lockup_within_kmh``: the model with ``LockupNearTarget``'s rule on top.
+    """
+    if on not in SETS:
+        raise ValueError(f"on = {on!r}: allowed {', '.join(SETS)}")
     import importlib
 
     import gymnasium as gym
@@ -202,6 +234,7 @@ def validation_figures(run: Path, config: dict[str, Any] | None = None) -> dict[
 
     import tcenv  # noqa: F401
     from agents.rl.training import oracle_times
+    from tcenv.config.suites import load_suite
 
     record = json.loads((run / "record.json").read_text())
     cls_path, env_id, _ = ALGOS[record["algo"].removeprefix("sb3-")]
@@ -210,11 +243,53 @@ def validation_figures(run: Path, config: dict[str, Any] | None = None) -> dict[
     norm = run / "vecnormalize.pkl"
     obs_rms = VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id)])).obs_rms if norm.is_file() else None
     made = gym.make(env_id, config=config or {}).unwrapped
-    scenarios = validation_scenarios(made.config)
-    t = _run_times(_sb3_policy(model, obs_rms, made.config, bool(made.continuous)), scenarios, made.config)
-    oracle = oracle_times(scenarios, made.config)
+    scenarios = validation_scenarios(made.config) if on == "validation" else list(load_suite(on).scenarios)
+    policy = _sb3_policy(model, obs_rms, made.config, bool(made.continuous))
+    if lockup_within_kmh is not None:
+        policy = LockupNearTarget(policy, lockup_within_kmh)
+    t = _run_times(policy, scenarios, made.config)
+    return scenarios, t, oracle_times(scenarios, made.config)
+
+
+def validation_figures(run: Path, config: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Both gap figures and the failures of an SB3 run's best model on a validation set, beside the oracle.
+
+    The set is ``best_model_times``' validation set.
+    """
+    return figures(*best_model_times(run, config))
+
+
+def figures(scenarios: list[Any], times_s: np.ndarray, oracle_s: np.ndarray) -> dict[str, Any]:
+    """Both gap figures, the failures (times at the scenario's limit) and the oracle's mean time."""
     limits = np.array([s.time_limit_s for s in scenarios])
-    return {**gaps(t, oracle), "failed": int(np.sum(t >= limits)), "oracle_mean_time_s": float(oracle.mean())}
+    return {**gaps(times_s, oracle_s), "failed": int(np.sum(times_s >= limits)),
+            "oracle_mean_time_s": float(np.mean(oracle_s))}
+
+
+#: the oracle's times (s) that bound the bands of ``breakdown``: short climbs first, long runs last
+LENGTH_BANDS_S = (0.0, 3.0, 6.0, 10.0, 20.0, float("inf"))
+
+
+def breakdown(scenarios: list[Any], times_s: np.ndarray, oracle_s: np.ndarray, worst: int) -> str:
+    """Markdown: the per-scenario gaps by the oracle's time (``LENGTH_BANDS_S``), then the ``worst`` scenarios.
+
+    Where a policy loses time: the mean of the per-scenario gaps weighs a 3 s climb as much as a 40 s run.
+    """
+    gap = 100.0 * (times_s / oracle_s - 1.0)
+    lines = ["| oracle's time | scenarios | mean per-scenario gap | median | worst |", "|---|---|---|---|---|"]
+    for lo, hi in itertools.pairwise(LENGTH_BANDS_S):
+        band = (oracle_s >= lo) & (oracle_s < hi)
+        if band.any():
+            label = f"{lo:g}-{hi:g} s" if np.isfinite(hi) else f"{lo:g} s and more"
+            lines.append(f"| {label} | {int(band.sum())} | {gap[band].mean():+.2f} % | {np.median(gap[band]):+.2f} % | "
+                         f"{gap[band].max():+.2f} % |")
+    lines += ["", "| scenario | grade % | soil | payload kg | start km/h | target km/h | oracle s | policy s | gap |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for i in np.argsort(-gap)[:worst]:
+        s = scenarios[i]
+        lines.append(f"| {s.name} | {s.grade_pct:.1f} | {s.soil} | {s.payload_kg:.0f} | {s.start_speed_kmh:.1f} | "
+                     f"{s.target_speed_kmh:.1f} | {oracle_s[i]:.2f} | {times_s[i]:.2f} | {gap[i]:+.1f} % |")
+    return "\n".join(lines)
 
 
 def evaluate_cleanrl(run: Path) -> dict[str, Any]:
@@ -332,13 +407,27 @@ def main() -> None:
                     help="evaluate a scripts/cleanrl_ppo.py run directory and write its record.json")
     ap.add_argument("--validate", type=Path, nargs="+", default=None,
                     help="run directories whose best models run the validation set of v1 with --config's overrides")
+    ap.add_argument("--on", choices=SETS, default="validation",
+                    help="with --validate: the scenarios (models are chosen on validation; the suites diagnose)")
+    ap.add_argument("--lockup-within", type=float, default=None, metavar="KMH",
+                    help="with --validate: also the models with the lock-up commanded within KMH of the target")
+    ap.add_argument("--worst", type=int, default=None,
+                    help="with --validate: each run's per-scenario gaps by the oracle's time, and its N worst")
     args = ap.parse_args()
     if args.validate is not None:
-        print("| run | validation mean time s (oracle) | gap of mean / mean per-scenario gap / failed |\n|---|---|---|")
+        print(f"| run | {args.on} mean time s (oracle) | gap of mean / mean per-scenario gap / failed |\n|---|---|---|")
+        details = []
+        variants = [None] if args.lockup_within is None else [None, args.lockup_within]
         for run in args.validate:
-            f = validation_figures(run, args.config)
-            print(f"| {run} | {f['mean_time_s']:.3f} ({f['oracle_mean_time_s']:.3f}) | "
-                  f"{f['gap_mean_time_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} % / {f['failed']} |")
+            for within in variants:
+                scenarios, t, oracle = best_model_times(run, args.config, args.on, within)
+                f = figures(scenarios, t, oracle)
+                label = f"{run}" if within is None else f"{run} + lock-up within {within:g} km/h"
+                print(f"| {label} | {f['mean_time_s']:.3f} ({f['oracle_mean_time_s']:.3f}) | "
+                      f"{f['gap_mean_time_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} % / {f['failed']} |")
+                if args.worst is not None:
+                    details.append(f"\n{label}:\n\n{breakdown(scenarios, t, oracle, args.worst)}")
+        print("\n".join(details))
         return
     if args.table is not None:
         print(table(args.table))

@@ -97,3 +97,26 @@ def test_cleanrl_agent_is_read_with_its_own_observation_statistics(tmp_path):
     np.testing.assert_allclose(p[0], torch.softmax(logits, -1).numpy(), rtol=1e-6)
     lines = ap.trace(tmp_path, "default", "grade10-0-30", every=100)
     assert len(_rows(lines)) >= 1 and lines[-1].strip().startswith("grade10-0-30: ")
+
+
+def test_validation_index_runs_that_scenario_of_the_named_validation_set(tmp_path):
+    import pytest
+
+    from agents.rl.validation import validation_scenarios
+
+    ap = _script()
+    overrides = {"random_target_first_probability": 0.5}
+    run = _sb3_run(tmp_path, overrides)
+    drawn = validation_scenarios(gym.make("tcenv/Acceleration-v1", config=overrides).unwrapped.config)
+    picked = next(i for i, s in enumerate(drawn) if s.start_speed_kmh > 5.0)  # a start the first row can show
+    # the run trained with the overrides; the scenario comes from the set drawn with them, not from v1's
+    lines = ap.trace(run, "default", "flat-0-80", every=1000, validation=picked, validation_config=overrides)
+    assert lines[-1].strip().startswith(f"validation-{picked:03d}: ")
+    first = _rows(lines)[0]
+    assert abs(float(first[1]) - drawn[picked].start_speed_kmh) <= 0.05 + 1e-6  # the column rounds to 0.1 km/h
+    v1_set = validation_scenarios(gym.make("tcenv/Acceleration-v1").unwrapped.config)
+    assert v1_set[picked].start_speed_kmh != drawn[picked].start_speed_kmh
+    lines = ap.trace(run, "default", "flat-0-80", every=1000, validation=picked)
+    assert abs(float(_rows(lines)[0][1]) - v1_set[picked].start_speed_kmh) <= 0.05 + 1e-6
+    with pytest.raises(SystemExit, match="allowed 0"):
+        ap.trace(run, "default", "flat-0-80", every=1000, validation=len(drawn))

@@ -70,3 +70,65 @@ def test_validate_runs_a_best_model_on_the_validation_set_of_the_given_overrides
     assert 0.0 < first < 60.0
     assert f["gap_mean_time_pct"] == pytest.approx(100.0 * (f["mean_time_s"] / 3.0 - 1.0))
     assert f["mean_scenario_gap_pct"] == pytest.approx(50.0 * (first / 2.0 - 1.0 + 5.0 / 4.0 - 1.0))
+
+
+def test_breakdown_bands_the_per_scenario_gaps_by_the_oracles_time_and_lists_the_worst():
+    from tcenv.config.scenario import Scenario
+
+    fs = _script()
+    oracle = np.array([2.0, 4.0, 5.0, 30.0])
+    times = np.array([3.0, 4.4, 5.0, 30.3])  # +50 %, +10 %, 0 %, +1 %
+    scenarios = [Scenario(name=f"s{i}", target_speed_kmh=10.0 + i) for i in range(4)]
+    lines = fs.breakdown(scenarios, times, oracle, worst=2).splitlines()
+    assert lines[2] == "| 0-3 s | 1 | +50.00 % | +50.00 % | +50.00 % |"
+    assert lines[3] == "| 3-6 s | 2 | +5.00 % | +5.00 % | +10.00 % |"
+    assert lines[4] == "| 20 s and more | 1 | +1.00 % | +1.00 % | +1.00 % |"  # empty bands have no row
+    worst = [line.split("|")[1].strip() for line in lines[8:]]
+    assert worst == ["s0", "s1"]
+
+
+def test_lockup_near_target_closes_the_lock_up_exactly_within_the_margin():
+    from tcenv.config.scenario import Scenario
+    from tcenv.sim.run import accelerate
+
+    fs = _script()
+
+    class FirstGearConverter:  # never closes the lock-up itself
+        def reset(self, sim):
+            self.n = sim.n
+
+        def act(self, readout):
+            return np.tile([1.0, 0.0, 1.0], (self.n, 1))
+
+    scenarios = [Scenario(target_speed_kmh=12.0), Scenario(target_speed_kmh=15.0, grade_pct=10.0)]
+    res = accelerate(fs.LockupNearTarget(FirstGearConverter(), within_kmh=1.5), scenarios, protections=True)
+    assert res.reached.all()
+    for k, s in enumerate(scenarios):
+        rows = res.end_index[k]
+        speed_kmh = res.trace["speed"][:rows, k] * 3.6  # the speed each period's command was given at
+        np.testing.assert_array_equal(res.commands[:rows, k, 1], (speed_kmh >= s.target_speed_kmh - 1.5))
+        assert res.commands[:rows, k, 1].any() and not res.commands[:rows, k, 1].all()
+
+
+def test_best_model_times_runs_a_named_suite_and_wraps_the_model_on_request(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from agents.rl import training
+    from tcenv.config.suites import load_suite
+
+    fs = _script()
+    PPO("MlpPolicy", make_vec_env("tcenv/Acceleration-v1", n_envs=1), n_steps=64, batch_size=64,
+        device="cpu").save(tmp_path / "best_model.zip")
+    (tmp_path / "record.json").write_text(json.dumps({"algo": "sb3-ppo"}))
+    seen = []
+    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: seen.append(policy) or np.ones(len(sc)))
+    monkeypatch.setattr(training, "oracle_times", lambda sc, config: np.full(len(sc), 2.0))
+    scenarios, times, oracle = fs.best_model_times(tmp_path, None, "default", lockup_within_kmh=0.5)
+    assert [s.name for s in scenarios] == [s.name for s in load_suite("default").scenarios]
+    assert (times == 1.0).all() and (oracle == 2.0).all()
+    assert isinstance(seen[0], fs.LockupNearTarget) and seen[0].within_m_s == pytest.approx(0.5 / 3.6)
+    fs.best_model_times(tmp_path, None, "heldout")
+    assert not isinstance(seen[1], fs.LockupNearTarget)
+    with pytest.raises(ValueError, match="allowed validation, default, heldout"):
+        fs.best_model_times(tmp_path, None, "hills")
