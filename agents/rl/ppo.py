@@ -20,7 +20,7 @@ import numpy as np
 from agents.base import Policy
 from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
-from tcenv.envs.actions import decode_actions, relative_to_absolute
+from tcenv.envs.actions import decode_actions, decode_for_readout, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import OBSERVATION, build_observation, observation_scales
@@ -151,7 +151,7 @@ class PPOPolicy(Policy):
             # a MaskablePPO model chose among the env's valid actions in training: unmasked, its argmax can
             # fall on a masked action (its logit was never trained), which the simulator refuses, a hold
             kwargs["action_masks"] = action_masks(self._sim, self.env_config.throttle_levels,
-                                                  self.env_config.gear_action)
+                                                  self.env_config.gear_action, self.env_config.lockup_action)
         action, _ = self.model.predict(self.observe(self._sim), deterministic=True, **kwargs)
         a = np.asarray(action).reshape(-1, 3)
         if self.meta.get("relative_gear", False) and self.env_config.gear_action == "absolute":
@@ -159,8 +159,7 @@ class PPOPolicy(Policy):
             return decode_actions(relative_to_absolute(a, readout.target_gear), False, self.env_config.throttle_levels)
         # a v1 model's relative gear steps from the gear the simulator heads for, as in the env; a model of a
         # Continuous id (SAC, say; ``meta["continuous"]``) acts in its Box
-        return decode_actions(a, bool(self.meta.get("continuous", False)), self.env_config.throttle_levels,
-                              self.env_config.gear_action, readout.pending_gear)
+        return decode_for_readout(a, bool(self.meta.get("continuous", False)), self.env_config, readout)
 
 
 def load_ppo_policy(path: str | Path | None = None) -> PPOPolicy:

@@ -27,8 +27,10 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Action Space
 
-    ``MultiDiscrete([G, 2, K])``: gear, lock-up (0 released, 1 engaged), throttle level (0..K-1 ->
-    throttle 0..1 in K steps; ``throttle_levels`` K, default 11). The gear component depends on
+    ``MultiDiscrete([G, C, K])``: gear, lock-up, throttle level (0..K-1 -> throttle 0..1 in K steps;
+    ``throttle_levels`` K, default 11). The lock-up component depends on ``lockup_action``:
+    ``"absolute"`` (v0's and v1's default), C = 2: 0 released, 1 engaged; ``"relative"`` (opt-in), C = 3:
+    0 release, 1 hold, 2 engage from the latest lock-up command. The gear component depends on
     ``gear_action``: ``"absolute"`` (v0's default), G = 6, index 0..5 -> gears 1..6; ``"relative"`` (v1's
     default), G = 3: 0 down, 1 hold, 2 up from the current target gear (the latest gear command not
     refused; a step past 1st or 6th holds). A gear command starts a shift to that gear; commands during
@@ -36,7 +38,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     the protections on so is an upshift that would put the gearbox input below the minimum speed
     (``action_masks()`` marks both invalid). The ``Continuous`` ids have ``Box(-1, 1, (3,), float32)``:
     gear from ``a0`` (absolute: six equal bins; relative: down below -1/3, up above +1/3, else hold),
-    lock-up engaged when ``a1 > 0``, throttle ``(a2 + 1)/2``. NaN, infinity, a wrong shape or (discrete)
+    lock-up engaged when ``a1 > 0`` (relative: release below -1/3, engage above +1/3, else hold),
+    throttle ``(a2 + 1)/2``. NaN, infinity, a wrong shape or (discrete)
     a value that is not an integer of the space raise ``ValueError`` naming the action and the space.
 
     ## Transmission controller protections

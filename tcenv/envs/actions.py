@@ -1,7 +1,8 @@
 """Action spaces and their decoding into simulator commands ``[gear 1..6, lock-up 0/1, throttle 0..1]``.
 
 Also the one home of the relative gear action (down / hold / up from the current target gear), which
-the Stable-Baselines3 adapter and the imitation warm start use.
+the Stable-Baselines3 adapter and the imitation warm start use, and of the relative lock-up action
+(release / hold / engage from the current lock-up command).
 """
 
 from __future__ import annotations
@@ -12,13 +13,18 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from tcenv.envs.config import EnvConfig
 from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim.simulator import Readout
 
 GEAR_DOWN, GEAR_HOLD, GEAR_UP = 0, 1, 2  # relative gear actions
 N_RELATIVE = 3
+LOCKUP_RELEASE, LOCKUP_HOLD, LOCKUP_ENGAGE = 0, 1, 2  # relative lock-up actions
+N_LOCKUP_ABSOLUTE = 2  # released, engaged
 
 
-RELATIVE_THRESHOLD = 1.0 / 3.0  # continuous relative gear: a0 below -1/3 is down, above +1/3 up, else hold
+# continuous relative components: below -1/3 is down (release), above +1/3 up (engage), else hold
+RELATIVE_THRESHOLD = 1.0 / 3.0
 
 
 def gear_choices(gear_action: str) -> int:
@@ -26,11 +32,17 @@ def gear_choices(gear_action: str) -> int:
     return N_RELATIVE if gear_action == "relative" else N_GEARS
 
 
-def action_space(continuous: bool, throttle_levels: int, gear_action: str = "absolute") -> spaces.Space:
-    """``MultiDiscrete([6 or 3, 2, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``."""
+def lockup_choices(lockup_action: str) -> int:
+    """How many values the discrete lock-up component has: released / engaged, or release / hold / engage."""
+    return N_RELATIVE if lockup_action == "relative" else N_LOCKUP_ABSOLUTE
+
+
+def action_space(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
+                 lockup_action: str = "absolute") -> spaces.Space:
+    """``MultiDiscrete([6 or 3, 2 or 3, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``."""
     if continuous:
         return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
-    return spaces.MultiDiscrete([gear_choices(gear_action), 2, throttle_levels])
+    return spaces.MultiDiscrete([gear_choices(gear_action), lockup_choices(lockup_action), throttle_levels])
 
 
 def relative_to_absolute_gear(relative: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
@@ -53,103 +65,142 @@ def relative_to_absolute(actions: np.ndarray, current_gear: np.ndarray) -> np.nd
     return np.column_stack([gear - 1, a[:, 1], a[:, 2]])
 
 
-def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "absolute") -> str:
+def relative_to_absolute_lockup(relative: np.ndarray, current_lockup: np.ndarray) -> np.ndarray:
+    """Relative lock-up actions (0 release, 1 hold, 2 engage) -> lock-up commands 0/1 from ``current_lockup``."""
+    return np.clip(np.asarray(current_lockup) + np.asarray(relative) - 1, 0, 1)
+
+
+def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
+                lockup_action: str = "absolute") -> str:
     if continuous:
         return "Box(-1, 1, (3,)), finite"
-    return f"MultiDiscrete([{gear_choices(gear_action)}, 2, {throttle_levels}]), integers"
+    return (f"MultiDiscrete([{gear_choices(gear_action)}, {lockup_choices(lockup_action)}, {throttle_levels}]), "
+            f"integers")
 
 
 def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str = "absolute",
-                   target_gear: np.ndarray | None = None) -> np.ndarray:
+                   target_gear: np.ndarray | None = None, lockup_action: str = "absolute",
+                   lockup_command: np.ndarray | None = None) -> np.ndarray:
     """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3).
 
     ``gear_action="relative"``: the gear component is down / hold / up from ``target_gear`` (N,), in
-    the continuous space ``a0 < -1/3`` / between / ``a0 > 1/3``. Raises ``ValueError`` naming the action
-    and the space for a wrong shape, NaN, or (discrete) a value that is not an integer of the space.
-    Continuous actions outside [-1, 1] are clipped to the box.
+    the continuous space ``a0 < -1/3`` / between / ``a0 > 1/3``. ``lockup_action="relative"``: the
+    lock-up component is release / hold / engage from ``lockup_command`` (N,), the latest command, in
+    the continuous space likewise with ``a1``. Raises ``ValueError`` naming the action and the space for
+    a wrong shape, NaN, or (discrete) a value that is not an integer of the space. Continuous actions
+    outside [-1, 1] are clipped to the box.
     """
-    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action)
+    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action, lockup_action)
     if gear_action == "relative":
         commands[:, 0] = relative_to_absolute_gear(commands[:, 0], np.asarray(target_gear))
+    if lockup_action == "relative":
+        commands[:, 1] = relative_to_absolute_lockup(commands[:, 1], np.asarray(lockup_command))
     return commands
+
+
+def decode_for_readout(actions: np.ndarray, continuous: bool, config: EnvConfig, readout: Readout) -> np.ndarray:
+    """``decode_actions`` for a policy that drives the simulator outside an env (the bench).
+
+    Its relative components step from the readout's latest commands, as the env's do from the
+    simulator's: the gear it heads for (``pending_gear``) and the lock-up command.
+    """
+    return decode_actions(actions, continuous, config.throttle_levels, config.gear_action, readout.pending_gear,
+                          config.lockup_action, readout.lockup_command)
 
 
 def _relative_from_box(a0: np.ndarray) -> np.ndarray:
     return np.where(a0 < -RELATIVE_THRESHOLD, GEAR_DOWN, np.where(a0 > RELATIVE_THRESHOLD, GEAR_UP, GEAR_HOLD))
 
 
-def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str) -> np.ndarray:
-    """Commands with the gear column still the action's (gear 1..6, or 0/1/2 when relative)."""
+def _relative_from_box_one(a: float) -> float:
+    return float(GEAR_DOWN if a < -RELATIVE_THRESHOLD else GEAR_UP if a > RELATIVE_THRESHOLD else GEAR_HOLD)
+
+
+def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str,
+                     lockup_action: str) -> np.ndarray:
+    """Commands with the gear and lock-up columns still the action's (0/1/2 where relative)."""
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
+    n_lockup = lockup_choices(lockup_action)
+    text = _space_text(continuous, throttle_levels, gear_action, lockup_action)
     a = np.asarray(actions)
     if a.ndim != 2 or a.shape[1] != 3 or not np.issubdtype(a.dtype, np.number):
         raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one row of 3 numbers per env, "
-                         f"each in {_space_text(continuous, throttle_levels, gear_action)}")
+                         f"each in {text}")
     if continuous:
         af = a.astype(np.float64)
         if not np.isfinite(af).all():
-            raise ValueError(f"action {a.tolist()} contains NaN or infinity: allowed "
-                             f"{_space_text(True, throttle_levels)}")
+            raise ValueError(f"action {a.tolist()} contains NaN or infinity: allowed {text}")
         af = np.clip(af, -1.0, 1.0)
         if relative:
             gear = _relative_from_box(af[:, 0]).astype(np.float64)
         else:
             gear = np.clip(np.floor((af[:, 0] + 1.0) * (N_GEARS / 2.0)), 0, N_GEARS - 1) + 1.0
-        return np.column_stack([gear, (af[:, 1] > 0.0).astype(np.float64), (af[:, 2] + 1.0) * 0.5])
+        if lockup_action == "relative":
+            lockup = _relative_from_box(af[:, 1]).astype(np.float64)
+        else:
+            lockup = (af[:, 1] > 0.0).astype(np.float64)
+        return np.column_stack([gear, lockup, (af[:, 2] + 1.0) * 0.5])
     if not np.issubdtype(a.dtype, np.integer):
         with np.errstate(invalid="ignore"):
             whole = np.isfinite(a).all() and bool(np.all(a == np.floor(a)))
         if not whole:
-            raise ValueError(f"action {a.tolist()} is not integer: allowed "
-                             f"{_space_text(False, throttle_levels, gear_action)}")
+            raise ValueError(f"action {a.tolist()} is not integer: allowed {text}")
     ai = a.astype(np.int64)
-    if np.any(ai < 0) or np.any(ai >= np.array([n_gear, 2, throttle_levels])):
-        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{n_gear}, 2, {throttle_levels}])")
+    if np.any(ai < 0) or np.any(ai >= np.array([n_gear, n_lockup, throttle_levels])):
+        raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{n_gear}, {n_lockup}, {throttle_levels}])")
     gear_col = ai[:, 0].astype(np.float64) + (0.0 if relative else 1.0)
     return np.column_stack([gear_col, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
 
 
 def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray,
-                      gear_action: str = "absolute", target_gear: int = 1) -> None:
+                      gear_action: str = "absolute", target_gear: int = 1, lockup_action: str = "absolute",
+                      lockup_command: int = 0) -> None:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
-    _decode_one(action, continuous, throttle_levels, out, gear_action)
+    _decode_one(action, continuous, throttle_levels, out, gear_action, lockup_action)
     if gear_action == "relative":
         out[0] = float(min(max(target_gear + int(out[0]) - 1, 1), N_GEARS))
+    if lockup_action == "relative":
+        out[1] = float(min(max(lockup_command + int(out[1]) - 1, 0), 1))
 
 
-def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray, gear_action: str) -> None:
+def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray, gear_action: str,
+                lockup_action: str) -> None:
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
+    n_lockup = lockup_choices(lockup_action)
     try:
         a = action.tolist() if isinstance(action, np.ndarray) else list(action)
     except TypeError:
         a = [action]
     if len(a) != 3:
-        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(continuous, throttle_levels, gear_action)}")
+        raise ValueError(f"action {a!r}: allowed 3 numbers in "
+                         f"{_space_text(continuous, throttle_levels, gear_action, lockup_action)}")
     if continuous or not (type(a[0]) is int and type(a[1]) is int and type(a[2]) is int):
         # the common case, an integer array's tolist(), needs none of these checks
+        text = _space_text(continuous, throttle_levels, gear_action, lockup_action)
         if not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
-            raise ValueError(f"action {a!r}: allowed 3 numbers in "
-                             f"{_space_text(continuous, throttle_levels, gear_action)}")
+            raise ValueError(f"action {a!r}: allowed 3 numbers in {text}")
         if continuous:
             if not (math.isfinite(a[0]) and math.isfinite(a[1]) and math.isfinite(a[2])):
-                raise ValueError(f"action {a} contains NaN or infinity: allowed {_space_text(True, throttle_levels)}")
+                raise ValueError(f"action {a} contains NaN or infinity: allowed {text}")
             a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
             if relative:
-                out[0] = float(GEAR_DOWN if a0 < -RELATIVE_THRESHOLD else GEAR_UP if a0 > RELATIVE_THRESHOLD
-                               else GEAR_HOLD)
+                out[0] = _relative_from_box_one(a0)
             else:
                 out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
-            out[1] = 1.0 if a1 > 0.0 else 0.0
+            if lockup_action == "relative":
+                out[1] = _relative_from_box_one(a1)
+            else:
+                out[1] = 1.0 if a1 > 0.0 else 0.0
             out[2] = (a2 + 1.0) * 0.5
             return
         if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
-            raise ValueError(f"action {a} is not integer: allowed {_space_text(False, throttle_levels, gear_action)}")
+            raise ValueError(f"action {a} is not integer: allowed {text}")
         a = [int(v) for v in a]
     g, lu, th = a
-    if not (0 <= g < n_gear and 0 <= lu < 2 and 0 <= th < throttle_levels):
-        raise ValueError(f"action {a} is outside MultiDiscrete([{n_gear}, 2, {throttle_levels}])")
+    if not (0 <= g < n_gear and 0 <= lu < n_lockup and 0 <= th < throttle_levels):
+        raise ValueError(f"action {a} is outside MultiDiscrete([{n_gear}, {n_lockup}, {throttle_levels}])")
     out[0] = g + (0.0 if relative else 1.0)
     out[1] = float(lu)
     out[2] = th / (throttle_levels - 1.0)

@@ -58,6 +58,9 @@ class EnvConfig(Config):
             no upshift that would put the gearbox input below it.
         gear_action: ``"absolute"`` (the gear component picks gear 1..6) or ``"relative"`` (down / hold /
             up from the current target gear; a step past an end holds).
+        lockup_action: ``"absolute"`` (v0's and v1's: the lock-up component is the command, released /
+            engaged) or ``"relative"`` (opt-in: release / hold / engage from the latest lock-up command,
+            so that one action closes the clutch for good and holding it needs no action at all).
         info: ``"full"`` (every readout and the energy residual, recomputed each step) or ``"thin"``
             (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``).
     """
@@ -86,6 +89,7 @@ class EnvConfig(Config):
     shaping_accel_m_s2: float = number(1.0, lo=0.01, hi=20.0, unit="m/s^2")
     protections: bool = flag(False)
     gear_action: str = choice("absolute", ("absolute", "relative"))
+    lockup_action: str = choice("absolute", ("absolute", "relative"))
     info: str = choice("full", ("full", "thin"))
 
     def check(self) -> None:

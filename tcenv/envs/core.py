@@ -100,7 +100,7 @@ class AccelerationCore:
     # --- spaces ---------------------------------------------------------------------------------
 
     def action_space(self) -> spaces.Space:
-        return action_space(self.continuous, self.k, self.config.gear_action)
+        return action_space(self.continuous, self.k, self.config.gear_action, self.config.lockup_action)
 
     # --- scenarios ------------------------------------------------------------------------------
 
@@ -229,7 +229,8 @@ class AccelerationCore:
 
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
-        return decode_actions(actions, self.continuous, self.k, self.config.gear_action, self.target_gear())
+        return decode_actions(actions, self.continuous, self.k, self.config.gear_action, self.target_gear(),
+                              self.config.lockup_action, self.sim.I[:, L.I_LU_CMD])
 
     def target_gear(self) -> np.ndarray:
         """The gear each vehicle is heading for: the latest gear command not refused (relative actions step from it)."""
@@ -284,8 +285,10 @@ class AccelerationCore:
     def step_one(self, action: Any) -> tuple[np.ndarray, float, bool, bool, RewardTerms]:
         """``advance`` + ``observation`` for N = 1; returns (obs, reward, terminated, truncated, terms)."""
         U = self.sim.U
+        lockup_action = self.config.lockup_action
         decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action,
-                          int(self.sim.I[0, L.I_PENDING]))
+                          int(self.sim.I[0, L.I_PENDING]), lockup_action,
+                          int(self.sim.I[0, L.I_LU_CMD]) if lockup_action == "relative" else 0)
         self.commands[0] = U[0]
         S = self.sim.S
         t0 = float(S[0, L.S_T])
@@ -327,4 +330,4 @@ class AccelerationCore:
 
     def action_masks(self) -> np.ndarray:
         """(N, G + 2 + K) booleans for MaskablePPO (``tcenv.envs.masks.action_masks``)."""
-        return action_masks(self.sim, self.k, self.config.gear_action)
+        return action_masks(self.sim, self.k, self.config.gear_action, self.config.lockup_action)

@@ -9,19 +9,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from tcenv.envs.actions import lockup_choices
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
 
-def action_masks(sim: Simulator, throttle_levels: int, gear_action: str) -> np.ndarray:
-    """(N, G + 2 + K) booleans, a row per vehicle of ``sim`` (G = 6 gears, or 3 relative gear actions).
+def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_action: str = "absolute") -> np.ndarray:
+    """(N, G + C + K) booleans, a row per vehicle of ``sim``.
+
+    G = 6 gears, or 3 relative gear actions; C = 2 lock-up commands, or 3 relative lock-up actions.
 
     Invalid: a gear that would over-speed the engine (downshifts) or, with the simulator's protections on,
     put the gearbox input below the minimum speed (upshifts), as the simulator would refuse them; holding
     is always valid. Relative: down at 1st gear and up at 6th are invalid too (they hold), and the step is
     taken from the gear the simulator heads for (the latest command not refused). The lock-up and
-    throttle components are always valid.
+    throttle components are always valid (a lock-up the protections withhold is overridden, not refused:
+    the clutch closes as soon as the turbine is fast enough).
     """
     ratios = sim.driveline.gearbox.overall_ratios
     w_max = sim.P[L.P_W_MAX]
@@ -40,4 +44,5 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str) -> np.n
         down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
         up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
         gear_ok = np.column_stack([down_ok, np.ones(n, dtype=bool), up_ok])
-    return np.concatenate([gear_ok, np.ones((n, 2 + throttle_levels), dtype=bool)], axis=1)
+    return np.concatenate([gear_ok, np.ones((n, lockup_choices(lockup_action) + throttle_levels), dtype=bool)],
+                          axis=1)

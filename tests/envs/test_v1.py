@@ -1,4 +1,4 @@
-"""``tcenv/Acceleration-v1``: its defaults, the gear-action modes, one type per info value, bad actions.
+"""``tcenv/Acceleration-v1``: its defaults, the gear- and lock-up-action modes, one type per info value, bad actions.
 
 v0 keeps its semantics (absolute gears, no protections, full info, ``target_time_s`` None before the
 target); the vector env equals single envs bit for bit in v1 too (``test_vector.py``).
@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import tcenv  # noqa: F401  (registers the ids)
+from tcenv.envs.actions import LOCKUP_ENGAGE, LOCKUP_HOLD, LOCKUP_RELEASE
 from tcenv.envs.config import V1_DEFAULTS, EnvConfig
 from tcenv.envs.registration import ENV_IDS, NEWEST_ENV_ID, env_version
 from tcenv.envs.vector import AccelerationVectorEnv
@@ -143,3 +144,69 @@ def test_env_version_reads_the_registration():
     assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1]
     with pytest.raises(ValueError, match="not a tcenv id"):
         env_version("CartPole-v1")
+
+
+RELATIVE_LOCKUP = {**FLAT, "lockup_action": "relative"}
+RELEASE, HOLD, ENGAGE = LOCKUP_RELEASE, LOCKUP_HOLD, LOCKUP_ENGAGE
+
+
+def _lockup(env):
+    sim = env.unwrapped.core.sim
+    return int(sim.I[0, L.I_LU_CMD]), float(sim.S[0, L.S_LUF])
+
+
+def test_relative_lockup_steps_from_the_latest_command():
+    env = gym.make(V1, config=RELATIVE_LOCKUP)
+    assert env.action_space == gym.spaces.MultiDiscrete([3, 3, 11])
+    env.reset(seed=0)
+    assert _lockup(env) == (0, 0.0)
+    env.step(np.array([1, HOLD, 10]))  # hold of a released clutch: released
+    assert _lockup(env)[0] == 0
+    env.step(np.array([1, ENGAGE, 10]))
+    assert _lockup(env)[0] == 1
+    env.step(np.array([1, ENGAGE, 10]))  # engage of an engaged clutch: engaged
+    assert _lockup(env)[0] == 1
+    for _ in range(30):  # one engage and then only holds: the command stays, and the TCU closes the clutch
+        env.step(np.array([1, HOLD, 10]))  # once the turbine is fast enough (the protections)
+    assert _lockup(env) == (1, 1.0)
+    env.step(np.array([1, RELEASE, 10]))
+    assert _lockup(env)[0] == 0
+    env.step(np.array([1, RELEASE, 10]))  # release of a released clutch: released
+    assert _lockup(env)[0] == 0
+    env.step(np.array([1, ENGAGE, 10]))
+    env.reset(seed=1)  # a new episode starts released
+    assert _lockup(env) == (0, 0.0)
+
+
+@pytest.mark.parametrize(("a1", "command"), [(-1.0, 0), (-0.34, 0), (-0.33, 1), (0.0, 1), (0.33, 1), (0.34, 1),
+                                             (1.0, 1)])
+def test_continuous_relative_lockup_thresholds_from_an_engaged_clutch(a1, command):
+    env = gym.make(V1C, config=RELATIVE_LOCKUP)
+    env.reset(seed=0)
+    env.step(np.array([0.0, 1.0, 1.0], dtype=np.float32))  # engage
+    env.step(np.array([0.0, a1, 1.0], dtype=np.float32))
+    assert _lockup(env)[0] == command
+
+
+@pytest.mark.parametrize(("a1", "command"), [(-1.0, 0), (-0.34, 0), (0.0, 0), (0.33, 0), (0.34, 1), (1.0, 1)])
+def test_continuous_relative_lockup_thresholds_from_a_released_clutch(a1, command):
+    env = gym.make(V1C, config=RELATIVE_LOCKUP)
+    env.reset(seed=0)
+    env.step(np.array([0.0, a1, 1.0], dtype=np.float32))
+    assert _lockup(env)[0] == command
+
+
+def test_relative_lockup_bad_actions_and_masks():
+    env = gym.make(V1, config=RELATIVE_LOCKUP)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=re.escape("outside MultiDiscrete([3, 3, 11])")):
+        env.step(np.array([1, 3, 10]))
+    with pytest.raises(ValueError, match=re.escape("allowed 3 numbers in MultiDiscrete([3, 3, 11])")):
+        env.step(np.array([1, 2]))
+    masks = env.unwrapped.action_masks()
+    assert masks.shape == (3 + 3 + 11,) and masks[3:6].all()  # every lock-up action is valid
+    # the absolute lock-up of v1's default still has two values
+    absolute = gym.make(V1)
+    absolute.reset(seed=0)
+    with pytest.raises(ValueError, match=re.escape("outside MultiDiscrete([3, 2, 11])")):
+        absolute.step(np.array([1, 2, 10]))

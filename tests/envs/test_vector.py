@@ -26,6 +26,8 @@ DISCRETE_V1, CONTINUOUS_V1 = "tcenv/Acceleration-v1", "tcenv/AccelerationContinu
 #: the opt-in envelope potential and target-first draws, whose per-vehicle tables the vector env must look up
 #: as the single env does
 OPTIONS = {"shaping_potential": "envelope", "random_target_first_probability": 0.5}
+#: the opt-in relative lock-up, which steps from each vehicle's own latest lock-up command
+RELATIVE_LOCKUP = {"lockup_action": "relative"}
 
 
 def discrete_actions(rng, steps, n, gear_choices=2):
@@ -63,7 +65,8 @@ def assert_info_row(vinfo, i, info, where):
 @pytest.mark.parametrize(("env_id", "version", "ends_seen", "options"), [
     (DISCRETE, 0, ("target", "stall", "time"), {}), (CONTINUOUS, 0, ("target", "stall", "time"), {}),
     (DISCRETE_V1, 1, ("target", "time"), {}), (CONTINUOUS_V1, 1, ("target", "time"), {}),
-    (DISCRETE_V1, 1, ("target", "time"), OPTIONS), (CONTINUOUS_V1, 1, ("target", "time"), OPTIONS)])
+    (DISCRETE_V1, 1, ("target", "time"), OPTIONS), (CONTINUOUS_V1, 1, ("target", "time"), OPTIONS),
+    (DISCRETE_V1, 1, ("target", "time"), RELATIVE_LOCKUP), (CONTINUOUS_V1, 1, ("target", "time"), RELATIVE_LOCKUP)])
 def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
@@ -79,6 +82,11 @@ def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, opti
             actions[..., 0] = rng.uniform(-1.0, 1.0, (steps, n))
     else:
         actions = discrete_actions(rng, steps, n, gear_choices=3 if version == 1 else 2)
+    if options == RELATIVE_LOCKUP:  # release / hold / engage, mostly holds
+        if continuous:
+            actions[..., 1] = rng.uniform(-1.0, 1.0, (steps, n))
+        else:
+            actions[..., 1] = rng.choice([0, 1, 1, 1, 2], (steps, n))
     v_obs, v_info = venv.reset(seed=seed)
     for i, e in enumerate(singles):
         o, info = e.reset(seed=seed + i)
