@@ -108,16 +108,20 @@ def trace(run: Path, suite: str, scenario: str, every: int, validation: int | No
     obs, _ = env.reset(seed=0, options={"scenario": picked})
     relative = env.unwrapped.config.gear_action == "relative"
     gear_head = "down / hold / up" if relative else " / ".join(str(g) for g in range(1, N_GEARS + 1))
-    rows = [f"| step | speed km/h | gear | engine / rated | lock-up | p(gear: {gear_head}) | p(lock-up) | "
-            "throttle level (p) |", "|---|---|---|---|---|---|---|---|"]
+    lockup_relative = env.unwrapped.config.lockup_action == "relative"
+    lockup_head = "release / hold / engage" if lockup_relative else "engaged"
+    rows = [f"| step | speed km/h | gear | engine / rated | lock-up | p(gear: {gear_head}) | "
+            f"p(lock-up: {lockup_head}) | throttle level (p) |", "|---|---|---|---|---|---|---|---|"]
     for step in range(env.unwrapped.config.max_episode_steps):
         p = probabilities(obs)
+        p_lockup = p[1] if lockup_relative else p[1][1:]  # relative: all three; absolute: p(engaged)
         action = np.array([int(np.argmax(q)) for q in p])
         if step % every == 0:
             gear = obs[_NAMES.index("gear")] * (N_GEARS - 1) + 1
             rows.append(f"| {step} | {obs[_NAMES.index('speed')] * V_REF_M_S * M_S_TO_KMH:.1f} | {gear:.0f} | "
                         f"{obs[_NAMES.index('engine_speed')]:.2f} | {obs[_NAMES.index('lockup_fraction')]:.2f} | "
-                        f"{' / '.join(f'{x:.3f}' for x in p[0])} | {p[1][1]:.3f} | {action[2]} ({p[2].max():.2f}) |")
+                        f"{' / '.join(f'{x:.3f}' for x in p[0])} | {' / '.join(f'{x:.3f}' for x in p_lockup)} | "
+                        f"{action[2]} ({p[2].max():.2f}) |")
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break

@@ -223,7 +223,8 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     ``on="validation"``: the set drawn from the training distribution of v1 with ``config``'s overrides
     (seed ``VALIDATION_SEED``), whatever the run trained on, so that runs of different distributions are
     compared on one set; models are chosen on it. ``"default"`` / ``"heldout"``: that suite, to diagnose a
-    chosen model. ``lockup_within_kmh``: the model with ``LockupNearTarget``'s rule on top.
+    chosen model. The model acts in the action modes of its own run's overrides.
+    ``lockup_within_kmh``: the model with ``LockupNearTarget``'s rule on top.
     """
     if on not in SETS:
         raise ValueError(f"on = {on!r}: allowed {', '.join(SETS)}")
@@ -244,7 +245,9 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     obs_rms = VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id)])).obs_rms if norm.is_file() else None
     made = gym.make(env_id, config=config or {}).unwrapped
     scenarios = validation_scenarios(made.config) if on == "validation" else list(load_suite(on).scenarios)
-    policy = _sb3_policy(model, obs_rms, made.config, bool(made.continuous))
+    # the model acts as it was trained to (its action modes), whatever set it runs
+    trained = gym.make(env_id, config=record.get("config_overrides") or {}).unwrapped
+    policy = _sb3_policy(model, obs_rms, trained.config, bool(made.continuous))
     if lockup_within_kmh is not None:
         policy = LockupNearTarget(policy, lockup_within_kmh)
     t = _run_times(policy, scenarios, made.config)
@@ -303,7 +306,7 @@ def evaluate_cleanrl(run: Path) -> dict[str, Any]:
 
     import tcenv  # noqa: F401
     from agents.base import Policy
-    from tcenv.envs.actions import decode_actions
+    from tcenv.envs.actions import decode_for_readout
     from tcenv.envs.observation import build_observation, observation_scales
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -326,8 +329,7 @@ def evaluate_cleanrl(run: Path) -> dict[str, Any]:
             obs = (build_observation(self.sim, self.scales) - mean) / std
             with torch.no_grad():
                 a, *_ = agent.act(torch.as_tensor(obs, dtype=torch.float32), greedy=True)
-            return decode_actions(a.numpy(), False, env_config.throttle_levels, env_config.gear_action,
-                                  readout.pending_gear)
+            return decode_for_readout(a.numpy(), False, env_config, readout)
 
     suites = suite_figures(Greedy(), env_config)
     record = {"algo": "cleanrl-style ppo", "env_id": saved["env_id"], "seed": int(run.name.rsplit("seed", 1)[-1]),

@@ -132,3 +132,23 @@ def test_best_model_times_runs_a_named_suite_and_wraps_the_model_on_request(tmp_
     assert not isinstance(seen[1], fs.LockupNearTarget)
     with pytest.raises(ValueError, match="allowed validation, default, heldout"):
         fs.best_model_times(tmp_path, None, "hills")
+
+
+def test_best_model_times_acts_in_the_runs_own_action_modes(tmp_path, monkeypatch):
+    # a run trained with the relative lock-up, validated on v1's own set: the set is v1's, the actions the run's
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from agents.rl import training
+
+    fs = _script()
+    own = {"lockup_action": "relative"}
+    PPO("MlpPolicy", make_vec_env("tcenv/Acceleration-v1", n_envs=1, env_kwargs={"config": own}), n_steps=64,
+        batch_size=64, device="cpu").save(tmp_path / "best_model.zip")
+    (tmp_path / "record.json").write_text(json.dumps({"algo": "sb3-ppo", "config_overrides": own}))
+    seen = []
+    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: seen.append((policy, config)) or np.ones(len(sc)))
+    monkeypatch.setattr(training, "oracle_times", lambda sc, config: np.full(len(sc), 2.0))
+    fs.best_model_times(tmp_path, None, "validation")
+    policy, set_config = seen[0]
+    assert policy.env_config.lockup_action == "relative" and set_config.lockup_action == "absolute"
