@@ -15,9 +15,14 @@ def gap_of_mean_time_pct(times_s: Sequence[float] | np.ndarray, oracle_s: Sequen
     return 100.0 * (float(np.mean(times_s)) / float(np.mean(oracle_s)) - 1.0)
 
 
+def scenario_gaps_pct(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray) -> np.ndarray:
+    """``100 * (times / oracle - 1)``, a gap per scenario."""
+    return 100.0 * (np.asarray(times_s, dtype=float) / np.asarray(oracle_s, dtype=float) - 1.0)
+
+
 def mean_scenario_gap_pct(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray) -> float:
-    """``100 * mean(times / oracle - 1)``: every scenario counts equally (short climbs do not hide)."""
-    return 100.0 * float(np.mean(np.asarray(times_s, dtype=float) / np.asarray(oracle_s, dtype=float) - 1.0))
+    """The mean of ``scenario_gaps_pct``: every scenario counts equally (short climbs do not hide)."""
+    return float(np.mean(scenario_gaps_pct(times_s, oracle_s)))
 
 
 def gaps(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray) -> dict[str, float]:

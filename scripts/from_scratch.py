@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import gaps
+from agents.gaps import gaps, scenario_gaps_pct
 from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
 from tcenv.units import kmh_to_m_s
 
@@ -278,7 +278,7 @@ def breakdown(scenarios: list[Any], times_s: np.ndarray, oracle_s: np.ndarray, w
 
     Where a policy loses time: the mean of the per-scenario gaps weighs a 3 s climb as much as a 40 s run.
     """
-    gap = 100.0 * (times_s / oracle_s - 1.0)
+    gap = scenario_gaps_pct(times_s, oracle_s)
     lines = ["| oracle's time | scenarios | mean per-scenario gap | median | worst |", "|---|---|---|---|---|"]
     for lo, hi in itertools.pairwise(LENGTH_BANDS_S):
         band = (oracle_s >= lo) & (oracle_s < hi)

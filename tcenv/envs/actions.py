@@ -122,15 +122,15 @@ def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
     n_lockup = lockup_choices(lockup_action)
-    text = _space_text(continuous, throttle_levels, gear_action, lockup_action)
+    space = (continuous, throttle_levels, gear_action, lockup_action)  # its text only for an error message
     a = np.asarray(actions)
     if a.ndim != 2 or a.shape[1] != 3 or not np.issubdtype(a.dtype, np.number):
         raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one row of 3 numbers per env, "
-                         f"each in {text}")
+                         f"each in {_space_text(*space)}")
     if continuous:
         af = a.astype(np.float64)
         if not np.isfinite(af).all():
-            raise ValueError(f"action {a.tolist()} contains NaN or infinity: allowed {text}")
+            raise ValueError(f"action {a.tolist()} contains NaN or infinity: allowed {_space_text(*space)}")
         af = np.clip(af, -1.0, 1.0)
         if relative:
             gear = _relative_from_box(af[:, 0]).astype(np.float64)
@@ -145,7 +145,7 @@ def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int
         with np.errstate(invalid="ignore"):
             whole = np.isfinite(a).all() and bool(np.all(a == np.floor(a)))
         if not whole:
-            raise ValueError(f"action {a.tolist()} is not integer: allowed {text}")
+            raise ValueError(f"action {a.tolist()} is not integer: allowed {_space_text(*space)}")
     ai = a.astype(np.int64)
     if np.any(ai < 0) or np.any(ai >= np.array([n_gear, n_lockup, throttle_levels])):
         raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{n_gear}, {n_lockup}, {throttle_levels}])")
@@ -169,21 +169,20 @@ def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.nda
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
     n_lockup = lockup_choices(lockup_action)
+    space = (continuous, throttle_levels, gear_action, lockup_action)  # its text only for an error message
     try:
         a = action.tolist() if isinstance(action, np.ndarray) else list(action)
     except TypeError:
         a = [action]
     if len(a) != 3:
-        raise ValueError(f"action {a!r}: allowed 3 numbers in "
-                         f"{_space_text(continuous, throttle_levels, gear_action, lockup_action)}")
+        raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(*space)}")
     if continuous or not (type(a[0]) is int and type(a[1]) is int and type(a[2]) is int):
         # the common case, an integer array's tolist(), needs none of these checks
-        text = _space_text(continuous, throttle_levels, gear_action, lockup_action)
         if not all(isinstance(v, (int, float)) for v in a):  # numpy scalars are int/float subclasses
-            raise ValueError(f"action {a!r}: allowed 3 numbers in {text}")
+            raise ValueError(f"action {a!r}: allowed 3 numbers in {_space_text(*space)}")
         if continuous:
             if not (math.isfinite(a[0]) and math.isfinite(a[1]) and math.isfinite(a[2])):
-                raise ValueError(f"action {a} contains NaN or infinity: allowed {text}")
+                raise ValueError(f"action {a} contains NaN or infinity: allowed {_space_text(*space)}")
             a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
             if relative:
                 out[0] = _relative_from_box_one(a0)
@@ -196,7 +195,7 @@ def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.nda
             out[2] = (a2 + 1.0) * 0.5
             return
         if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
-            raise ValueError(f"action {a} is not integer: allowed {text}")
+            raise ValueError(f"action {a} is not integer: allowed {_space_text(*space)}")
         a = [int(v) for v in a]
     g, lu, th = a
     if not (0 <= g < n_gear and 0 <= lu < n_lockup and 0 <= th < throttle_levels):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from agents.gaps import gap_of_mean_time_pct, gaps, mean_scenario_gap_pct
+from agents.gaps import gap_of_mean_time_pct, gaps, mean_scenario_gap_pct, scenario_gaps_pct
 
 
 def test_a_short_scenario_counts_as_much_as_a_long_one():
@@ -11,6 +11,7 @@ def test_a_short_scenario_counts_as_much_as_a_long_one():
     # gap of the mean time: 66.1 / 65 - 1 = 1.692 %; the mean of the per-scenario gaps: (1 + 10) / 2 = 5.5 %
     assert gap_of_mean_time_pct(times, oracle) == pytest.approx(100 * (66.1 / 65.0 - 1))
     assert mean_scenario_gap_pct(times, oracle) == pytest.approx(5.5)
+    assert scenario_gaps_pct(times, oracle) == pytest.approx([1.0, 10.0])
     assert gaps(times, oracle) == {"mean_time_s": pytest.approx(33.05),
                                    "gap_mean_time_pct": pytest.approx(1.6923, abs=1e-4),
                                    "mean_scenario_gap_pct": pytest.approx(5.5)}
