@@ -1,6 +1,6 @@
 """Train the shipped v1 PPO policy and install it in agents/rl/models/ppo_acceleration_v1.
 
-    python scripts/train_ppo.py [--seeds 0,1] [--ray] [--out runs/ppo_v1_shipped]
+    python scripts/train_ppo.py [--seeds 0,1] [--ray] [--out runs/ppo_v1_shipped] [--config JSON]
 
 Trains ``tcenv train`` with agents/rl/hyperparams/ppo_v1.yml once per seed (as Ray Tune trials with
 ``--ray``): the warm start (behaviour clone of envelope-search with DAgger), then PPO, each run keeping
@@ -65,11 +65,13 @@ def main() -> int:
     ap.add_argument("--seeds", default="0,1")
     ap.add_argument("--ray", action="store_true", help="the seeds as Ray Tune trials on a local Ray instance")
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "ppo_v1_shipped")
+    ap.add_argument("--config", default=None, metavar="JSON",
+                    help="env settings on top of ppo_v1.yml's, as in `tcenv train --config`")
     ap.add_argument("--eval-freq", type=int, default=65536,
                     help="timesteps between validation runs (default 65536: every other 32k-step rollout)")
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
-    common = ["--eval-freq", str(args.eval_freq), "--no-progress"]
+    common = ["--eval-freq", str(args.eval_freq), "--no-progress", *(["--config", args.config] if args.config else [])]
     if args.ray:
         rc = tcenv_main(["train", "--ray", "--seeds", args.seeds, "--out", str(args.out), *common])
     else:

@@ -210,6 +210,31 @@ def test_train_runs_on_a_tiny_budget(tmp_path, monkeypatch, capsys, tiny_suite):
     assert (model.n_steps, model.batch_size, model.n_epochs) == (32, 64, 1) and obs_rms is not None
 
 
+def test_train_config_sets_env_settings_and_the_run_records_them(tmp_path, monkeypatch, tiny_suite):
+    pytest.importorskip("stable_baselines3")
+    from agents.rl.training import HYPERPARAMS, load_hyperparams
+
+    monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path / "cache"))
+    hp = yaml.safe_load(HYPERPARAMS.read_text())
+    hp["tcenv/Acceleration-v1"].update(n_envs=2, n_steps=32, batch_size=64, n_epochs=1,
+                                       env_kwargs={"config": {"throttle_levels": 5}})
+    hp["tcenv"] = {"relative_gear": True}
+    path = tmp_path / "ppo.yml"
+    path.write_text(yaml.safe_dump(hp))
+    run = tmp_path / "run"
+    assert main(["train", "--out", str(run), "--timesteps", "64", "--hyperparams", str(path), "--eval-suite",
+                 str(tiny_suite), "--eval-freq", "64", "--no-progress", "--config",
+                 '{"lockup_action": "relative"}']) == 0
+    meta = json.loads((run / "metadata.json").read_text())
+    # on top of the YAML's env settings, not instead of them; the run's own YAML reproduces it
+    assert meta["env_config"]["lockup_action"] == "relative" and meta["env_config"]["throttle_levels"] == 5
+    assert meta["hyperparameters"] == str(run / "hyperparams.yml")
+    assert load_hyperparams(run / "hyperparams.yml")["env_kwargs"]["config"] == {"throttle_levels": 5,
+                                                                                 "lockup_action": "relative"}
+    with pytest.raises(SystemExit):  # not a JSON object: argparse names the option
+        main(["train", "--config", "[1]"])
+
+
 def test_train_sweep_options_are_checked():
     from tcenv.commands.train import parse_grid, trial_name
 

@@ -209,14 +209,16 @@ def _pretrain(model: Any, env: Any, pre: dict[str, Any], env_config: EnvConfig, 
     def student(o: np.ndarray) -> np.ndarray:
         return model.predict(normalise(o).astype(np.float32), deterministic=True)[0]
 
-    losses = behaviour_clone(model, normalise(obs), acts, epochs=int(pre.get("pretrain_epochs", 30)), seed=seed)
+    relative_lockup = env_config.lockup_action == "relative"
+    losses = behaviour_clone(model, normalise(obs), acts, epochs=int(pre.get("pretrain_epochs", 30)), seed=seed,
+                             relative_lockup=relative_lockup)
     rounds = []
     for r in range(int(pre.get("pretrain_dagger_rounds", 0))):
         o_new, a_new = demo.rollout(student)
         rounds.append(_gap_record(demo.times_s, teacher_times, len(o_new)))
         obs, acts = np.concatenate([obs, o_new]), np.concatenate([acts, a_new])
         losses += behaviour_clone(model, normalise(obs), acts, epochs=int(pre.get("pretrain_dagger_epochs", 10)),
-                                  seed=seed + r + 1)
+                                  seed=seed + r + 1, relative_lockup=relative_lockup)
     demo.rollout(student)
     record = {"teacher": pre["pretrain_teacher"], "scenarios": len(demo.scenarios), "samples": len(obs),
               "teacher_samples": int(rms.count),

@@ -17,6 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hyperparams", type=Path, default=None,
                    help="RL-Zoo-format YAML naming the env id (default agents/rl/hyperparams/ppo_v1.yml; "
                         "ppo.yml is the shipped v0 model's)")
+    p.add_argument("--config", type=_json_object, default=None, metavar="JSON",
+                   help="env settings on top of the YAML's env_kwargs.config, say '{\"lockup_action\": "
+                        "\"relative\"}' (the run's hyperparams.yml records them)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="override the YAML's n_envs")
     p.add_argument("--eval-suite", default=EVAL_SUITE,
@@ -60,6 +63,8 @@ def train_one(args: argparse.Namespace, seed: int, overrides: dict[str, Any], ou
     from tcenv.plots.learning import plot_learning_curve
 
     hyperparams = args.hyperparams
+    if args.config:
+        overrides = {**overrides, "env_kwargs": _env_kwargs(Path(args.hyperparams or HYPERPARAMS), args.config)}
     if overrides:
         out.mkdir(parents=True, exist_ok=True)
         hyperparams = _with_overrides(Path(args.hyperparams or HYPERPARAMS), overrides, out / "hyperparams.yml")
@@ -71,6 +76,22 @@ def train_one(args: argparse.Namespace, seed: int, overrides: dict[str, Any], ou
     plot_learning_curve(ev["timesteps"], ev["mean_time_s"], refs, out / "learning_curve.png",
                         f"PPO on {meta['env_id']}, evaluation set {args.eval_suite}")
     return {**meta, "references": refs}
+
+
+def _json_object(text: str) -> dict[str, Any]:
+    """``--config``: a JSON object."""
+    value = json.loads(text)
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed a JSON object of env settings")
+    return value
+
+
+def _env_kwargs(base: Path, config: dict[str, Any]) -> dict[str, Any]:
+    """The YAML ``base``'s ``env_kwargs`` with ``config`` on top of its env config."""
+    from agents.rl.training import load_hyperparams
+
+    env_kwargs = dict(load_hyperparams(base).get("env_kwargs") or {})
+    return {**env_kwargs, "config": {**(env_kwargs.get("config") or {}), **config}}
 
 
 def _with_overrides(base: Path, overrides: dict[str, Any], path: Path) -> Path:

@@ -70,6 +70,11 @@ def relative_to_absolute_lockup(relative: np.ndarray, current_lockup: np.ndarray
     return np.clip(np.asarray(current_lockup) + np.asarray(relative) - 1, 0, 1)
 
 
+def absolute_to_relative_lockup(lockup: np.ndarray, current_lockup: np.ndarray) -> np.ndarray:
+    """Lock-up commands 0/1 -> the relative action that gives them from ``current_lockup`` (0, 1 or 2)."""
+    return np.asarray(lockup) - np.asarray(current_lockup) + 1
+
+
 def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
                 lockup_action: str = "absolute") -> str:
     if continuous:

@@ -9,6 +9,7 @@ from tcenv.envs.actions import (
     LOCKUP_ENGAGE,
     LOCKUP_HOLD,
     LOCKUP_RELEASE,
+    absolute_to_relative_lockup,
     decode_for_readout,
     relative_to_absolute_lockup,
 )
@@ -21,6 +22,14 @@ def test_relative_lockup_by_hand():
     # release / hold / engage from released (0) and engaged (1); the ends hold
     actions = [LOCKUP_RELEASE, LOCKUP_HOLD, LOCKUP_ENGAGE] * 2
     np.testing.assert_array_equal(relative_to_absolute_lockup(actions, [0, 0, 0, 1, 1, 1]), [0, 0, 1, 0, 1, 1])
+
+
+def test_absolute_to_relative_lockup_gives_each_command_from_each_state():
+    # a command kept is a hold, a change is the one action that makes it
+    current, wanted = np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1])
+    rel = absolute_to_relative_lockup(wanted, current)
+    np.testing.assert_array_equal(rel, [LOCKUP_HOLD, LOCKUP_ENGAGE, LOCKUP_RELEASE, LOCKUP_HOLD])
+    np.testing.assert_array_equal(relative_to_absolute_lockup(rel, current), wanted)
 
 
 @pytest.mark.parametrize("continuous", [False, True])
