@@ -329,5 +329,5 @@ class AccelerationCore:
         return self.info.one(self.commands, row)
 
     def action_masks(self) -> np.ndarray:
-        """(N, G + 2 + K) booleans for MaskablePPO (``tcenv.envs.masks.action_masks``)."""
+        """(N, G + C + K) booleans for MaskablePPO (``tcenv.envs.masks.action_masks``)."""
         return action_masks(self.sim, self.k, self.config.gear_action, self.config.lockup_action)
