@@ -13,10 +13,13 @@ No teacher, no demonstrations, no warm start: the algorithm with the hyperparame
 name of MaskablePPO) on ``make_vec_env`` of the registered id with its defaults. Every
 ``--eval-every`` timesteps the deterministic policy runs a fixed validation set of randomised
 scenarios drawn from the training distribution (seed ``VALIDATION_SEED``); the best model on it is
-kept. That model then runs the default and the held-out suites once, under the same TCU protections
-as the env, beside the oracle; both gap figures are reported (the gap of the mean time and the mean
-of the per-scenario gaps, failures counted at the scenario's time limit).
-Wall time counts everything: numba compilation, training and evaluations.
+kept, by its mean time (``--select-on mean_scenario_gap``: by the mean of the per-scenario gaps to
+the oracle, as ``tcenv train`` chooses; both are recorded at every evaluation). That model then runs
+the default and the held-out suites once, under the same TCU protections as the env, beside the
+oracle; both gap figures are reported (the gap of the mean time and the mean of the per-scenario gaps,
+failures counted at the scenario's time limit).
+Wall time counts everything: numba compilation, training and evaluations; not the oracle's search of
+the validation set, the choice's reference (cached after the first run of a training distribution).
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import gaps, scenario_gaps_pct
+from agents.gaps import gaps, mean_scenario_gap_pct, scenario_gaps_pct
 from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
 from tcenv.units import kmh_to_m_s
 
@@ -106,11 +109,14 @@ def hyperparameters(algo: str, path: Path | None = None) -> dict[str, Any]:
 
 
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
-          hyperparams: Path | None = None) -> dict[str, Any]:
+          hyperparams: Path | None = None, select_on: str = "mean_time") -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
-    ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations).
+    ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
+    ``select_on``: the validation figure that picks the best model, one of ``SELECT_ON``.
     """
+    if select_on not in SELECT_ON:
+        raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
     t_start = time.perf_counter()
     import importlib
 
@@ -129,6 +135,14 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     env_config = made.config
     continuous = bool(made.continuous)
     validation = validation_scenarios(env_config)
+    from agents.rl.training import oracle_times
+
+    # the oracle's times on the validation set are the choice's reference, not the run's work (searched once
+    # per training distribution, then cached): the clock does not count them
+    t_oracle = time.perf_counter()
+    val_oracle = oracle_times(validation, env_config)
+    t_start += time.perf_counter() - t_oracle
+    val_limits = np.array([s.time_limit_s for s in validation])
     venv = make_vec_env(env_id, n_envs=int(hp.pop("n_envs", 1)), seed=seed, env_kwargs={"config": config or {}})
     norm = hp.pop("normalize")
     venv = VecNormalize(venv, **norm) if norm else venv
@@ -138,7 +152,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     model = algo_cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
     out.mkdir(parents=True, exist_ok=True)
     curve: list[dict[str, float]] = []
-    best: dict[str, Any] = {"time": np.inf}
+    best: dict[str, Any] = {"score": np.inf}
+    score_key = "validation_mean_time_s" if select_on == "mean_time" else "validation_mean_scenario_gap_pct"
     deadline = t_start + 60.0 * minutes
 
     class Validate(BaseCallback):
@@ -153,11 +168,13 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
                 t = _run_times(_sb3_policy(self.model, obs_rms, env_config, continuous), validation, env_config)
                 row = {"timesteps": self.num_timesteps, "wall_s": time.perf_counter() - t_start,
                        "validation_mean_time_s": float(t.mean()),
-                       "validation_reached": int(np.sum(t < np.array([s.time_limit_s for s in validation])))}
+                       "validation_reached": int(np.sum(t < val_limits)),
+                       "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, val_oracle)}
                 curve.append(row)
                 print(json.dumps(row), flush=True)
-                if t.mean() < best["time"]:
-                    best.update(time=float(t.mean()), timesteps=self.num_timesteps)
+                if row[score_key] < best["score"]:
+                    best.update(score=row[score_key], time=row["validation_mean_time_s"],
+                                gap=row["validation_mean_scenario_gap_pct"], timesteps=self.num_timesteps)
                     self.model.save(out / "best_model.zip")
                     if isinstance(venv, VecNormalize):
                         venv.save(str(out / "vecnormalize.pkl"))
@@ -167,19 +184,17 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     trained_s = time.perf_counter() - t_start
     best_model = algo_cls.load(out / "best_model.zip", device="cpu")
     obs_rms = VecNormalize.load(str(out / "vecnormalize.pkl"), venv).obs_rms if norm else None
-    from agents.rl.training import oracle_times
-
     suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config)
     # the run ends here; the oracle's times are the benchmark's reference (cached on disk), not the run's work
     total_s = time.perf_counter() - t_start
-    # the oracle on the validation set, for scale (searched once per training distribution, then cached)
-    val_oracle = oracle_times(validation, env_config)
     record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {},
               "hyperparams": str(hyperparams) if hyperparams else ALGOS[algo][2], "seed": seed,
               "timesteps": model.num_timesteps,
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
               "total_wall_s": total_s, "validation_seed": VALIDATION_SEED,
-              "validation_best_mean_time_s": best["time"], "validation_oracle_mean_time_s": float(val_oracle.mean()),
+              "selected_on": select_on, "validation_best_mean_time_s": best["time"],
+              "validation_best_mean_scenario_gap_pct": best["gap"],
+              "validation_oracle_mean_time_s": float(val_oracle.mean()),
               "suites": suites}
     (out / "record.json").write_text(json.dumps(record, indent=2))
     with (out / "learning_curve.csv").open("w", newline="") as fh:
@@ -214,6 +229,8 @@ class LockupNearTarget:
 
 #: the scenario sets ``best_model_times`` runs on: the validation set, or a named suite
 SETS = ("validation", "default", "heldout")
+#: the validation figures that can pick a run's best model, the default first
+SELECT_ON = ("mean_time", "mean_scenario_gap")
 
 
 def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = "validation",
@@ -339,30 +356,42 @@ def evaluate_cleanrl(run: Path) -> dict[str, Any]:
 
 
 def plot(root: Path, out: Path) -> None:
-    """Validation mean time against wall time of every SB3 run under ``root``, the oracle's as a line."""
+    """Validation mean time against wall time of every SB3 run under ``root``, the oracle's as a line.
+
+    Runs that recorded the mean per-scenario gap at each evaluation (0.11.0 on) get a second panel with it.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    curves = [(p.parent, rows) for p in sorted(root.glob("*/learning_curve.csv"))
+              if (rows := list(csv.DictReader(p.open()))) and "validation_mean_time_s" in rows[0]]
+    with_gap = any("validation_mean_scenario_gap_pct" in rows[0] for _, rows in curves)
+    fig, axes = plt.subplots(1, 2 if with_gap else 1, figsize=(12 if with_gap else 7, 4), squeeze=False)
+    ax = axes[0, 0]
     oracle = None
-    for p in sorted(root.glob("*/learning_curve.csv")):
-        rows = list(csv.DictReader(p.open()))
-        if not rows or "validation_mean_time_s" not in rows[0]:
-            continue
-        ax.plot([float(r["wall_s"]) / 60 for r in rows], [float(r["validation_mean_time_s"]) for r in rows],
-                label=p.parent.name, marker=".")
-        rec = p.parent / "record.json"
+    for run, rows in curves:
+        minutes = [float(r["wall_s"]) / 60 for r in rows]
+        ax.plot(minutes, [float(r["validation_mean_time_s"]) for r in rows], label=run.name, marker=".")
+        if "validation_mean_scenario_gap_pct" in rows[0]:
+            axes[0, 1].plot(minutes, [float(r["validation_mean_scenario_gap_pct"]) for r in rows],
+                            label=run.name, marker=".")
+        rec = run / "record.json"
         if rec.is_file():
             oracle = json.loads(rec.read_text()).get("validation_oracle_mean_time_s", oracle)
     if oracle is not None:
         ax.axhline(oracle, color="k", ls="--", lw=1, label="oracle")
-    ax.set_xlabel("wall time, min (2 cores)")
     ax.set_ylabel(f"validation mean time, s ({VALIDATION_SIZE} random scenarios)")
     ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if with_gap:
+        # a failure (counted at the time limit) is hundreds of per cent: a log axis keeps the tail legible
+        axes[0, 1].set_yscale("symlog", linthresh=1.0)
+        axes[0, 1].set_ylabel("validation mean per-scenario gap to the oracle, %")
+    for a in axes[0]:
+        a.set_xlabel("wall time, min (2 cores)")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
@@ -396,12 +425,16 @@ def main() -> None:
     ap.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--minutes", type=float, default=10.0, help="wall-time budget of the training (default 10)")
-    ap.add_argument("--eval-every", type=int, default=100_000, help="timesteps between validation runs")
+    ap.add_argument("--eval-every", type=int, default=200_000,
+                    help="timesteps between validation runs (default 200k; 100k up to 0.10.0)")
     ap.add_argument("--out", type=Path, default=Path("out/from_scratch"))
     ap.add_argument("--config", type=json.loads, default=None,
                     help='overrides of the env defaults as JSON, for ablations (e.g. \'{"throttle_levels": 2}\')')
     ap.add_argument("--hyperparams", type=Path, default=None,
                     help="an RL-Zoo-format file with the env id's entry, for ablations (default: the algorithm's own)")
+    ap.add_argument("--select-on", choices=SELECT_ON, default="mean_time",
+                    help="the validation figure that picks the best model (default: the mean time, as every "
+                         "earlier run chose; mean_scenario_gap: as tcenv train chooses)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -440,7 +473,8 @@ def main() -> None:
         print(json.dumps(evaluate_cleanrl(args.evaluate_cleanrl), indent=2))
         return
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
-                args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams)
+                args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
+                args.select_on)
     print(json.dumps(rec, indent=2))
 
 

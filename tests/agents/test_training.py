@@ -226,7 +226,7 @@ def test_hyperparameter_file(tmp_path):
     assert hp["critic_warmup_steps"] > 0
     scratch = load_hyperparams(HYPERPARAMS.parent / "from_scratch.yml")  # RL Zoo's file of the from-scratch runs
     assert scratch["env_id"] == "tcenv/Acceleration-v1" and not scratch["pretrain"]  # no warm start
-    assert (scratch["n_envs"], scratch["n_steps"], scratch["batch_size"]) == (16, 256, 256)  # SB3's defaults else
+    assert (scratch["n_envs"], scratch["n_steps"], scratch["batch_size"]) == (32, 128, 1024)  # SB3's defaults else
     assert scratch["ent_coef"] == 0.01  # RL Zoo's value for PPO on Atari and LunarLander
     assert not {"learning_rate", "n_epochs"} & set(scratch)
     v0 = load_hyperparams(HYPERPARAMS_V0)  # the shipped v0 model's file still loads

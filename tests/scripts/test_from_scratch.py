@@ -1,5 +1,6 @@
 """scripts/from_scratch.py: its hyperparameter files, its table, and its validation of saved runs."""
 
+import inspect
 import json
 from pathlib import Path
 
@@ -21,12 +22,26 @@ def _script():
 def test_hyperparams_file_replaces_the_algorithms_own():
     fs = _script()
     own = fs.hyperparameters("ppo")
-    assert (own["n_steps"], own["batch_size"]) == (256, 256) and "clip_range_vf" not in own
+    assert (own["n_steps"], own["batch_size"]) == (128, 1024) and "clip_range_vf" not in own
     abl = fs.hyperparameters("ppo", ABLATION)
     assert abl["clip_range_vf"] == 0.2 and abl["n_epochs"] == 4 and abl["ent_coef"] == 0.01
     # RL Zoo's "lin_" schedule: SB3 calls it with the remaining progress, 1 at the start and 0 at the end
     assert abl["learning_rate"](1.0) == 2.5e-4 and abl["learning_rate"](0.0) == 0.0
     assert abl["normalize"] == {"norm_obs": True, "norm_reward": False}
+
+
+@pytest.mark.parametrize("path", sorted(ABLATION.parent.glob("*.yml")), ids=lambda p: p.stem)
+def test_every_ablation_file_is_an_rl_zoo_entry_of_v1_that_sb3_accepts(path):
+    from stable_baselines3 import PPO
+
+    fs = _script()
+    hp = fs.hyperparameters("ppo", path)
+    # what train() takes out before the rest goes to the algorithm's constructor
+    assert int(hp.pop("n_envs")) >= 1 and float(hp.pop("n_timesteps")) > 0 and hp.pop("policy") == "MlpPolicy"
+    hp.pop("normalize")
+    unknown = set(hp) - set(inspect.signature(PPO.__init__).parameters)
+    assert not unknown, f"{path.name}: not PPO arguments: {sorted(unknown)}"
+    assert not isinstance(hp.get("learning_rate"), str)  # RL Zoo's "lin_" strings are parsed to schedules
 
 
 def test_table_names_the_env_version_and_an_ablations_overrides(tmp_path):
@@ -70,6 +85,33 @@ def test_validate_runs_a_best_model_on_the_validation_set_of_the_given_overrides
     assert 0.0 < first < 60.0
     assert f["gap_mean_time_pct"] == pytest.approx(100.0 * (f["mean_time_s"] / 3.0 - 1.0))
     assert f["mean_scenario_gap_pct"] == pytest.approx(50.0 * (first / 2.0 - 1.0 + 5.0 / 4.0 - 1.0))
+
+
+@pytest.mark.parametrize(("select_on", "chosen"), [("mean_scenario_gap", 3), ("mean_time", 2)])
+def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, monkeypatch, select_on, chosen):
+    from agents.rl import training
+    from tcenv.config.scenario import Scenario
+
+    fs = _script()
+    hp = tmp_path / "tiny.yml"
+    hp.write_text("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 192\n  policy: 'MlpPolicy'\n"
+                  "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n  batch_size: 64\n")
+    scenarios = [Scenario(target_speed_kmh=10.0), Scenario(target_speed_kmh=60.0)]
+    oracle = np.array([2.0, 20.0])
+    # by evaluation: mean times 16.0, 12.0 and 13.1 s; mean per-scenario gaps 25 %, 27.5 % and 15 %
+    scripted = iter([np.array([2.0, 30.0]), np.array([3.0, 21.0]), np.array([2.2, 24.0])])
+    monkeypatch.setattr(fs, "validation_scenarios", lambda config: scenarios)
+    monkeypatch.setattr(training, "oracle_times", lambda sc, config: oracle)
+    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: next(scripted))
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config: {})
+    rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on=select_on)
+    assert rec["selected_on"] == select_on and rec["best_timesteps"] == 64 * chosen
+    assert rec["validation_best_mean_time_s"] == pytest.approx([16.0, 12.0, 13.1][chosen - 1])
+    assert rec["validation_best_mean_scenario_gap_pct"] == pytest.approx([25.0, 27.5, 15.0][chosen - 1])
+    curve = (tmp_path / "run" / "learning_curve.csv").read_text().splitlines()
+    assert curve[0].endswith("validation_mean_scenario_gap_pct") and len(curve) == 4
+    with pytest.raises(ValueError, match="select_on = 'fastest'"):
+        fs.train("ppo", 0, 10.0, 64, tmp_path / "bad", hyperparams=hp, select_on="fastest")
 
 
 def test_breakdown_bands_the_per_scenario_gaps_by_the_oracles_time_and_lists_the_worst():
