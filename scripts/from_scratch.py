@@ -1,6 +1,7 @@
 """From-scratch SB3 training on the v1 envs, as a user trains them; gaps to the oracle.
 
     python scripts/from_scratch.py --algo ppo --seed 0 [--minutes 10] [--out out/from_scratch]
+    python scripts/from_scratch.py --seed 0 --minutes inf --timesteps 15e6    # a step budget, no clock
     python scripts/from_scratch.py --algo ppo_mask      # sb3-contrib MaskablePPO, the env's action masks
     python scripts/from_scratch.py --algo sac           # SAC on tcenv/AccelerationContinuous-v1
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
@@ -14,7 +15,8 @@ name of MaskablePPO) on ``make_vec_env`` of the registered id with its defaults.
 ``--eval-every`` timesteps the deterministic policy runs a fixed validation set of randomised
 scenarios drawn from the training distribution (seed ``VALIDATION_SEED``); the best model on it is
 kept, by its mean time (``--select-on mean_scenario_gap``: by the mean of the per-scenario gaps to
-the oracle, as ``tcenv train`` chooses; both are recorded at every evaluation). That model then runs
+the oracle, as ``tcenv train`` chooses; ``reached_then_gap``: the most targets reached, then that gap,
+as the shipped ``ppo-v1`` was chosen; the figures are recorded at every evaluation). That model then runs
 the default and the held-out suites once, under the same TCU protections as the env, beside the
 oracle; both gap figures are reported (the gap of the mean time and the mean of the per-scenario gaps,
 failures counted at the scenario's time limit).
@@ -36,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from agents.gaps import gaps, mean_scenario_gap_pct, scenario_gaps_pct
+from agents.rl.selection import SELECT_ON, selection_key
 from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
 from tcenv.units import kmh_to_m_s
 
@@ -109,11 +112,14 @@ def hyperparameters(algo: str, path: Path | None = None) -> dict[str, Any]:
 
 
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
-          hyperparams: Path | None = None, select_on: str = "mean_time") -> dict[str, Any]:
+          hyperparams: Path | None = None, select_on: str = "mean_time",
+          timesteps: int | None = None) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
-    ``select_on``: the validation figure that picks the best model, one of ``SELECT_ON``.
+    ``select_on``: the validation figure that picks the best model, one of ``SELECT_ON``; ``timesteps``: the
+    run's length in place of the file's ``n_timesteps`` (the schedules stretch with it, as in RL Zoo's
+    ``-n``); it stops at whichever comes first, ``timesteps`` or ``minutes`` (``inf``: no wall budget).
     """
     if select_on not in SELECT_ON:
         raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
@@ -146,14 +152,14 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     venv = make_vec_env(env_id, n_envs=int(hp.pop("n_envs", 1)), seed=seed, env_kwargs={"config": config or {}})
     norm = hp.pop("normalize")
     venv = VecNormalize(venv, **norm) if norm else venv
-    total = int(hp.pop("n_timesteps"))
+    total = int(hp.pop("n_timesteps")) if timesteps is None else int(timesteps)
+    hp.pop("n_timesteps", None)
     policy_name = hp.pop("policy")
     hp.pop("env_kwargs", None)
     model = algo_cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
     out.mkdir(parents=True, exist_ok=True)
     curve: list[dict[str, float]] = []
-    best: dict[str, Any] = {"score": np.inf}
-    score_key = "validation_mean_time_s" if select_on == "mean_time" else "validation_mean_scenario_gap_pct"
+    best: dict[str, Any] = {"score": (np.inf, np.inf)}
     deadline = t_start + 60.0 * minutes
 
     class Validate(BaseCallback):
@@ -172,8 +178,10 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
                        "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, val_oracle)}
                 curve.append(row)
                 print(json.dumps(row), flush=True)
-                if row[score_key] < best["score"]:
-                    best.update(score=row[score_key], time=row["validation_mean_time_s"],
+                score = selection_key(select_on, row["validation_mean_time_s"], row["validation_reached"],
+                                      row["validation_mean_scenario_gap_pct"])
+                if score < best["score"]:
+                    best.update(score=score, time=row["validation_mean_time_s"], reached=row["validation_reached"],
                                 gap=row["validation_mean_scenario_gap_pct"], timesteps=self.num_timesteps)
                     self.model.save(out / "best_model.zip")
                     if isinstance(venv, VecNormalize):
@@ -193,7 +201,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
               "total_wall_s": total_s, "validation_seed": VALIDATION_SEED,
               "selected_on": select_on, "validation_best_mean_time_s": best["time"],
-              "validation_best_mean_scenario_gap_pct": best["gap"],
+              "validation_best_mean_scenario_gap_pct": best["gap"], "validation_best_reached": best["reached"],
               "validation_oracle_mean_time_s": float(val_oracle.mean()),
               "suites": suites}
     (out / "record.json").write_text(json.dumps(record, indent=2))
@@ -229,8 +237,6 @@ class LockupNearTarget:
 
 #: the scenario sets ``best_model_times`` runs on: the validation set, or a named suite
 SETS = ("validation", "default", "heldout")
-#: the validation figures that can pick a run's best model, the default first
-SELECT_ON = ("mean_time", "mean_scenario_gap")
 
 
 def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = "validation",
@@ -424,7 +430,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--algo", choices=sorted(ALGOS), default="ppo")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--minutes", type=float, default=10.0, help="wall-time budget of the training (default 10)")
+    ap.add_argument("--minutes", type=float, default=10.0,
+                    help="wall-time budget of the training (default 10; inf: none, --timesteps decides)")
+    ap.add_argument("--timesteps", type=float, default=None,
+                    help="timesteps of the run in place of the hyperparameter file's n_timesteps (e.g. 15e6)")
     ap.add_argument("--eval-every", type=int, default=200_000,
                     help="timesteps between validation runs (default 200k; 100k up to 0.10.0)")
     ap.add_argument("--out", type=Path, default=Path("out/from_scratch"))
@@ -434,7 +443,8 @@ def main() -> None:
                     help="an RL-Zoo-format file with the env id's entry, for ablations (default: the algorithm's own)")
     ap.add_argument("--select-on", choices=SELECT_ON, default="mean_time",
                     help="the validation figure that picks the best model (default: the mean time, as every "
-                         "earlier run chose; mean_scenario_gap: as tcenv train chooses)")
+                         "earlier run chose; mean_scenario_gap: as tcenv train chooses; reached_then_gap: the "
+                         "most targets reached, then the lowest mean per-scenario gap, as the shipped model)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -474,7 +484,7 @@ def main() -> None:
         return
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
-                args.select_on)
+                args.select_on, None if args.timesteps is None else int(args.timesteps))
     print(json.dumps(rec, indent=2))
 
 
