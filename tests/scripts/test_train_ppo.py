@@ -1,0 +1,92 @@
+"""scripts/train_ppo.py: installing a from-scratch run as the shipped v1 policy."""
+
+import json
+
+import numpy as np
+import pytest
+from extras import require
+from script_module import load_script
+
+require("stable_baselines3")
+
+TINY = ("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 192\n  policy: 'MlpPolicy'\n"
+        "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n  batch_size: 64\n")
+
+
+def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on="mean_scenario_gap",
+                      oracle_s=(2.0, 20.0)):
+    """A real (tiny) scripts/from_scratch.py run whose three validation runs take the scripted times.
+
+    Two validation scenarios with the default 60 s limit, the oracle's times ``oracle_s``.
+    """
+    from agents.rl import training
+    from tcenv.config.scenario import Scenario
+
+    fs = load_script("from_scratch")
+    hp = tmp_path / "tiny.yml"
+    hp.write_text(TINY)
+    scripted = iter(per_scenario_times)
+    monkeypatch.setattr(fs, "validation_scenarios", lambda config: [Scenario(target_speed_kmh=10.0),
+                                                                     Scenario(target_speed_kmh=60.0)])
+    monkeypatch.setattr(training, "oracle_times", lambda sc, config: np.array(oracle_s))
+    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: next(scripted))
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config: {})
+    fs.train("ppo", 0, 10.0, 64, tmp_path / name, hyperparams=hp, select_on=select_on)
+    return tmp_path / name
+
+
+def test_from_scratch_metadata_is_the_shipped_format_and_names_the_chosen_evaluation(tmp_path, monkeypatch):
+    from agents.rl.ppo import PPOPolicy
+    from tcenv.envs.config import V1_DEFAULTS
+
+    tp = load_script("train_ppo")
+    # per-scenario gaps 25 %, 27.5 % and 15 % (mean times 16.0, 12.0, 13.1 s against the oracle's 11 s)
+    run = _from_scratch_run(tmp_path, monkeypatch, "run", [np.array([2.0, 30.0]), np.array([3.0, 21.0]),
+                                                            np.array([2.2, 24.0])])
+    meta = tp.from_scratch_metadata(run)
+    assert meta["best_eval_timesteps"] == 192.0 and meta["best_eval_mean_time_s"] == pytest.approx(13.1)
+    assert meta["evaluations"]["mean_scenario_gap_pct"] == pytest.approx([25.0, 27.5, 15.0])
+    assert meta["evaluations"]["gap_mean_time_pct"] == pytest.approx([100 * (16 / 11 - 1), 100 * (12 / 11 - 1),
+                                                                      100 * (13.1 / 11 - 1)])
+    assert meta["env_id"] == "tcenv/Acceleration-v1" and meta["selected_on"] == "reached_then_gap"
+    assert meta["env_config"]["gear_action"] == V1_DEFAULTS["gear_action"] and meta["env_config"]["protections"]
+    assert "no warm start" in meta["training"] and meta["n_envs"] == 1 and meta["clip_obs"] == 10.0
+    # with it beside the weights the run directory drives the simulator as a policy
+    (run / "best_model.zip").rename(run / "model.zip")
+    (run / "metadata.json").write_text(json.dumps(meta))
+    assert PPOPolicy(run).env_config.protections
+
+
+@pytest.mark.parametrize(("select_on", "chosen"), [("reached_then_gap", 3), ("mean_scenario_gap", 2)])
+def test_the_criterion_of_the_run_picks_the_installed_evaluation(tmp_path, monkeypatch, select_on, chosen):
+    tp = load_script("train_ppo")
+    # per-scenario gaps against the oracle's 2 s and 55 s: +20 / +1.8 %, then 0 % and the 55 s run failed at the
+    # 60 s limit (+9.1 %: the lowest mean, 4.5 %), then +10 / +3.6 %: the best of those that reach both targets
+    times = [np.array([2.4, 56.0]), np.array([2.0, 60.0]), np.array([2.2, 57.0])]
+    run = _from_scratch_run(tmp_path, monkeypatch, "run", times, select_on=select_on, oracle_s=(2.0, 55.0))
+    meta = tp.from_scratch_metadata(run, select_on)
+    assert meta["evaluations"]["reached"] == [2.0, 1.0, 2.0]
+    assert meta["evaluations"]["mean_scenario_gap_pct"][1] == pytest.approx(50 * 5 / 55)
+    assert meta["best_eval_timesteps"] == 64.0 * chosen and meta["selected_on"] == select_on
+    # only the run's own pick was saved: by the other criterion it cannot be installed
+    other = next(c for c in tp.SHIPPED_SELECT_ON if c != select_on)
+    with pytest.raises(ValueError, match=f"the best by '{other}' is at {64 * (5 - chosen)} "):
+        tp.from_scratch_metadata(run, other)
+    with pytest.raises(ValueError, match="select_on = 'mean_time'"):
+        tp.from_scratch_metadata(run, "mean_time")
+
+
+def test_install_from_scratch_takes_the_run_best_on_validation_and_leaves_no_warm_start(tmp_path, monkeypatch):
+    tp = load_script("train_ppo")
+    worse = _from_scratch_run(tmp_path, monkeypatch, "worse", [np.array([2.4, 24.0])] * 3)  # +20 % per scenario
+    better = _from_scratch_run(tmp_path, monkeypatch, "better", [np.array([3.0, 30.0]), np.array([2.2, 22.0]),
+                                                                  np.array([2.6, 26.0])])  # +50, +10, +30 %
+    shipped = tmp_path / "shipped"
+    shipped.mkdir()
+    (shipped / "warm_start_model.zip").write_text("an earlier model's warm start")
+    monkeypatch.setattr(tp, "SHIPPED_V1", shipped)
+    monkeypatch.setattr(tp, "reference_times", lambda suite, config: {"oracle": 11.0})
+    run, meta = tp.install_from_scratch([worse, better])
+    assert run == better and meta["best_eval_timesteps"] == 128.0
+    assert sorted(p.name for p in shipped.iterdir()) == sorted(tp.FROM_SCRATCH_ARTIFACTS)
+    assert json.loads((shipped / "metadata.json").read_text()) == meta
