@@ -177,21 +177,30 @@ def test_shipped_model_loads_and_acts_deterministically():
     assert "heldout" not in json.dumps(meta["env_config"])  # never trained on the held-out suite
 
 
-def test_shipped_v1_model_is_ppo_trained_and_chosen_on_the_validation_set():
+def test_shipped_v1_model_is_ppo_trained_from_scratch_and_chosen_on_the_validation_set():
     from agents.rl.ppo import SHIPPED_V1
 
     pol = PPOPolicy(SHIPPED_V1)
     meta = pol.meta
     assert meta["env_id"] == "tcenv/Acceleration-v1" and pol.env_config.protections
     assert pol.env_config.gear_action == "relative"
-    # the shipped weights come after PPO's policy updates (which start after the critic's warm-up), and were
-    # chosen on the validation set
-    assert meta["best_eval_timesteps"] > load_hyperparams()["critic_warmup_steps"] > 0
-    assert meta["selected_on"] == "mean_scenario_gap_pct" and meta["hyperparameters"] == "ppo_v1.yml"
+    # PPO from random weights with the RL Zoo file of the from-scratch runs: no teacher, no warm start beside it
+    assert meta["hyperparameters"] == "from_scratch.yml" and "no warm start" in meta["training"]
+    assert not load_hyperparams(HYPERPARAMS.parent / "from_scratch.yml")["pretrain"]
+    assert not any((SHIPPED_V1 / name).exists() for name in ("warm_start_model.zip", "pretrain.json"))
+    assert meta["best_eval_timesteps"] in meta["evaluations"]["timesteps"] and meta["best_eval_timesteps"] > 0
+    # chosen on the validation set: the most targets reached, then the lowest mean per-scenario gap
+    ev = meta["evaluations"]
+    i = ev["timesteps"].index(meta["best_eval_timesteps"])
+    assert meta["selected_on"] == "reached_then_gap" and ev["reached"][i] == max(ev["reached"])
+    assert ev["mean_scenario_gap_pct"][i] == min(g for g, r in zip(ev["mean_scenario_gap_pct"], ev["reached"],
+                                                                   strict=True) if r == ev["reached"][i])
     assert meta["evaluation_set"]["name"] == "validation" and meta["evaluation_set"]["seed"] == 2026
     assert "heldout" not in json.dumps(meta) and "default" not in json.dumps(meta["evaluation_set"])
     cmp = json.loads((SHIPPED_V1 / "comparison.json").read_text())
-    assert cmp["chosen_seed"] == meta["seed"] and {"validation", "default", "heldout"} <= set(cmp)
+    assert cmp["start"] == "from scratch" and cmp["chosen_seed"] == meta["seed"]
+    assert {"validation", "default", "heldout"} <= set(cmp)
+    assert cmp["validation"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(ev["mean_scenario_gap_pct"][i])
     a = accelerate(pol, Scenario(grade_pct=12.0, target_speed_kmh=26.0), protections=True)
     assert a.reached[0]
 
