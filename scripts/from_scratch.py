@@ -152,8 +152,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     venv = make_vec_env(env_id, n_envs=int(hp.pop("n_envs", 1)), seed=seed, env_kwargs={"config": config or {}})
     norm = hp.pop("normalize")
     venv = VecNormalize(venv, **norm) if norm else venv
-    total = int(hp.pop("n_timesteps")) if timesteps is None else int(timesteps)
-    hp.pop("n_timesteps", None)
+    file_timesteps = int(hp.pop("n_timesteps"))
+    total = file_timesteps if timesteps is None else int(timesteps)
     policy_name = hp.pop("policy")
     hp.pop("env_kwargs", None)
     model = algo_cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)

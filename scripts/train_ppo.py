@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import gaps
+from agents.gaps import gap_of_mean_time_pct, gaps
 from agents.rl.ppo import SHIPPED_V1
 from agents.rl.sb3_vec_env import NativeVecEnv
 from agents.rl.selection import selection_key
@@ -121,7 +121,7 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
     mean_s = [float(r["validation_mean_time_s"]) for r in rows]
     evaluations = {"timesteps": [float(r["timesteps"]) for r in rows], "mean_time_s": mean_s,
                    "reached": [float(r["validation_reached"]) for r in rows],
-                   "gap_mean_time_pct": [100.0 * (m / oracle_mean_s - 1.0) for m in mean_s],
+                   "gap_mean_time_pct": [gap_of_mean_time_pct([m], [oracle_mean_s]) for m in mean_s],
                    "mean_scenario_gap_pct": [float(r["validation_mean_scenario_gap_pct"]) for r in rows]}
     best = min(range(len(rows)), key=lambda i: _key(select_on, evaluations, i))
     if evaluations["timesteps"][best] != float(record["best_timesteps"]):
