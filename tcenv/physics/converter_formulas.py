@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from tcenv.physics.interpolation import interp
-from tcenv.physics.jit import jitable
+from tcenv.physics.jit import jitable, jitable_flat
 
 # model kinds
 QUADRATIC = 0
@@ -101,7 +101,7 @@ def inverse_absorption_paper(i, k0, variant):
     return (1.0 - i) / (k0_eff * (1.0 - i) + np.exp(i))
 
 
-@jitable
+@jitable_flat
 def torque_ratio_at(i, kind, eta1, i1, kh0, c_cpl, tab_kh_i, tab_kh, tab_kh_d, kh_mode):
     """Torque ratio ``M_turbine/M_impeller`` at speed ratio ``i`` (float) for any model kind.
 
@@ -113,7 +113,7 @@ def torque_ratio_at(i, kind, eta1, i1, kh0, c_cpl, tab_kh_i, tab_kh, tab_kh_d, k
     return model_torque_ratio(ic, kind, eta1, i1, kh0, c_cpl)
 
 
-@jitable
+@jitable_flat
 def inverse_absorption_at(i, absorption, k0, tab_k_i, tab_invk, tab_invk_d, k_mode):
     """``1/K`` at speed ratio ``i`` (float), clamped to [0, 1].
 
@@ -125,7 +125,7 @@ def inverse_absorption_at(i, absorption, k0, tab_k_i, tab_invk, tab_invk_d, k_mo
     return inverse_absorption_paper(ic, k0, absorption)
 
 
-@jitable
+@jitable_flat
 def converter_torques(
     omega_p, omega_t, kind, eta1, i1, kh0, c_cpl, absorption, k0,
     tab_kh_i, tab_kh, tab_kh_d, kh_mode, tab_k_i, tab_invk, tab_invk_d, k_mode,

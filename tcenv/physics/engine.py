@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from tcenv.physics.interpolation import LINEAR, MODES, MonotoneCurve, interp
-from tcenv.physics.jit import elementwise, jitable
+from tcenv.physics.jit import elementwise, jitable, jitable_flat
 from tcenv.units import G_PER_KG, J_PER_KWH
 
 LEIDERMAN = 0
@@ -45,7 +45,7 @@ LEIDERMAN_COEFFICIENTS: dict[str, tuple[float, float, float]] = {
 }
 
 
-@jitable
+@jitable_flat
 def friction_torque(omega, fr_w, fr_m):
     """Friction/motoring torque (N*m, >= 0) at ``omega`` (rad/s) from its table (linear)."""
     return interp(max(omega, 0.0), fr_w, fr_m, fr_m, LINEAR)
@@ -61,15 +61,24 @@ def leiderman_torque(omega, p_max, omega_rated, a, b, c):
     return p_max / omega_rated * (a + b * x - c * x * x)
 
 
-@jitable
+@jitable_flat
 def fuelled_full_torque(
     omega, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode, fr_w, fr_m
 ):
     """Fuelled torque at full fuel (N*m) at ``omega`` (rad/s); see the module docstring."""
+    return _fuelled_full_torque(omega, friction_torque(omega, fr_w, fr_m), kind, p_max, omega_rated, a, b, c,
+                                omega_cutoff, tab_w, tab_m, tab_d, tab_mode, fr_w, fr_m)
+
+
+@jitable_flat
+def _fuelled_full_torque(
+    omega, friction, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode, fr_w, fr_m
+):
+    """``fuelled_full_torque`` given ``friction = friction_torque(omega)``, which its callers need too."""
     w = max(omega, 0.0)
     if kind == LEIDERMAN:
         if w <= omega_rated:
-            return leiderman_torque(w, p_max, omega_rated, a, b, c) + friction_torque(w, fr_w, fr_m)
+            return leiderman_torque(w, p_max, omega_rated, a, b, c) + friction
         m_rated = leiderman_torque(omega_rated, p_max, omega_rated, a, b, c) + friction_torque(
             omega_rated, fr_w, fr_m
         )
@@ -85,17 +94,18 @@ def fuel_fraction(omega, throttle, omega_idle, idle_band):
     return max(throttle, gov)
 
 
-@jitable
+@jitable_flat
 def engine_torques(
     omega, throttle, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode,
     fr_w, fr_m, omega_idle, idle_band,
 ):
     """``(M_net, M_fuelled)`` in N*m at ``omega`` (rad/s) and ``throttle`` in [0, 1]."""
     f = fuel_fraction(omega, throttle, omega_idle, idle_band)
-    m_f = f * fuelled_full_torque(
-        omega, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode, fr_w, fr_m
+    friction = friction_torque(omega, fr_w, fr_m)
+    m_f = f * _fuelled_full_torque(
+        omega, friction, kind, p_max, omega_rated, a, b, c, omega_cutoff, tab_w, tab_m, tab_d, tab_mode, fr_w, fr_m
     )
-    return m_f - friction_torque(omega, fr_w, fr_m), m_f
+    return m_f - friction, m_f
 
 
 @jitable

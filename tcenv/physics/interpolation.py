@@ -76,11 +76,11 @@ def interp(x: float, xs: np.ndarray, ys: np.ndarray, ds: np.ndarray, mode: int) 
     lo = 0
     hi = n - 1
     while hi - lo > 1:
+        # written as selects, not branches: the compiled search then has no branch to mispredict
         mid = (lo + hi) >> 1
-        if xs[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
+        right = xs[mid] <= x
+        lo = mid if right else lo
+        hi = hi if right else mid
     h = xs[hi] - xs[lo]
     t = (x - xs[lo]) / h
     if mode == 0:

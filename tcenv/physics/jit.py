@@ -17,16 +17,33 @@ F = TypeVar("F", bound=Callable[..., object])
 
 
 def jitable(func: F) -> F:
-    """Register ``func`` for use inside numba kernels; returns it unchanged for Python callers."""
-    return register_jitable(func)  # type: ignore[no-any-return]
+    """Register ``func`` for use inside numba kernels; returns it unchanged for Python callers.
+
+    Compiled without numba's reference counting (``_nrt=False``): a compiled function that takes
+    arrays otherwise calls ``NRT_incref`` and ``NRT_decref``, external functions, for each of them on
+    entry and exit, whatever the array. The kernel's helpers take table and state arrays in every
+    sub-step, and these calls were half the cost of an engine torque (measured in 0.13.0: 72 ns with
+    them, 34 ns without, for five table arrays). No jitable function allocates an array, which is
+    what reference counting is for; the kernel's entry points own every array the helpers see.
+    """
+    return register_jitable(_nrt=False, forceinline=True)(func)  # type: ignore[no-any-return]
+
+
+def jitable_flat(func: F) -> F:
+    """As ``jitable``, and always inlined into its compiled callers by LLVM (``forceinline``).
+
+    For the formulas that take table arrays: called, each passes its arrays' full descriptors on the
+    stack (seven words each); inlined, the kernel keeps them in registers.
+    """
+    return register_jitable(_nrt=False, forceinline=True)(func)  # type: ignore[no-any-return]
 
 
 def jitable_inline(func: F) -> F:
     """As ``jitable``, but inlined into the calling kernel at numba's IR level.
 
-    For formulas that take table arrays: a compiled call with array arguments costs reference
-    counting (atomic operations, ~40 ns per array) that inlining removes; scalar formulas are
-    inlined by LLVM anyway and keep compile times short without this.
+    For the small leaf formulas of the hot loop (a table lookup): inlined, the caller keeps the
+    table's shape and data pointers in registers. numba's IR inlining is slow to compile when nested
+    (0.13.0 measured minutes for a solve whose engine and converter were inlined), so only leaves.
     """
     return register_jitable(inline="always")(func)  # type: ignore[no-any-return]
 

@@ -16,8 +16,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, cast
 
-from numba.core import cgutils
+from numba.core import cgutils, types
 from numba.extending import intrinsic
+from numba.np.arrayobj import populate_array
 
 
 @intrinsic
@@ -41,3 +42,26 @@ def _borrowed(typingctx: Any, arr: Any) -> Any:
 
 #: called as ``borrowed(array)`` in compiled code (numba passes its typing context itself)
 borrowed = cast("Callable[[Any], Any]", _borrowed)
+
+
+@intrinsic
+def _borrowed_slice(typingctx: Any, arr: Any, start: Any, stop: Any) -> Any:
+    """``arr[start:stop]`` of a 1-D array, as a view without a reference count (inside ``@njit`` code only)."""
+    if not (isinstance(arr, types.Array) and arr.ndim == 1):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        src = context.make_array(arr)(context, builder, value=args[0])
+        view = context.make_array(signature.return_type)(context, builder)
+        lo, hi = args[1], args[2]
+        populate_array(view, data=builder.gep(src.data, [lo]), shape=cgutils.pack_array(builder, [builder.sub(hi, lo)]),
+                       strides=src.strides, itemsize=src.itemsize, meminfo=None)
+        return view._getvalue()
+
+    return arr(arr, types.intp, types.intp), codegen
+
+
+#: called as ``borrowed_slice(array, start, stop)`` in compiled code: what ``borrowed(array[start:stop])`` would
+#: be, without the slice's reference count, so that functions compiled without reference counting
+#: (``tcenv.physics.jit.jitable``) may take a table out of the packed array
+borrowed_slice = cast("Callable[[Any, int, int], Any]", _borrowed_slice)

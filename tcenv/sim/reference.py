@@ -61,7 +61,6 @@ def reference_run(
     r = P[L.P_R]
     v_target = X[L.X_VTARGET]
     out = np.zeros(14)
-    wk = np.zeros(K.NW)
     t = 0.0
     events_log: list[tuple[float, str, int]] = []
     target_time = float("nan")
@@ -93,7 +92,7 @@ def reference_run(
         while t < t_end - 1e-12 and guard < 10000:
             guard += 1
             Srow[L.S_WW], Srow[L.S_BF] = y[2], y[6]
-            K._start_shift_if_wanted(Srow, Irow, P)
+            K.start_shift_row(Srow, Irow, P)
             y[6] = Srow[L.S_BF]
             g_a, g_b = int(Irow[L.I_GA]), int(Irow[L.I_GB])
             luf, af, bf = y[4], y[5], y[6]
@@ -102,7 +101,7 @@ def reference_run(
             if g_b > 0 and af <= 0.0 and Irow[L.I_STUCK + L.L_A] == 1:
                 Irow[L.I_STUCK + L.L_A] = 0
                 Irow[L.I_A_RELEASED] = 1
-            sl = K._slips(y[0], y[1], y[2], y[3], g_a, g_b, P)
+            sl = K.slips_row(y[0], y[1], y[2], y[3], g_a, g_b, P)
             for link in range(5):
                 if Irow[L.I_STUCK + link] == 0:
                     if sl[link] > K.EPS_SLIP:
@@ -110,14 +109,13 @@ def reference_run(
                     elif sl[link] < -K.EPS_SLIP:
                         Irow[L.I_DIR + link] = -1
             for link in range(5):
-                if Irow[L.I_STUCK + link] == 0 and abs(sl[link]) <= 1e-7 and K._may_stick(link, luf, af, g_b, Irow):
+                if Irow[L.I_STUCK + link] == 0 and abs(sl[link]) <= 1e-7 and K.may_stick_row(link, luf, af, Irow):
                     if link == L.L_B and Irow[L.I_STUCK + L.L_A] == 1:
                         continue
                     if link == L.L_HO and y[3] > 1e-7:
                         continue
                     Irow[L.I_STUCK + link] = 1
-            caps = K._capacities(luf, af, bf, X, P)
-            K._settle(y[0], y[1], y[2], y[3], thr, caps, g_a, g_b, Irow, X, P, T, wk)
+            K.settle_row(y[0], y[1], y[2], y[3], luf, af, bf, thr, Irow, X, P, T)
             if g_b > 0 and Irow[L.I_STUCK + L.L_B] == 1 and af <= 0.0:
                 Irow[L.I_GA] = g_b
                 Irow[L.I_GB] = 0
@@ -144,13 +142,13 @@ def reference_run(
             for link in range(5):
                 if mode[L.I_STUCK + link] == 1:
                     continue
-                if not K._may_stick(link, luf, af, g_b, mode) and not (link == L.L_B and g_b > 0):
+                if not K.may_stick_row(link, luf, af, mode) and not (link == L.L_B and g_b > 0):
                     continue
                 d = float(mode[L.I_DIR + link])
 
                 def ev(_t: float, yy: np.ndarray, link: int = link, d: float = d, g_a: int = g_a,
                        g_b: int = g_b) -> float:
-                    return float(K._slips(yy[0], yy[1], yy[2], yy[3], g_a, g_b, P)[link]) * d
+                    return float(K.slips_row(yy[0], yy[1], yy[2], yy[3], g_a, g_b, P)[link]) * d
                 ev.terminal = True  # type: ignore[attr-defined]
                 ev.direction = -1  # type: ignore[attr-defined]
                 if ev(t, y) > 1e-9:

@@ -3,7 +3,6 @@
 import pytest
 
 from tcenv.physics.gearbox import N_GEARS
-from tcenv.sim import kernel
 from tcenv.sim import layout as L
 
 BLOCKS = [("P", L.P_FIELDS, L.P_INDEX, L.NP), ("X", L.X_FIELDS, L.X_INDEX, L.NX), ("S", L.S_FIELDS, L.S_INDEX, L.NS),
@@ -18,14 +17,6 @@ def test_every_constant_is_its_generated_index(block, fields, index, size):
         assert getattr(L, name) == index[name] == at, name
         at += width
     assert size == at
-
-
-def test_the_kernel_work_array_is_generated_too():
-    at = 0
-    for name, width in kernel.W_FIELDS:
-        assert getattr(kernel, name) == at
-        at += width
-    assert kernel.NW == at
 
 
 def test_gear_rows_hold_one_value_per_gear():
