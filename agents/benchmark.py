@@ -34,6 +34,7 @@ RESULTS_SCHEMA: dict[str, Any] = {
         "tcenv_version": {"type": "string"},
         "preset": {"type": "string"},
         "protections": {"type": "boolean"},
+        "integrator": {"enum": ["fixed", "adaptive"]},
         # policies that did not run, and why (incompatible with the preset or the rules, an extra missing,
         # an error during their run); every other policy's records are complete
         "skipped": {
@@ -96,6 +97,7 @@ class BenchmarkResult:
         runs: the ``RunResult`` of each policy spec run here (not of those resumed from a store).
         protections: whether the policies ran under the simulator's TCU protections.
         skipped: ``{"policy", "reason"}`` of each policy that did not run.
+        integrator: the simulator's integrator (``"fixed"``: v0's and v1's; ``"adaptive"``: v2's).
     """
 
     suite: Suite
@@ -105,6 +107,7 @@ class BenchmarkResult:
     runs: dict[str, RunResult]
     protections: bool = False
     skipped: list[dict[str, str]] = dataclasses.field(default_factory=list)
+    integrator: str = "fixed"
 
     def time(self, policy: str, scenario: str) -> float | None:
         for r in self.records:
@@ -145,7 +148,8 @@ class BenchmarkResult:
 
     def to_json(self) -> dict[str, Any]:
         return {"suite": self.suite.name, "suite_version": self.suite.version, "tcenv_version": __version__,
-                "preset": self.preset, "protections": self.protections, "skipped": self.skipped,
+                "preset": self.preset, "protections": self.protections, "integrator": self.integrator,
+                "skipped": self.skipped,
                 "summary": self.summary(), "records": self.records}
 
     def write(self, out: Path) -> list[Path]:
@@ -161,7 +165,8 @@ class BenchmarkResult:
 
     def leaderboard(self) -> str:
         names = [s.name for s in self.suite.scenarios]
-        rules = ", TCU protections on" if self.protections else ""
+        rules = (", TCU protections on" if self.protections else "") + (
+            f", {self.integrator} integrator" if self.integrator != "fixed" else "")
         lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}{rules}", "",
                  "| policy | mean time s | gap to oracle (mean time) | mean per-scenario gap | reached | failed | "
                  "shifts | fuel kg |",
@@ -204,18 +209,20 @@ class Distributor(Protocol):
     """Runs policies' suites elsewhere (``agents.cluster.bench.RayDistributor``); results as they finish."""
 
     def run(self, jobs: Sequence[tuple[str, Policy]], scenarios: Sequence[Scenario], config: DrivelineConfig,
-            substep_s: float, protections: bool) -> Iterator[tuple[str, Outcome]]:
+            substep_s: float, protections: bool, integrator: str = "fixed") -> Iterator[tuple[str, Outcome]]:
         """Yield ``(spec, records or exception)`` for every job, in the order they finish."""
         ...
 
 
 def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = None, substep_s: float = 0.005,
                   progress: Callable[[str], None] | None = None, protections: bool = False,
-                  store: RecordStore | None = None, distributor: Distributor | None = None) -> BenchmarkResult:
+                  store: RecordStore | None = None, distributor: Distributor | None = None,
+                  integrator: str = "fixed") -> BenchmarkResult:
     """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run).
 
     ``progress(name)`` is called after each policy. ``protections``: every policy runs under the
-    simulator's TCU protections (the rules of ``tcenv/Acceleration-v1``), or none under them.
+    simulator's TCU protections (the rules of ``tcenv/Acceleration-v1`` and ``-v2``), or none under them.
+    ``integrator``: the simulator's (``"fixed"``, v0's and v1's; ``"adaptive"``, v2's).
     A bad spec raises before anything runs. A policy that cannot drive the preset under these rules
     (``Policy.incompatibility``), needs a missing extra, or raises during its run is reported in
     ``skipped`` with the reason, and the others go on. ``store``: finished records are written to it
@@ -241,7 +248,7 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
         else:
             made[spec] = policy
     done: dict[str, list[dict[str, Any]]] = {}
-    keys = {spec: run_key(suite, preset_name, protections, spec, policy) for spec, policy in made.items()}
+    keys = {spec: run_key(suite, preset_name, protections, spec, policy, integrator) for spec, policy in made.items()}
 
     def finish(spec: str, outcome: Outcome) -> None:
         if isinstance(outcome, BaseException):  # one policy's failure must not throw away the others' results
@@ -264,12 +271,13 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
         else:
             todo.append((spec, policy))
     if distributor is not None:
-        for spec, outcome in distributor.run(todo, scenarios, config, substep_s, protections):
+        for spec, outcome in distributor.run(todo, scenarios, config, substep_s, protections, integrator):
             finish(spec, outcome)
     else:
         for spec, policy in todo:
             try:
-                res = accelerate(policy, scenarios, preset=config, substep_s=substep_s, protections=protections)
+                res = accelerate(policy, scenarios, preset=config, substep_s=substep_s, protections=protections,
+                                 integrator=integrator)
             except Exception as exc:
                 finish(spec, exc)
                 continue
@@ -278,13 +286,15 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
     # records in the order of the policies, however the runs finished
     ran = [p for p in policies if p in done]
     records = [r for p in ran for r in done[p]]
-    return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped)
+    return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped, integrator)
 
 
-def run_key(suite: Suite, preset: str, protections: bool, spec: str, policy: Policy) -> dict[str, Any]:
+def run_key(suite: Suite, preset: str, protections: bool, spec: str, policy: Policy,
+            integrator: str = "fixed") -> dict[str, Any]:
     """What a policy's records depend on: ``--resume`` reuses records only under an equal key."""
     return {"tcenv_version": __version__, "suite": suite.name, "suite_version": suite.version, "preset": preset,
-            "protections": protections, "policy": spec, "fingerprint": policy.fingerprint()}
+            "protections": protections, "integrator": integrator, "policy": spec,
+            "fingerprint": policy.fingerprint()}
 
 
 class RecordStore:

@@ -49,8 +49,8 @@ def _run_times(policy: Any, scenarios: list[Any], env_config: Any) -> np.ndarray
     """Time to target per scenario (the time limit where not reached), under the env's protections."""
     from tcenv.sim.run import accelerate
 
-    res = accelerate(policy, scenarios, preset=env_config.preset,
-                     substep_s=env_config.substep_s, protections=env_config.protections)
+    res = accelerate(policy, scenarios, preset=env_config.preset, substep_s=env_config.substep_s,
+                     protections=env_config.protections, integrator=env_config.integrator)
     limits = np.array([s.time_limit_s for s in scenarios])
     return np.where(res.reached, res.target_time, limits)
 

@@ -45,11 +45,12 @@ def pin_threads() -> None:
 
 
 def run_chunk(spec: str, scenarios: Sequence[Scenario], config: DrivelineConfig, substep_s: float,
-              protections: bool) -> tuple[list[dict[str, Any]], dict[str, str]]:
+              protections: bool, integrator: str = "fixed") -> tuple[list[dict[str, Any]], dict[str, str]]:
     """One policy on some scenarios: (its records, the cache files it computed). The body of a Ray task."""
     pin_threads()
     policy = make_policy(spec)
-    res = accelerate(policy, list(scenarios), preset=config, substep_s=substep_s, protections=protections)
+    res = accelerate(policy, list(scenarios), preset=config, substep_s=substep_s, protections=protections,
+                     integrator=integrator)
     return policy_records(spec, scenarios, res), policy.cache_files()
 
 
@@ -84,7 +85,7 @@ class RayDistributor:
         self._task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(run_chunk)
 
     def run(self, jobs: Sequence[tuple[str, Policy]], scenarios: Sequence[Scenario], config: DrivelineConfig,
-            substep_s: float, protections: bool) -> Iterator[tuple[str, Outcome]]:
+            substep_s: float, protections: bool, integrator: str = "fixed") -> Iterator[tuple[str, Outcome]]:
         """Submit every chunk of every job at once; yield each policy as soon as all its chunks are in."""
         scenarios = list(scenarios)
         pending: dict[Any, tuple[str, int]] = {}
@@ -94,7 +95,7 @@ class RayDistributor:
             ranges = chunks(policy, len(scenarios), self.chunk_size)
             parts[spec] = [None] * len(ranges)
             for j, r in enumerate(ranges):
-                ref = self._task.remote(spec, scenarios[r.start:r.stop], config, substep_s, protections)
+                ref = self._task.remote(spec, scenarios[r.start:r.stop], config, substep_s, protections, integrator)
                 pending[ref] = (spec, j)
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)

@@ -147,7 +147,7 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, scenarios
     pol = PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": clip_obs, "relative_gear": relative_gear})
     chosen = evaluation_scenarios(scenarios, env_config) if isinstance(scenarios, str) else scenarios
     res = accelerate(pol, chosen, preset=env_config.preset, substep_s=env_config.substep_s,
-                     protections=env_config.protections)
+                     protections=env_config.protections, integrator=env_config.integrator)
     limits = np.array([s.time_limit_s for s in chosen])
     times = np.where(res.reached, res.target_time, limits)
     return float(np.mean(times)), res.target_time, res.reached
@@ -167,7 +167,8 @@ def oracle_times(scenarios: list[Scenario], env_config: EnvConfig) -> np.ndarray
     for i in range(0, len(scenarios), ORACLE_CHUNK):
         chunk = scenarios[i:i + ORACLE_CHUNK]
         res = accelerate(OraclePolicy(progress=False), chunk, preset=env_config.preset,
-                         substep_s=env_config.substep_s, protections=env_config.protections)
+                         substep_s=env_config.substep_s, protections=env_config.protections,
+                         integrator=env_config.integrator)
         times.append(np.where(res.reached, res.target_time, np.array([s.time_limit_s for s in chunk])))
     return np.concatenate(times) if times else np.zeros(0)
 

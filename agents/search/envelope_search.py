@@ -68,7 +68,8 @@ class EnvelopeSearchPolicy(SchedulePolicy):
 
     def _run(self, sim: Simulator, scenarios: list[Scenario], lk: np.ndarray, up: np.ndarray) -> np.ndarray:
         n = len(scenarios)
-        search = Simulator(sim.config, n=n, substep_s=sim.substep_s, protections=sim.protections)
+        search = Simulator(sim.config, n=n, substep_s=sim.substep_s, protections=sim.protections,
+                           integrator=sim.integrator)
         res = accelerate(SchedulePolicy(lk, up, False), scenarios, sim=search)
         return np.where(res.reached, res.target_time, np.inf)
 

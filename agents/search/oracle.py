@@ -160,36 +160,41 @@ class OraclePolicy(SchedulePolicy):
                 "seeds": sorted(getattr(p, "name", getattr(p, "__name__", "?")) for p in self.seed_policies)}
 
     def reset(self, sim: Simulator) -> None:
-        self.results = self.solve_many(sim.config, list(sim.scenarios), sim.substep_s, sim.protections)
+        self.results = self.solve_many(sim.config, list(sim.scenarios), sim.substep_s, sim.protections,
+                                       sim.integrator)
         self.lockup_kmh = np.array([r.lockup_kmh for r in self.results])
         self.upshift_kmh = np.array([r.upshift_kmh for r in self.results])
         self.release = np.array([r.release_lockup_in_shift for r in self.results])
 
-    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: bool = False) -> str:
-        blob = json.dumps({"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
-                           "protections": protections, "settings": self.settings(), "version": SEARCH_VERSION},
-                          sort_keys=True)
+    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: bool = False,
+             integrator: str = "fixed") -> str:
+        key = {"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
+               "protections": protections, "settings": self.settings(), "version": SEARCH_VERSION}
+        if integrator != "fixed":  # the fixed integrator's keys are those of 0.12.0 and earlier (bit-equal numerics)
+            key["integrator"] = integrator
+        blob = json.dumps(key, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
     def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005,
-              protections: bool = False) -> OracleResult:
+              protections: bool = False, integrator: str = "fixed") -> OracleResult:
         """The best schedule for one scenario (from the cache when there), under the given TCU rules."""
-        return self.solve_many(config, [scenario], substep_s, protections)[0]
+        return self.solve_many(config, [scenario], substep_s, protections, integrator)[0]
 
     def solve_many(self, config: DrivelineConfig, scenarios: Sequence[Scenario], substep_s: float = 0.005,
-                   protections: bool = False) -> list[OracleResult]:
+                   protections: bool = False, integrator: str = "fixed") -> list[OracleResult]:
         """``solve`` for every scenario, the searches of those not cached run side by side.
 
         Every scenario's search is its own differential evolution, as if run alone; the seed policies run
         once on all scenarios, and each generation of every search is one batched simulator run of all
         the populations together (vehicles are independent, so the results are those of separate runs).
         """
-        paths = [cache_dir() / "oracle" / f"{self._key(config, sc, substep_s, protections)}.json" for sc in scenarios]
+        paths = [cache_dir() / "oracle" / f"{self._key(config, sc, substep_s, protections, integrator)}.json"
+                 for sc in scenarios]
         results: list[OracleResult | None] = [
             OracleResult(**json.loads(p.read_text())) if self.use_cache and p.is_file() else None for p in paths]
         todo = [i for i, r in enumerate(results) if r is None]
         if todo:
-            solved = self._search([scenarios[i] for i in todo], config, substep_s, protections)
+            solved = self._search([scenarios[i] for i in todo], config, substep_s, protections, integrator)
             for i, res in zip(todo, solved, strict=True):
                 results[i] = res
         done = [r for r in results if r is not None]
@@ -204,14 +209,15 @@ class OraclePolicy(SchedulePolicy):
         """The cache files of the scenarios of the last ``solve_many`` (or ``reset``), searched or read."""
         return dict(self._files)
 
-    def _seed_rows(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool
-                   ) -> tuple[list[dict[str, float | None]], list[np.ndarray]]:
+    def _seed_rows(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool,
+                   integrator: str) -> tuple[list[dict[str, float | None]], list[np.ndarray]]:
         """Per scenario: each seed policy's time (s, None where not reached) and its schedule as search vectors."""
         seeds: list[dict[str, float | None]] = [{} for _ in scenarios]
         rows: list[list[np.ndarray]] = [[] for _ in scenarios]
         for make in self.seed_policies:
             pol = make()
-            res = accelerate(pol, scenarios, preset=config, substep_s=substep_s, protections=protections)
+            res = accelerate(pol, scenarios, preset=config, substep_s=substep_s, protections=protections,
+                             integrator=integrator)
             for k, sc in enumerate(scenarios):
                 cap = sc.target_speed_kmh + 1.0
                 seeds[k][pol.name] = float(res.target_time[k]) if res.reached[k] else None
@@ -223,11 +229,11 @@ class OraclePolicy(SchedulePolicy):
                     rows[k].append(encode(lk, ups, rel, cap))
         return seeds, [np.array(r) if r else np.zeros((0, N_PARAMS)) for r in rows]
 
-    def _search(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool
-                ) -> list[OracleResult]:
+    def _search(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool,
+                integrator: str) -> list[OracleResult]:
         from tqdm import tqdm
 
-        seeds, seed_rows = self._seed_rows(scenarios, config, substep_s, protections)
+        seeds, seed_rows = self._seed_rows(scenarios, config, substep_s, protections, integrator)
         trials, limits = [], []
         for sc, sd in zip(scenarios, seeds, strict=True):
             finite = [t for t in sd.values() if t is not None]
@@ -244,7 +250,7 @@ class OraclePolicy(SchedulePolicy):
             pops = [requests[i] for i in order]
             n = sum(len(p) for p in pops)
             if n not in sims:
-                sims[n] = Simulator(config, n=n, substep_s=substep_s, protections=protections)
+                sims[n] = Simulator(config, n=n, substep_s=substep_s, protections=protections, integrator=integrator)
             lk, ups, rel = decode(np.vstack(pops))
             batch = [trials[i] for i in order for _ in range(len(requests[i]))]
             res = accelerate(SchedulePolicy(lk, ups, rel), batch, sim=sims[n])

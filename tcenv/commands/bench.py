@@ -25,6 +25,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--protections", action="store_true",
                    help="run every policy under the TCU protections (the rules of tcenv/Acceleration-v1: no lock-up "
                         "and no upshift below clutches.min_engine_speed_rpm); default: v0's rules, none")
+    p.add_argument("--integrator", choices=("fixed", "adaptive"), default="fixed",
+                   help="the simulator's integrator: fixed 5 ms sub-steps (v0's and v1's, the default) or adaptive "
+                        "ones (v2's: about five times faster, times within the integration error of the fixed ones)")
     p.add_argument("--trace-scenario", default=None, help="scenario for the trace plot (default: the suite's first)")
     p.add_argument("--out", type=Path, default=Path("out/bench"), help="output directory")
     p.add_argument("--resume", action="store_true",
@@ -77,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
 
         store = RecordStore(args.out / "records.jsonl", resume=args.resume)
         result = run_benchmark(suite, policies, preset=args.preset, progress=done, protections=args.protections,
-                               store=store, distributor=_distributor(args))
+                               store=store, distributor=_distributor(args), integrator=args.integrator)
     out: Path = args.out
     files = result.write(out)
     k = names.index(sc)
@@ -97,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
             from tcenv.sim.run import accelerate
 
             runs = {p: accelerate(make_policy(p), [suite.scenarios[k]], preset=result.preset,
-                                  protections=args.protections) for p in show}
+                                  protections=args.protections, integrator=args.integrator) for p in show}
             files.append(plot_traces(runs, 0, sc, out / f"traces_{sc}.png"))
     print(result.leaderboard())
     print("wrote " + ", ".join(str(f) for f in files))

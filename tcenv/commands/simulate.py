@@ -17,7 +17,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--soil", default="road", help="soil of the preset (default road)")
     p.add_argument("--payload", type=float, default=0.0, help="payload in kg (default 0)")
     p.add_argument("--target-kmh", type=float, default=80.0, help="target speed in km/h (default 80)")
-    p.add_argument("--substep-ms", type=float, default=5.0, help="integration sub-step in ms (default 5)")
+    p.add_argument("--substep-ms", type=float, default=5.0,
+                   help="integration sub-step in ms (default 5; the adaptive integrator's first)")
+    p.add_argument("--integrator", choices=("fixed", "adaptive"), default="fixed",
+                   help="fixed sub-steps (default, v0's and v1's) or adaptive ones (v2's)")
     p.add_argument("--out", type=Path, default=Path("out/simulate"), help="output directory")
 
 
@@ -30,11 +33,11 @@ def run(args: argparse.Namespace) -> int:
     scenario = Scenario(name="cli", grade_pct=args.grade, soil=args.soil, payload_kg=args.payload,
                         target_speed_kmh=args.target_kmh)
     policy = make_policy(args.schedule)
-    res = accelerate(policy, scenario, preset=args.preset, substep_s=args.substep_ms / 1e3)
+    res = accelerate(policy, scenario, preset=args.preset, substep_s=args.substep_ms / 1e3, integrator=args.integrator)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     summary = {"preset": args.preset, "schedule": args.schedule, "substep_s": args.substep_ms / 1e3,
-               **res.summary(0)}
+               "integrator": args.integrator, **res.summary(0)}
     (out / "run.json").write_text(json.dumps(summary, indent=2))
     png = plot_run(res, out / "trace.png", title=f"{args.preset}, {args.schedule} schedule")
     e = summary["energy_j"]

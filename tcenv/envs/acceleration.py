@@ -1,4 +1,4 @@
-"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0/-v1`` and their ``Continuous`` twins."""
+"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0/-v1/-v2`` and their ``Continuous`` twins."""
 
 from __future__ import annotations
 
@@ -21,19 +21,20 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     A heavy off-road vehicle (the seed paper's 14 t 6x6 by default: 195 kW Diesel, hydrodynamic torque
     converter with lock-up clutch, 6-speed powershift planetary gearbox) must reach a target speed as
     fast as possible. The agent commands, every control period (0.1 s), the target gear, the lock-up
-    clutch and the throttle; a compiled time-domain simulator (5 ms sub-steps) integrates engine,
-    turbine, wheels and vehicle with friction clutches, clutch-to-clutch shifts, tyre adhesion and a
-    hill holder.
+    clutch and the throttle; a compiled time-domain simulator integrates engine, turbine, wheels and
+    vehicle with friction clutches, clutch-to-clutch shifts, tyre adhesion and a hill holder (v0, v1:
+    sub-steps of 5 ms; v2: Heun's method with each sub-step as long as an error tolerance allows, up to
+    the control period, stick/slip events located as in v1).
 
     ## Action Space
 
     ``MultiDiscrete([G, C, K])``: gear, lock-up, throttle level (0..K-1 -> throttle 0..1 in K steps;
     ``throttle_levels`` K, default 11). The lock-up component depends on ``lockup_action``:
-    ``"absolute"`` (v0's and v1's default), C = 2: 0 released, 1 engaged; ``"relative"`` (opt-in), C = 3:
-    0 release, 1 hold, 2 engage from the latest lock-up command. The gear component depends on
+    ``"absolute"`` (every version's default), C = 2: 0 released, 1 engaged; ``"relative"`` (opt-in),
+    C = 3: 0 release, 1 hold, 2 engage from the latest lock-up command. The gear component depends on
     ``gear_action``: ``"absolute"`` (v0's default), G = 6, index 0..5 -> gears 1..6; ``"relative"`` (v1's
-    default), G = 3: 0 down, 1 hold, 2 up from the current target gear (the latest gear command not
-    refused; a step past 1st or 6th holds). A gear command starts a shift to that gear; commands during
+    and v2's default), G = 3: 0 down, 1 hold, 2 up from the current target gear (the latest gear command
+    not refused; a step past 1st or 6th holds). A gear command starts a shift to that gear; commands during
     a shift are held until it ends; a downshift that would over-speed the engine is refused, and with
     the protections on so is an upshift that would put the gearbox input below the minimum speed
     (``action_masks()`` marks both invalid). The ``Continuous`` ids have ``Box(-1, 1, (3,), float32)``:
@@ -44,7 +45,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Transmission controller protections
 
-    ``protections=True`` (v1's default; off in v0) adds what a production TCU does, in the simulator,
+    ``protections=True`` (v1's and v2's default; off in v0) adds what a production TCU does, in the simulator,
     so that ``tcenv bench --protections`` applies the same rules: the lock-up clutch is released, or
     not engaged, while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``
     (1000 rpm: a held lock-up drags the engine to the turbine speed), and an upshift whose gearbox input
@@ -86,7 +87,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     with an extra penalty equal to the unused time budget, so a stalled episode returns ``-time_budget``,
     the same as running out of time: stalling never pays. Optional potential-based shaping
     (``shaping=True``): ``gamma*Phi(s') - Phi(s)`` with ``Phi = -(v_target - v)/a_ref`` and ``Phi = 0``
-    at episode end, which leaves the optimal policy unchanged. On in v1 with ``shaping_gamma = 1``: the
+    at episode end, which leaves the optimal policy unchanged. On in v1 and v2 with ``shaping_gamma = 1``: the
     terms then sum to ``-Phi(s0)`` in the undiscounted return, the task's measure, and standing still earns
     nothing (with 0.99 each step would earn ``0.01 * gap / a_ref``, more than the time penalty for speed
     gaps above 10 m/s, and PPO learnt to idle). Opt-in, ``shaping_potential = "envelope"``: ``Phi = -T(v)``,
@@ -98,9 +99,9 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Info
 
     ``info = "full"`` (v0's default): every readout of ``tcenv.envs.info.INFO`` and the energy residual,
-    recomputed each step, and the scenario's name. ``"thin"`` (v1's default): time, speed, gear, the
+    recomputed each step, and the scenario's name. ``"thin"`` (v1's and v2's default): time, speed, gear, the
     counts, the outcome (``is_success``, ``target_time_s``, ``stalled``) and the reward terms, all numbers.
-    Each value keeps one type for the whole episode in v1 (``target_time_s`` is +inf before the target;
+    Each value keeps one type for the whole episode from v1 on (``target_time_s`` is +inf before the target;
     v0 gives None there).
 
     ## Starting State
@@ -122,13 +123,17 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
 
-    ``gym.make("tcenv/Acceleration-v1", config=EnvConfig(...) | mapping, render_mode=None | "rgb_array",
+    ``gym.make("tcenv/Acceleration-v2", config=EnvConfig(...) | mapping, render_mode=None | "rgb_array",
     preset="paper-14t")``; ``preset`` is a shortcut for ``config={"preset": ...}``. A mapping overrides
-    the version's defaults (``tcenv.envs.config.V1_DEFAULTS``); an ``EnvConfig`` is taken whole. See
+    the version's defaults (``tcenv.envs.config.DEFAULTS_BY_VERSION``); an ``EnvConfig`` is taken whole. See
     ``tcenv.envs.config.EnvConfig`` for every field (unknown keys raise).
 
     ## Version History
 
+    * v2 (tcenv 0.13): v1 integrated by the adaptive integrator (``integrator = "adaptive"``): the same
+      MDP, spaces, defaults, rewards and scenarios; about five times fewer sub-steps. Times to the target
+      differ from v1's by the two integrators' errors, which are of the same size against an exact
+      reference (scipy's DOP853 with located events; docs/results.md).
     * v1 (tcenv 0.4): TCU protections on, relative gear actions, thin info with one type per value,
       randomised scenarios by default (grades 0-40 %, road and soft soil, payload 0-8 t, rolling starts
       to 30 km/h, half the episodes at rest, targets 12-80 km/h that the vehicle can reach), shaping on

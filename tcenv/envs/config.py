@@ -21,7 +21,11 @@ class EnvConfig(Config):
     Attributes:
         preset: preset name or TOML path of the vehicle.
         control_period_s: time between agent decisions (one env step).
-        substep_s: integration sub-step of the simulator.
+        substep_s: integration sub-step of the simulator (the adaptive integrator's first).
+        integrator: ``"fixed"`` (v0's and v1's: sub-steps of ``substep_s``, tcenv 0.12.0's numerics bit for
+            bit) or ``"adaptive"`` (v2's: Heun's method with each sub-step as long as the simulator's error
+            tolerance allows; ``tcenv.sim.kernel``). Same dynamics; the times differ by the integration
+            error, which is of the same size for both against an exact reference (docs/results.md).
         throttle_levels: K, the number of throttle levels of the discrete action (0 .. 1 in K steps).
         time_budget_s: episode length; truncation after ``time_budget_s / control_period_s`` steps,
             and a stall is penalised with the budget it leaves unused.
@@ -69,6 +73,7 @@ class EnvConfig(Config):
     preset: str = text("paper-14t", optional=False)
     control_period_s: float = number(0.1, lo=0.01, hi=1.0, unit="s")
     substep_s: float = number(0.005, lo=1e-4, hi=0.01, unit="s")
+    integrator: str = choice("fixed", ("fixed", "adaptive"))
     throttle_levels: int = integer(11, lo=2, hi=101)
     time_budget_s: float = number(60.0, lo=1.0, hi=600.0, unit="s")
     scenario: Scenario = dataclasses.field(default_factory=_default_scenario)
@@ -153,7 +158,9 @@ V1_DEFAULTS: dict[str, Any] = {
     # the 0.1 s time penalty for gaps above 10 m/s: two of three PPO seeds settled on idling (docs/results.md)
     "shaping_gamma": 1.0,
 }
-DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS}
+#: ``tcenv/Acceleration-v2``: v1 integrated by the adaptive integrator (about 5x fewer sub-steps)
+V2_DEFAULTS: dict[str, Any] = {**V1_DEFAULTS, "integrator": "adaptive"}
+DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS}
 
 
 def env_config(config: EnvConfig | Mapping[str, Any] | None, version: int = 0) -> EnvConfig:

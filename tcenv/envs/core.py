@@ -66,7 +66,8 @@ class AccelerationCore:
         self.n = n
         self.continuous = continuous
         self.version = version
-        self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s, protections=config.protections)
+        self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s, protections=config.protections,
+                             integrator=config.integrator)
         self.dt = config.control_period_s
         self.budget = config.time_budget_s
         self.k = config.throttle_levels

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-ENV_IDS = ("tcenv/Acceleration-v0", "tcenv/AccelerationContinuous-v0", "tcenv/Acceleration-v1",
-           "tcenv/AccelerationContinuous-v1")
-NEWEST_ENV_ID = "tcenv/Acceleration-v1"
+VERSIONS = (0, 1, 2)
+ENV_IDS = tuple(f"tcenv/{name}-v{v}" for v in VERSIONS for name in ("Acceleration", "AccelerationContinuous"))
+NEWEST_ENV_ID = f"tcenv/Acceleration-v{VERSIONS[-1]}"
 MAX_EPISODE_STEPS = 600  # the default time budget (60 s) in control periods (0.1 s)
 
 
 def register_envs() -> None:
     """Register every id of ``ENV_IDS`` (idempotent); a version's defaults come from ``tcenv.envs.config``."""
-    for version in (0, 1):
+    for version in VERSIONS:
         for name, entry, vector_entry in (
             ("Acceleration", "tcenv.envs.acceleration:AccelerationEnv", "tcenv.envs.vector:AccelerationVectorEnv"),
             ("AccelerationContinuous", "tcenv.envs.acceleration:AccelerationContinuousEnv",

@@ -27,7 +27,7 @@ class AccelerationVectorEnv(VectorEnv):
 
     Arguments: ``num_envs``, ``config`` (``EnvConfig`` or mapping, on top of the version's defaults),
     ``max_episode_steps`` (default from the config's time budget), ``render_mode`` (``"rgb_array"``: the
-    frame of sub-env 0), ``autoreset_mode``, ``version`` (0 or 1, set by the registered id).
+    frame of sub-env 0), ``autoreset_mode``, ``version`` (0, 1 or 2, set by the registered id).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}

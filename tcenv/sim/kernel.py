@@ -18,15 +18,17 @@ Stuck links join nodes into rigid clusters whose accelerations and internal link
 from one recursion along the chain (``tcenv.sim.chain``); a stuck link whose required torque exceeds
 its capacity is released (the most overloaded first) and the chain solved again. Each sub-step is
 Heun's method (RK2) with the link states fixed; when a slipping link's slip changes sign inside a
-sub-step the step is cut at the crossing (linear in the slip) and the link tested for sticking, so
-stick/slip transitions are located within a sub-step. No speed jumps.
+sub-step the step is cut at the crossing and the link tested for sticking, so stick/slip transitions
+are located within a sub-step. No speed jumps. Two integrators (``tcenv.sim.integrators``): fixed
+5 ms sub-steps (v0, v1), or sub-steps as long as an error tolerance allows, with breakaways located
+too (v2).
 
-How it is made fast (0.13.0; the arithmetic is 0.12.0's, operation for operation, so every result is
-the same to the bit): a vehicle's whole state is read into local scalars at the start of a control
-period and written back at its end, link states are two bit masks, the per-vehicle constants (the
-grade force, the adhesion and rolling limits, ``m*r^2``) are computed once per period, and every
-helper that takes an array is inlined at numba's IR level, so that the 20 sub-steps of a period run
-in registers with no memory traffic but table reads.
+How it is made fast (0.13.0): a vehicle's whole state is read into local scalars at the start of a
+control period and written back at its end, link states are two bit masks, the per-vehicle constants
+(the grade force, the adhesion and rolling limits, ``m*r^2``) are computed once per period, and the
+helpers are compiled without reference counting and inlined by LLVM (``tcenv.physics.jit``), so that
+the sub-steps of a period run in registers with no memory traffic but table reads. With the fixed
+integrator the arithmetic is 0.12.0's, operation for operation, and so is every result, to the bit.
 
 Every formula comes from ``tcenv.physics`` (engine, converter, gearbox, vehicle), inlined.
 """
@@ -37,20 +39,11 @@ import math
 
 from numba import njit, prange
 
-from tcenv.physics.driveline import kinetic_energy
-from tcenv.physics.engine import fuel_mass_rate
 from tcenv.physics.jit import jitable
-from tcenv.physics.vehicle import adhesion_limit, aero_drag, grade_force, rolling_resistance
+from tcenv.physics.vehicle import adhesion_limit, grade_force, rolling_resistance
 from tcenv.sim.borrow import borrowed
-from tcenv.sim.chain import (
-    direction,
-    is_set,
-    pick,
-    ratio,
-    settle,
-    solve,
-    with_bit,
-)
+from tcenv.sim.chain import is_set, pick, settle, solve, with_bit
+from tcenv.sim.integrators import ADAPTIVE, H_MIN_S, adaptive_step, heun_step
 from tcenv.sim.layout import (
     I_A_RELEASED,
     I_DIR,
@@ -65,31 +58,17 @@ from tcenv.sim.layout import (
     I_SHIFTS,
     I_STALLED,
     I_STUCK,
+    I_SUBSTEPS,
     L_A,
     L_B,
     L_HO,
     L_LU,
-    L_TY,
     N_LINKS,
-    P_CDA,
-    P_E_ETAIND,
-    P_E_LHV,
     P_E_WSTALL,
     P_G,
     P_H,
-    P_J_E,
-    P_J_T,
-    P_J_W,
-    P_LU_CAP,
-    P_LU_TOFF,
-    P_LU_TON,
-    P_PROTECT,
+    P_INTEGRATOR,
     P_R,
-    P_RHO,
-    P_SH_CAP,
-    P_SH_T,
-    P_W_MAX,
-    P_W_MIN,
     S_ACC,
     S_AF,
     S_BF,
@@ -97,6 +76,7 @@ from tcenv.sim.layout import (
     S_F_TRACT,
     S_FUEL,
     S_FUEL_RATE,
+    S_H,
     S_L_AERO,
     S_L_CLUTCH,
     S_L_CONV,
@@ -126,270 +106,20 @@ from tcenv.sim.layout import (
     X_PHI,
     X_VTARGET,
 )
-
-EPS_SLIP = 1e-3  # rad/s: a slip this small counts as zero (a link may stick)
-N_NODES = 4  # engine + impeller, turbine + gearbox input, wheels, vehicle
-CUT_MIN_S = 1e-6  # a slip crossing closer than this to the sub-step's start is not cut at
-
-
-# --- link states ---------------------------------------------------------------------------------
-
-@jitable
-def masks_of(Irow):
-    """``(stuck, dirpos)`` bit masks of the link states in an integer state row (``I_STUCK``, ``I_DIR``)."""
-    stuck = 0
-    dirpos = 0
-    for link in range(N_LINKS):
-        if Irow[I_STUCK + link] == 1:
-            stuck |= 1 << link
-        if Irow[I_DIR + link] > 0:
-            dirpos |= 1 << link
-    return stuck, dirpos
-
-
-@jitable
-def store_masks(Irow, stuck, dirpos):
-    """Write the link states back into ``Irow`` (stuck 0/1, direction +1/-1)."""
-    for link in range(N_LINKS):
-        Irow[I_STUCK + link] = 1 if is_set(stuck, link) else 0
-        Irow[I_DIR + link] = 1 if is_set(dirpos, link) else -1
-
-
-
-@jitable
-def may_stick(link, luf, af, g_b, a_released, stuck):
-    """Whether a slipping ``link`` whose slip reaches zero may stick now.
-
-    The lock-up only with some capacity; the offgoing (or engaged) gear clutch only with capacity and
-    if it has not slipped during this shift; the oncoming one only once the offgoing one lets go.
-    """
-    if link == L_LU:
-        return luf > 0.0
-    if link == L_A:
-        return af > 0.0 and a_released == 0
-    if link == L_B:
-        return g_b > 0 and not is_set(stuck, L_A)
-    return True
-
-
-@jitable
-def slips(w_e, w_t, w_w, w_v, g_a, g_b, P):
-    """The five links' slips (rad/s): E-T, T-W in gear A, T-W in gear B (0 ratio without a shift), W-V, V."""
-    r_b = ratio(P, g_b) if g_b > 0 else 0.0
-    return w_e - w_t, w_t - ratio(P, g_a) * w_w, w_t - r_b * w_w, w_w - w_v, w_v
-
-
-@jitable
-def classify(sl0, sl1, sl2, sl3, sl4, luf, af, g_b, w_v, stuck, dirpos, a_released):
-    """Slipping links take the direction of their slip; links whose slip is zero are tested for sticking.
-
-    Returns the new ``(stuck, dirpos)``.
-    """
-    for link in range(N_LINKS):
-        if not is_set(stuck, link):
-            s = pick(link, sl0, sl1, sl2, sl3, sl4)
-            if s > EPS_SLIP:
-                dirpos = with_bit(dirpos, link, True)
-            elif s < -EPS_SLIP:
-                dirpos = with_bit(dirpos, link, False)
-    for link in range(N_LINKS):
-        s = pick(link, sl0, sl1, sl2, sl3, sl4)
-        if not is_set(stuck, link) and abs(s) <= EPS_SLIP and may_stick(link, luf, af, g_b, a_released, stuck):
-            if link == L_B and is_set(stuck, L_A):
-                continue
-            if link == L_HO and w_v > EPS_SLIP:
-                continue
-            stuck = with_bit(stuck, link, True)
-    return stuck, dirpos
-
-
-# --- clutch capacities ---------------------------------------------------------------------------
-
-@jitable
-def ramp(luf, af, bf, lu_cmd, g_b, h, P):
-    """The capacity fractions after ``h`` seconds: lock-up towards its command, the shift clutches handing over."""
-    if lu_cmd == 1:
-        luf = min(luf + h / P[P_LU_TON], 1.0)
-    else:
-        luf = max(luf - h / P[P_LU_TOFF], 0.0)
-    if g_b > 0:
-        af = max(af - h / P[P_SH_T], 0.0)
-        bf = min(bf + h / P[P_SH_T], 1.0)
-    else:
-        af = min(af + h / P[P_SH_T], 1.0)
-    return luf, af, bf
-
-
-@jitable
-def capacities(luf, af, bf, c_y, c_h, P):
-    """The five links' capacities (N*m): lock-up, gear clutches A and B, tyre and holder (``c_y``, ``c_h``)."""
-    return luf * P[P_LU_CAP], af * P[P_SH_CAP], bf * P[P_SH_CAP], c_y, c_h
-
-
-@jitable
-def start_shift(g_a, g_b, pending, w_w, P):
-    """Start the shift to the pending gear, unless a shift is running or the gear is refused.
-
-    A downshift that would over-speed the engine is always refused; with the TCU protections on
-    (``P_PROTECT``), so is an upshift that would put the gearbox input below the minimum engine speed.
-    Returns ``(oncoming gear or 0, pending gear, 1 if refused else 0, whether a shift started)``.
-    """
-    if g_b != 0 or pending == g_a:
-        return g_b, pending, 0, False
-    w_in = ratio(P, pending) * w_w  # gearbox input speed in the new gear (rad/s)
-    over_speed = pending < g_a and w_in > P[P_W_MAX]
-    under_speed = pending > g_a and P[P_PROTECT] != 0.0 and w_in < P[P_W_MIN]
-    if over_speed or under_speed:
-        return g_b, g_a, 1, False
-    return pending, pending, 0, True
-
-
-@jitable
-def protected_lockup(lu_cmd, w_t, P):
-    """The lock-up command the clutch gets: with the TCU protections on, none below the minimum speed.
-
-    A lock-up clutch that holds drags the engine to the turbine speed, so it is released (or not
-    engaged) while the turbine turns slower than ``P_W_MIN``.
-    """
-    if lu_cmd == 1 and P[P_PROTECT] != 0.0 and w_t < P[P_W_MIN]:
-        return 0
-    return lu_cmd
-
-
-# --- energy --------------------------------------------------------------------------------------
-
-@jitable
-def kinetic(w_e, w_t, w_w, w_v, mass, P):
-    """Kinetic energy of the four nodes (J), with the driveline's inertias from ``P``."""
-    return kinetic_energy(P[P_J_E], P[P_J_T], P[P_J_W], P[P_R], mass, w_e, w_t, w_w, w_v)
-
-
-@jitable
-def sub_step_energy(w, p, n, out1, out2, g_a, g_b, hs, P):
-    """One sub-step's engine work, losses, distance and fuel (Heun's weights).
-
-    ``w``, ``p``, ``n``: node speeds at the start, predicted, and new; ``out1``, ``out2``: ``solve``'s
-    tuples of the predictor and the corrector. Returns ``(engine work, converter, lock-up, shift
-    clutch, mesh, tyre, rolling, aero loss (J), distance (m), fuel (kg), corrector's fuel rate (kg/s),
-    v0, v1 (m/s))``.
-    """
-    r = P[P_R]
-    w_e, w_t, w_w, w_v = w
-    pe, pt, pw, pv = p
-    v0 = w_v * r
-    v1 = n[3] * r
-    r_a = ratio(P, g_a)
-    r_b = ratio(P, g_b) if g_b > 0 else 0.0
-    m1 = (out1[10], out1[11], out1[12], out1[13], out1[14])
-    m2 = (out2[10], out2[11], out2[12], out2[13], out2[14])
-    p_eng = out1[0] * w_e + out2[0] * pe
-    p_conv = (out1[2] * w_e - out1[3] * w_t) + (out2[2] * pe - out2[3] * pt)
-    p_lu = m1[0] * (w_e - w_t) + m2[0] * (pe - pt)
-    p_cl = (m1[1] * (w_t - r_a * w_w) + m1[2] * (w_t - r_b * w_w)
-            + m2[1] * (pt - r_a * pw) + m2[2] * (pt - r_b * pw))
-    p_mesh = ((1.0 - out1[4]) * m1[1] * r_a * w_w + (1.0 - out1[5]) * m1[2] * r_b * w_w
-              + (1.0 - out2[4]) * m2[1] * r_a * pw + (1.0 - out2[5]) * m2[2] * r_b * pw)
-    p_ty = m1[3] * (w_w - w_v) + m2[3] * (pw - pv)
-    p_roll = m1[4] * w_v + m2[4] * pv
-    pv_r = pv * r
-    p_aero = aero_drag(P[P_RHO], P[P_CDA], v0) * v0 + aero_drag(P[P_RHO], P[P_CDA], pv_r) * pv_r
-    half = 0.5 * hs
-    fr1 = fuel_mass_rate(out1[1], w_e, P[P_E_ETAIND], P[P_E_LHV])
-    fr2 = fuel_mass_rate(out2[1], pe, P[P_E_ETAIND], P[P_E_LHV])
-    return (half * p_eng, half * p_conv, half * p_lu, half * p_cl, half * p_mesh, half * p_ty, half * p_roll,
-            half * p_aero, half * (v0 + pv_r), half * (fr1 + fr2), fr2, v0, v1)
-
-
-# --- one sub-step --------------------------------------------------------------------------------
-
-@jitable
-def heun(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_cmd, thr, hs, g_a, g_b, stuck, dirpos, c_y, c_h, j_v, f_grade,
-         P, T):
-    """Heun's method over ``hs`` from the accelerations ``a1``.
-
-    Returns ``(predicted speeds, new speeds, the corrector's solve tuple)``.
-    """
-    luf1, af1, bf1 = ramp(luf, af, bf, lu_cmd, g_b, hs, P)
-    c_lu, c_a, c_b, _, _ = capacities(luf1, af1, bf1, c_y, c_h, P)
-    pe = w_e + hs * a1[0]
-    pt = w_t + hs * a1[1]
-    pw = w_w + hs * a1[2]
-    pv = w_v + hs * a1[3]
-    out2 = solve(pe, pt, pw, pv, thr, c_lu, c_a, c_b, c_y, c_h, g_a, g_b, stuck, dirpos, j_v, f_grade, P, T)
-    ne = w_e + 0.5 * hs * (a1[0] + out2[6])
-    nt = w_t + 0.5 * hs * (a1[1] + out2[7])
-    nw = w_w + 0.5 * hs * (a1[2] + out2[8])
-    nv = w_v + 0.5 * hs * (a1[3] + out2[9])
-    return (pe, pt, pw, pv), (ne, nt, nw, nv), out2
-
-
-@jitable
-def first_crossing(sl0, sl1, luf, af, g_b, stuck, dirpos, a_released):
-    """The slipping link whose slip first passes zero against its direction between ``sl0`` and ``sl1``.
-
-    Returns ``(link or -1, fraction of the step at the crossing, linear in the slip)``.
-    """
-    best = 1.0
-    crossing = -1
-    for link in range(N_LINKS):
-        if is_set(stuck, link) or not may_stick(link, luf, af, g_b, a_released, stuck):
-            continue
-        d = direction(dirpos, link)
-        s_a = pick(link, sl0[0], sl0[1], sl0[2], sl0[3], sl0[4]) * d
-        s_b = pick(link, sl1[0], sl1[1], sl1[2], sl1[3], sl1[4]) * d
-        if s_b < 0.0 and s_a > 0.0:
-            frac = s_a / (s_a - s_b)
-            if frac < best:
-                best = frac
-                crossing = link
-    return crossing, best
-
-
-@jitable
-def heun_step(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_cmd, thr, h, sl0, g_a, g_b, stuck, dirpos, a_released,
-              c_y, c_h, j_v, f_grade, P, T):
-    """Heun's step over ``h``, cut at the first slip crossing of a slipping link.
-
-    ``a1``: the node accelerations at the start; ``sl0``: the slips at the start. Returns ``(hs,
-    predicted speeds, new speeds, crossing link or -1, the corrector's solve tuple)``.
-    """
-    hs = h * 1.0
-    pred, new, out2 = heun(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_cmd, thr, hs, g_a, g_b, stuck, dirpos, c_y, c_h,
-                           j_v, f_grade, P, T)
-    luf1, af1, _ = ramp(luf, af, bf, lu_cmd, g_b, hs, P)
-    sl1 = slips(new[0], new[1], new[2], new[3], g_a, g_b, P)
-    crossing, best = first_crossing(sl0, sl1, luf1, af1, g_b, stuck, dirpos, a_released)
-    if crossing < 0 or best * hs < CUT_MIN_S:
-        return hs, pred, new, -1, out2
-    hs = h * best
-    pred, new, out2 = heun(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_cmd, thr, hs, g_a, g_b, stuck, dirpos, c_y, c_h,
-                           j_v, f_grade, P, T)
-    return hs, pred, new, crossing, out2
-
-
-@jitable
-def catch_by_holder(w_e, w_t, w_w, w_v, g_a, g_b, stuck, mass, P):
-    """The holder has caught the vehicle: remove the residual speed of the crossing from V's rigid cluster.
-
-    A plastic stop against the ground; its tiny energy counts as rolling loss. Returns the new speeds
-    and that energy (J).
-    """
-    ke0 = kinetic(w_e, w_t, w_w, w_v, mass, P)
-    dv = -w_v
-    w_v = 0.0
-    if is_set(stuck, L_TY):
-        w_w += dv
-        gear_r = 0.0
-        if is_set(stuck, L_A):
-            gear_r = ratio(P, g_a)
-        elif g_b > 0 and is_set(stuck, L_B):
-            gear_r = ratio(P, g_b)
-        if gear_r > 0.0:
-            w_t += gear_r * dv
-            if is_set(stuck, L_LU):
-                w_e += gear_r * dv
-    return w_e, w_t, w_w, w_v, ke0 - kinetic(w_e, w_t, w_w, w_v, mass, P)
-
+from tcenv.sim.substep import (
+    N_NODES,
+    capacities,
+    catch_by_holder,
+    classify,
+    masks_of,
+    may_stick,
+    protected_lockup,
+    ramp,
+    slips,
+    start_shift,
+    store_masks,
+    sub_step_energy,
+)
 
 # --- one vehicle, one control period ---------------------------------------------------------------
 
@@ -415,6 +145,7 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
     g_a, g_b, pending = Irow[I_GA], Irow[I_GB], target
     stuck, dirpos = masks_of(Irow)
     a_released, rejected, shifts = Irow[I_A_RELEASED], Irow[I_REJECTED], Irow[I_SHIFTS]
+    substeps = Irow[I_SUBSTEPS]
     stalled = 0
     t = Srow[S_T]
     w_e, w_t, w_w, w_v = Srow[S_WE], Srow[S_WT], Srow[S_WW], Srow[S_WV]
@@ -437,12 +168,14 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
 
     overridden = False
     h_nom = P[P_H]
+    adaptive = P[P_INTEGRATOR] == ADAPTIVE
+    h_next = Srow[S_H]
     t_end = t + duration
-    max_iter = int(duration / h_nom * 4.0) + 16
+    max_iter = int(duration / (H_MIN_S if adaptive else h_nom) * 4.0) + 16
+    keep_slipping = 0  # links released at the end of the last sub-step (adaptive only)
     for _ in range(max_iter):
         if t >= t_end - 1e-12:
             break
-        h = min(h_nom, t_end - t)
         g_b, pending, refused, started = start_shift(g_a, g_b, pending, w_w, P)
         rejected += refused
         if started:  # the oncoming clutch starts slipping from zero capacity
@@ -459,7 +192,8 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
             stuck = with_bit(stuck, L_A, False)
             a_released = 1
         sl = slips(w_e, w_t, w_w, w_v, g_a, g_b, P)
-        stuck, dirpos = classify(sl[0], sl[1], sl[2], sl[3], sl[4], luf, af, g_b, w_v, stuck, dirpos, a_released)
+        stuck, dirpos = classify(sl[0], sl[1], sl[2], sl[3], sl[4], luf, af, g_b, w_v, stuck, dirpos, a_released,
+                                 keep_slipping)
         caps0 = capacities(luf, af, bf, c_y, c_h, P)
         out1, stuck, dirpos, a_released = settle(w_e, w_t, w_w, w_v, thr, caps0, g_a, g_b, stuck, dirpos,
                                                  a_released, j_v, f_grade, P, T)
@@ -482,8 +216,15 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
             out1, stuck, dirpos, a_released = settle(w_e, w_t, w_w, w_v, thr, caps0, g_a, g_b, stuck, dirpos,
                                                      a_released, j_v, f_grade, P, T)
         a1 = (out1[6], out1[7], out1[8], out1[9])
-        hs, pred, new, crossing, out2 = heun_step(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_eff, thr, h, sl, g_a, g_b,
-                                                  stuck, dirpos, a_released, c_y, c_h, j_v, f_grade, P, T)
+        release = -1
+        if adaptive:
+            hs, pred, new, out2, crossing, release, h_next = adaptive_step(
+                w_e, w_t, w_w, w_v, a1, out1, caps0, luf, af, bf, lu_eff, thr, h_next, t_end - t, sl, g_a, g_b,
+                stuck, dirpos, a_released, c_y, c_h, j_v, f_grade, P, T)
+        else:
+            hs, pred, new, crossing, out2 = heun_step(w_e, w_t, w_w, w_v, a1, luf, af, bf, lu_eff, thr,
+                                                      min(h_nom, t_end - t), sl, g_a, g_b, stuck, dirpos, a_released,
+                                                      c_y, c_h, j_v, f_grade, P, T)
         de = sub_step_energy((w_e, w_t, w_w, w_v), pred, new, out1, out2, g_a, g_b, hs, P)
         e_eng += de[0]
         e_conv += de[1]
@@ -500,9 +241,18 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
         luf, af, bf = ramp(luf, af, bf, lu_eff, g_b, hs, P)
         t_prev = t
         t = t + hs
+        substeps += 1
         # the link that reached zero slip is tested for sticking at the next sub-step
         if crossing >= 0:
             stuck = with_bit(stuck, crossing, True)
+        # the link that reached its capacity slips from now on, and does not stick again at once (its slip is 0)
+        keep_slipping = 0
+        if release >= 0:
+            stuck = with_bit(stuck, release, False)
+            dirpos = with_bit(dirpos, release, pick(release, out2[10], out2[11], out2[12], out2[13], out2[14]) >= 0.0)
+            keep_slipping = 1 << release
+            if release == L_A and g_b > 0:
+                a_released = 1
         # readouts of the last sub-step: torques, tractive force, fuel rate, acceleration
         ro_eng, ro_p, ro_t, ro_lu = out2[0], out2[2], out2[3], out2[10]
         ro_f = out2[13] / r
@@ -523,9 +273,11 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
     Srow[S_M_ENG], Srow[S_M_P], Srow[S_M_T], Srow[S_M_LU] = ro_eng, ro_p, ro_t, ro_lu
     Srow[S_F_TRACT], Srow[S_FUEL_RATE], Srow[S_ACC] = ro_f, ro_fr, ro_acc
     Srow[S_THROTTLE] = thr
+    Srow[S_H] = h_next
     Irow[I_GA], Irow[I_GB], Irow[I_PENDING], Irow[I_LU_CMD] = g_a, g_b, pending, lu_cmd
     store_masks(Irow, stuck, dirpos)
     Irow[I_A_RELEASED], Irow[I_REJECTED], Irow[I_SHIFTS] = a_released, rejected, shifts
+    Irow[I_SUBSTEPS] = substeps
     if stalled:
         Irow[I_STALLED] = 1
     if overridden:
@@ -545,6 +297,8 @@ def advance_serial(S, I, U, X, P, T, duration):
 
 
 # a separate function (not the same one compiled twice): numba's cache keys on the function
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def advance_parallel(S, I, U, X, P, T, duration):
     """As ``advance_serial``, the vehicles spread over all cores (results are identical)."""
@@ -616,7 +370,3 @@ def may_stick_row(link, luf, af, Irow):
     """``may_stick`` for one vehicle's integer state row."""
     stuck, _ = masks_of(Irow)
     return may_stick(link, luf, af, Irow[I_GB], Irow[I_A_RELEASED], stuck)
-
-
-__all__ = ["advance_parallel", "advance_serial", "may_stick_row", "settle_row", "slips_row", "solve_row",
-           "start_shift_row"]

@@ -55,7 +55,9 @@ P_FIELDS: tuple[tuple[str, int], ...] = (
     *_one("P_SH_CAP", "P_SH_T", "P_W_MAX"),  # shift clutch capacity (N*m, input side), ramp (s), over-speed (rad/s)
     # TCU protections on (1) or off (0); their minimum engine speed (rad/s): no lock-up, no upshift below it
     *_one("P_PROTECT", "P_W_MIN"),
-    *_one("P_H", "P_N_GEARS"),  # sub-step (s), gear count
+    *_one("P_H", "P_N_GEARS"),  # sub-step (s; the adaptive integrator's first), gear count
+    # integrator: FIXED (0) or ADAPTIVE (1); the adaptive one's largest sub-step (s) and error tolerance
+    *_one("P_INTEGRATOR", "P_H_MAX", "P_TOL"),
     # tables: (offset, length) pairs into T
     *((name, TABLE_SLOT) for name in ("P_T_EW", "P_T_EM", "P_T_ED", "P_T_FW", "P_T_FM", "P_T_CKHI", "P_T_CKH",
                                       "P_T_CKHD", "P_T_CKI", "P_T_CINV", "P_T_CINVD")),
@@ -64,8 +66,8 @@ P_INDEX, NP = columns(P_FIELDS)
 (P_E_KIND, P_E_PMAX, P_E_WR, P_E_A, P_E_B, P_E_C, P_E_WCUT, P_E_TABMODE, P_E_WIDLE, P_E_IDLEBAND, P_E_WSTALL,
  P_E_ETAIND, P_E_LHV, P_C_KIND, P_C_ETA1, P_C_I1, P_C_KH0, P_C_CCPL, P_C_ABS, P_C_K0, P_C_KHMODE, P_C_KMODE,
  P_J_E, P_J_T, P_J_W, P_R, P_CDA, P_RHO, P_G, P_I0, P_ETA0, P_RATIO, P_ETA, P_LU_CAP, P_LU_TON, P_LU_TOFF,
- P_SH_CAP, P_SH_T, P_W_MAX, P_PROTECT, P_W_MIN, P_H, P_N_GEARS, P_T_EW, P_T_EM, P_T_ED, P_T_FW, P_T_FM, P_T_CKHI,
- P_T_CKH, P_T_CKHD, P_T_CKI, P_T_CINV, P_T_CINVD) = P_INDEX.values()
+ P_SH_CAP, P_SH_T, P_W_MAX, P_PROTECT, P_W_MIN, P_H, P_N_GEARS, P_INTEGRATOR, P_H_MAX, P_TOL, P_T_EW, P_T_EM,
+ P_T_ED, P_T_FW, P_T_FM, P_T_CKHI, P_T_CKH, P_T_CKHD, P_T_CKI, P_T_CINV, P_T_CINVD) = P_INDEX.values()
 
 # --- X: per-vehicle scenario ---------------------------------------------------------------
 # mass (kg), slope angle (rad), rolling-resistance coefficient, adhesion coefficient, target speed (m/s)
@@ -84,11 +86,12 @@ S_FIELDS = tuple(_one(
     "S_E0",  # kinetic energy at reset (J)
     # readouts of the last sub-step
     "S_M_ENG", "S_M_P", "S_M_T", "S_F_TRACT", "S_THROTTLE", "S_FUEL_RATE", "S_ACC", "S_M_LU",
+    "S_H",  # the adaptive integrator's next sub-step (s)
 ))
 S_INDEX, NS = columns(S_FIELDS)
 (S_T, S_WE, S_WT, S_WW, S_WV, S_LUF, S_AF, S_BF, S_DIST, S_FUEL, S_W_ENG, S_L_CONV, S_L_LU, S_L_CLUTCH, S_L_MESH,
  S_L_TYRE, S_L_ROLL, S_L_AERO, S_T_TARGET, S_E0, S_M_ENG, S_M_P, S_M_T, S_F_TRACT, S_THROTTLE, S_FUEL_RATE, S_ACC,
- S_M_LU) = S_INDEX.values()
+ S_M_LU, S_H) = S_INDEX.values()
 
 # --- I: integer state ----------------------------------------------------------------------
 L_LU, L_A, L_B, L_TY, L_HO = range(N_LINKS)
@@ -103,10 +106,11 @@ I_FIELDS: tuple[tuple[str, int], ...] = (
     ("I_QUEUED", 1),  # gear commands that arrived during a shift and were held
     ("I_OVERRIDDEN", 1),  # control periods in which the TCU protections released or withheld the lock-up
     ("I_FROZEN", 1),  # 1: not advanced any more (its run has ended; set by tcenv.sim.run.accelerate)
+    ("I_SUBSTEPS", 1),  # sub-steps taken since reset (the integrator's work; rejected adaptive steps not counted)
 )
 I_INDEX, NI = columns(I_FIELDS)
 (I_GA, I_GB, I_STUCK, I_DIR, I_A_RELEASED, I_PENDING, I_LU_CMD, I_STALLED, I_SHIFTS, I_REJECTED,
- I_QUEUED, I_OVERRIDDEN, I_FROZEN) = I_INDEX.values()
+ I_QUEUED, I_OVERRIDDEN, I_FROZEN, I_SUBSTEPS) = I_INDEX.values()
 
 # --- U: commands -----------------------------------------------------------------------------
 U_FIELDS = tuple(_one("U_GEAR", "U_LOCKUP", "U_THROTTLE"))  # gear 1..N_GEARS, lock-up 0/1, throttle 0..1

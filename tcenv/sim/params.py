@@ -10,13 +10,35 @@ from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.units import RPM_TO_RAD_S
 
+#: the integrators: 0.12.0's fixed sub-step, or Heun's method with the step held to an error tolerance
+INTEGRATORS = {"fixed": 0, "adaptive": 1}
+MAX_SUBSTEP_RANGE_S = (0.001, 0.1)  # the adaptive integrator's largest sub-step, allowed range (s)
+TOLERANCE_RANGE = (1e-8, 1e-2)  # its relative error tolerance per sub-step, allowed range
+# the adaptive integrator's defaults: chosen on scripts/convergence.py's runs against the exact reference
+# (docs/results.md, 0.13.0): at 3e-4 its errors are no larger than the fixed 5 ms step's (mean 0.016 %,
+# largest 0.22 %), at 1e-3 the largest grew to 1.0 %; one sub-step may span the whole control period
+ADAPTIVE_MAX_SUBSTEP_S = 0.1
+ADAPTIVE_TOLERANCE = 3e-4
 
-def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float,
-         protections: bool = False) -> tuple[np.ndarray, np.ndarray]:
+
+def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float, protections: bool = False,
+         integrator: str = "fixed", max_substep_s: float = ADAPTIVE_MAX_SUBSTEP_S,
+         tolerance: float = ADAPTIVE_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(P, T)``: float parameters and concatenated tables (see ``tcenv.sim.layout``).
 
     ``protections``: the TCU's lock-up release and upshift refusal below ``clutches.min_engine_speed_rpm``.
+    ``integrator``: ``"fixed"`` (sub-steps of ``substep_s``) or ``"adaptive"`` (the first sub-step
+    ``substep_s``, then as long as ``tolerance`` allows, up to ``max_substep_s``; see ``tcenv.sim.kernel``).
     """
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator = {integrator!r} is unknown: allowed one of {sorted(INTEGRATORS)}")
+    lo, hi = MAX_SUBSTEP_RANGE_S
+    if not (lo <= max_substep_s <= hi and max_substep_s >= substep_s):
+        raise ValueError(f"max_substep_s = {max_substep_s!r} is out of range: allowed {lo} <= max_substep_s <= {hi} s "
+                         f"and >= substep_s = {substep_s}")
+    lo, hi = TOLERANCE_RANGE
+    if not (lo <= tolerance <= hi):
+        raise ValueError(f"tolerance = {tolerance!r} is out of range: allowed {lo} <= tolerance <= {hi}")
     # above ~10 ms the explicit sub-step no longer resolves the lock-up/turbine dynamics
     # (20 ms misses the reference acceleration time by 15 %, 10 ms by 0.1 %)
     if not (1e-4 <= substep_s <= 0.01):
@@ -74,6 +96,9 @@ def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float,
     P[L.P_PROTECT] = 1.0 if protections else 0.0
     P[L.P_W_MIN] = clutches.min_engine_speed_rpm * RPM_TO_RAD_S
     P[L.P_H] = substep_s
+    P[L.P_INTEGRATOR] = INTEGRATORS[integrator]
+    P[L.P_H_MAX] = max_substep_s
+    P[L.P_TOL] = tolerance
     P[L.P_N_GEARS] = gb.n_gears
     T = np.concatenate(tables) if tables else np.zeros(0)
     P.setflags(write=False)

@@ -22,8 +22,9 @@ from tcenv.config.scenario import Scenario
 from tcenv.sim import kernel as K
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
+from tcenv.sim.substep import EPS_SLIP
 
-EV_SLIP, EV_OVERLOAD, EV_RAMP, EV_STALL = 0, 1, 2, 3
+EV_SLIP, EV_OVERLOAD, EV_RAMP, EV_STALL, EV_PROTECT = 0, 1, 2, 3, 4
 
 
 @dataclasses.dataclass
@@ -50,9 +51,18 @@ def reference_run(
     atol: float = 1e-9,
     method: str = "DOP853",
     lockup_at_start: bool = False,
+    protections: bool = False,
 ) -> ReferenceResult:
-    """Integrate ``scenario`` under ``commands`` (T x 3: gear, lock-up, throttle) with scipy."""
-    sim = Simulator(preset, n=1)
+    """Integrate ``scenario`` under ``commands`` (T x 3: gear, lock-up, throttle) with scipy.
+
+    ``protections``: the TCU's, as the simulator has them (``Simulator(protections=True)``): an upshift
+    that would put the gearbox input below the minimum speed is refused, and the lock-up clutch is
+    released while the turbine turns slower than that speed (here exactly when it crosses it; the
+    simulator at the start of the sub-step after).
+    """
+    sim = Simulator(preset, n=1, protections=protections)
+    protect = bool(protections)
+    w_min = float(sim.P[L.P_W_MIN])
     sim.reset(scenario, lockup=lockup_at_start)
     P, T, X = sim.P, sim.T, sim.X[0].copy()
     Irow = sim.I[0].copy()
@@ -67,8 +77,13 @@ def reference_run(
     n_rhs = 0
     Srow = sim.S[0]
 
-    def rates(luf: float, af: float, bf: float) -> tuple[float, float, float]:
-        lu_cmd, g_b = Irow[L.I_LU_CMD], Irow[L.I_GB]
+    def lockup_command(w_t: float) -> int:
+        """The lock-up command the clutch gets (the TCU's protection applied)."""
+        cmd = int(Irow[L.I_LU_CMD])
+        return 0 if cmd == 1 and protect and w_t < w_min else cmd
+
+    def rates(luf: float, af: float, bf: float, lu_cmd: int) -> tuple[float, float, float]:
+        g_b = Irow[L.I_GB]
         if lu_cmd == 1:
             dl = 1.0 / P[L.P_LU_TON] if luf < 1.0 else 0.0
         else:
@@ -89,6 +104,10 @@ def reference_run(
         Irow[L.I_LU_CMD] = int(u[1])
         thr = float(u[2])
         guard = 0
+        forced: int | None = None  # the lock-up command just after a protection event (the turbine at w_min)
+        # a link released at its capacity this instant: its slip is still zero, but it must not stick again
+        # (the kernel releases it again at its next sub-step, when its demand is past the capacity)
+        just_released: set[int] = set()
         while t < t_end - 1e-12 and guard < 10000:
             guard += 1
             Srow[L.S_WW], Srow[L.S_BF] = y[2], y[6]
@@ -104,11 +123,13 @@ def reference_run(
             sl = K.slips_row(y[0], y[1], y[2], y[3], g_a, g_b, P)
             for link in range(5):
                 if Irow[L.I_STUCK + link] == 0:
-                    if sl[link] > K.EPS_SLIP:
+                    if sl[link] > EPS_SLIP:
                         Irow[L.I_DIR + link] = 1
-                    elif sl[link] < -K.EPS_SLIP:
+                    elif sl[link] < -EPS_SLIP:
                         Irow[L.I_DIR + link] = -1
             for link in range(5):
+                if link in just_released:
+                    continue
                 if Irow[L.I_STUCK + link] == 0 and abs(sl[link]) <= 1e-7 and K.may_stick_row(link, luf, af, Irow):
                     if link == L.L_B and Irow[L.I_STUCK + L.L_A] == 1:
                         continue
@@ -128,12 +149,16 @@ def reference_run(
                 events_log.append((t, "shift_done", g_b))
                 continue
             mode = Irow.copy()
+            lu_eff = lockup_command(y[1]) if forced is None else forced
+            forced = None
+            just_released = set()
 
-            def rhs(_t: float, yy: np.ndarray, mode: np.ndarray = mode, thr: float = thr) -> np.ndarray:
+            def rhs(_t: float, yy: np.ndarray, mode: np.ndarray = mode, thr: float = thr,
+                    lu_eff: int = lu_eff) -> np.ndarray:
                 nonlocal n_rhs
                 n_rhs += 1
                 K.solve_row(yy[0], yy[1], yy[2], yy[3], yy[4], yy[5], yy[6], thr, mode, X, P, T, out)
-                dl, da, db = rates(yy[4], yy[5], yy[6])
+                dl, da, db = rates(yy[4], yy[5], yy[6], lu_eff)
                 return np.array([out[0], out[1], out[2], out[3], dl, da, db])
 
             evs: list[Callable[..., float]] = []
@@ -170,8 +195,18 @@ def reference_run(
                 if ev_o(t, y) > 1e-9:
                     evs.append(ev_o)
                     tags.append((EV_OVERLOAD, link))
+            # the protection releasing (or letting engage) the lock-up as the turbine crosses the minimum speed
+            if protect and Irow[L.I_LU_CMD] == 1:
+
+                def ev_p(_t: float, yy: np.ndarray) -> float:
+                    return float(yy[1] - w_min)
+                ev_p.terminal = True  # type: ignore[attr-defined]
+                ev_p.direction = -1 if lu_eff == 1 else 1  # type: ignore[attr-defined]
+                if abs(ev_p(t, y)) > 1e-9:
+                    evs.append(ev_p)
+                    tags.append((EV_PROTECT, 1 - lu_eff))
             # capacity ramps reaching their ends
-            dl, da, db = rates(luf, af, bf)
+            dl, da, db = rates(luf, af, bf, lu_eff)
             for idx, rate in ((4, dl), (5, da), (6, db)):
                 if rate == 0.0:
                     continue
@@ -208,7 +243,7 @@ def reference_run(
             kind, detail = tags[j]
             y = sol.y_events[j][0].copy()
             if kind == EV_SLIP:
-                Irow[L.I_STUCK + detail] = 1  # tested by _settle at the top of the loop
+                Irow[L.I_STUCK + detail] = 1  # tested by settle_row at the top of the loop
                 if detail == L.L_HO:
                     y[3] = 0.0  # the event leaves ~1e-12 rad/s; the holder stops the vehicle exactly
                 events_log.append((t, "stick", detail))
@@ -218,10 +253,14 @@ def reference_run(
                 Irow[L.I_DIR + detail] = 1 if out[4 + detail] >= 0.0 else -1
                 if detail == L.L_A and Irow[L.I_GB] > 0:
                     Irow[L.I_A_RELEASED] = 1
+                just_released.add(detail)
                 events_log.append((t, "release", detail))
             elif kind == EV_RAMP:
                 y[detail] = round(y[detail])
                 events_log.append((t, "ramp_end", detail))
+            elif kind == EV_PROTECT:
+                forced = detail  # the lock-up command from now on (the turbine sits at w_min: no comparison)
+                events_log.append((t, "protection", detail))
             else:
                 events_log.append((t, "stall", 0))
                 return ReferenceResult(target_time, True, events_log, tuple(y[:4]), n_rhs)

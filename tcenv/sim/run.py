@@ -103,16 +103,18 @@ def accelerate(
     lockup_at_start: bool = False,
     sim: Simulator | None = None,
     protections: bool = False,
+    integrator: str = "fixed",
 ) -> RunResult:
     """Run ``policy`` on every scenario (one vehicle each, batched) to its target, a stall or its time limit.
 
     ``policy`` is an object with ``act(readout)`` (and optionally ``reset(sim)``) or a plain callable.
-    ``protections``: the simulator's TCU protections (ignored when ``sim`` is given: it has its own).
+    ``protections``, ``integrator``: the simulator's TCU protections and integrator (ignored when ``sim``
+    is given: it has its own).
     """
     scen = [scenarios] if isinstance(scenarios, Scenario) else list(scenarios)
     n = len(scen)
     if sim is None:
-        sim = Simulator(preset, n=n, substep_s=substep_s, protections=protections)
+        sim = Simulator(preset, n=n, substep_s=substep_s, protections=protections, integrator=integrator)
     elif sim.n != n:
         raise ValueError(f"sim has {sim.n} vehicles for {n} scenarios")
     sim.reset(scen, lockup=lockup_at_start)

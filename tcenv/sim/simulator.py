@@ -30,7 +30,7 @@ from tcenv.physics.driveline import kinetic_energy
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import kernel
 from tcenv.sim import layout as L
-from tcenv.sim.params import pack
+from tcenv.sim.params import ADAPTIVE_MAX_SUBSTEP_S, ADAPTIVE_TOLERANCE, pack
 from tcenv.units import KMH_TO_M_S, M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
 # batches at least this large run on all cores (measured on 2 cores with scripts/bench_sim.py's workload: from
@@ -116,10 +116,14 @@ class Simulator:
             lock-up clutch is released, or not engaged, while the turbine turns slower than
             ``clutches.min_engine_speed_rpm``, and an upshift that would put the gearbox input below
             that speed is refused (counted in ``rejected``, overrides in ``overridden``).
+        integrator: ``"fixed"`` (default; sub-steps of ``substep_s``, the numerics of tcenv 0.12.0 and of
+            ``v0``/``v1``, bit for bit) or ``"adaptive"`` (Heun's method with each sub-step as long as
+            ``tolerance`` allows, up to ``max_substep_s``; see ``tcenv.sim.kernel``).
     """
 
     def __init__(self, preset: str | DrivelineConfig = "paper-14t", n: int = 1, substep_s: float = 0.005,
-                 parallel: bool | None = None, protections: bool = False) -> None:
+                 parallel: bool | None = None, protections: bool = False, integrator: str = "fixed",
+                 max_substep_s: float = ADAPTIVE_MAX_SUBSTEP_S, tolerance: float = ADAPTIVE_TOLERANCE) -> None:
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n = {n!r} is out of range: allowed an integer >= 1")
         self.config = preset if isinstance(preset, DrivelineConfig) else load_preset(preset)
@@ -127,7 +131,11 @@ class Simulator:
         self.n = int(n)
         self.substep_s = float(substep_s)
         self.protections = bool(protections)
-        self.P, self.T = pack(self.driveline, self.config.clutches, self.substep_s, self.protections)
+        self.integrator = integrator
+        self.max_substep_s = float(max_substep_s)
+        self.tolerance = float(tolerance)
+        self.P, self.T = pack(self.driveline, self.config.clutches, self.substep_s, self.protections, integrator,
+                              self.max_substep_s, self.tolerance)
         self._kernel = kernel.advance_parallel if (parallel if parallel is not None else n >= PARALLEL_FROM) \
             else kernel.advance_serial
         self.S = np.zeros((self.n, L.NS))
@@ -201,6 +209,7 @@ class Simulator:
             s[L.S_LUF] = 1.0 if lockup else 0.0
             s[L.S_AF] = 1.0
             s[L.S_T_TARGET] = np.nan
+            s[L.S_H] = self.substep_s
             i[L.I_GA] = sc.start_gear
             i[L.I_PENDING] = sc.start_gear
             i[L.I_LU_CMD] = 1 if lockup else 0

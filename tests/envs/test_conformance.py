@@ -115,8 +115,8 @@ def test_make_vec_modes(env_id, mode):
 def test_vector_env_equals_single_envs(env_id):
     n, steps, seed = 3, 250, 11
     cfg = {**RANDOM, "random_target_speed_kmh": [8.0, 15.0]}  # short episodes: autoresets happen
-    if env_id.endswith("-v1"):
-        # v1's random gears and throttle under the protections are slow on soft soil with payload: road, empty
+    if not env_id.endswith("-v0"):
+        # v1's and v2's random gears and throttle under the protections are slow on soft soil with payload: road, empty
         cfg.update(random_soils=["road"], random_payload_kg=[0.0, 0.0])
     venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", config=cfg)
     singles = [gym.make(env_id, config=cfg) for _ in range(n)]

@@ -23,7 +23,7 @@ FLAT = {"randomize": False, "scenario": {"name": "flat-0-60", "target_speed_kmh"
 
 
 def test_ids_and_defaults():
-    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == V1
+    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v2"
     v1 = gym.make(V1).unwrapped
     for key, value in V1_DEFAULTS.items():
         assert getattr(v1.config, key) == (tuple(value) if isinstance(value, tuple) else value), key
@@ -34,6 +34,16 @@ def test_ids_and_defaults():
     assert not v0.core.sim.protections and v1.core.sim.protections
     # a user's mapping overrides v1's defaults one by one
     assert gym.make(V1, config={"gear_action": "absolute"}).unwrapped.config.protections
+
+
+def test_v2_is_v1_with_the_adaptive_integrator():
+    v1, v2 = gym.make(V1).unwrapped, gym.make("tcenv/Acceleration-v2").unwrapped
+    assert v1.config.integrator == "fixed" and v1.core.sim.integrator == "fixed"
+    assert v2.config == v1.config.replace(integrator="adaptive") and v2.core.sim.integrator == "adaptive"
+    assert v2.action_space == v1.action_space and v2.observation_space == v1.observation_space
+    assert gym.make("tcenv/AccelerationContinuous-v2").unwrapped.core.sim.integrator == "adaptive"
+    # the integrator is a setting like the others: v1's numerics in v2, v2's in v1
+    assert gym.make("tcenv/Acceleration-v2", config={"integrator": "fixed"}).unwrapped.core.sim.integrator == "fixed"
 
 
 def test_v0_info_is_unchanged_and_v1_thin():
@@ -141,7 +151,7 @@ def test_bad_actions_are_refused_clearly(env_id, action, words):
 
 
 def test_env_version_reads_the_registration():
-    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1]
+    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2]
     with pytest.raises(ValueError, match="not a tcenv id"):
         env_version("CartPole-v1")
 

@@ -21,6 +21,8 @@ import numpy as np
 
 GOLDEN = Path(__file__).with_name("data") / "golden_0_12.json"
 PERIODS = 240  # control periods of each simulator case (24 s)
+# the columns of S and I in 0.12.0: later ones (0.13.0's S_H and I_SUBSTEPS, the integrator's) are left out
+NS_0_12, NI_0_12 = 28, 21
 
 
 def _digest(*arrays: np.ndarray) -> str:
@@ -76,8 +78,8 @@ def sim_cases() -> dict[str, Any]:
                     # mostly whole control periods, some shorter calls (a shift ramp cut by the period's end)
                     duration = 0.1 if k % 17 else 0.035
                     sim.advance(u[k], duration)
-                    digests.append(_digest(sim.S, sim.I))
-                out[name] = {"digests": digests, "S": sim.S.tolist(), "I": sim.I.tolist()}
+                    digests.append(_digest(sim.S[:, :NS_0_12], sim.I[:, :NI_0_12]))
+                out[name] = {"digests": digests, "S": sim.S[:, :NS_0_12].tolist(), "I": sim.I[:, :NI_0_12].tolist()}
     return out
 
 

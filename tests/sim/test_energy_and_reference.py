@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from agents.baselines.paper import PaperPolicy
+from agents.baselines.tractive_envelope import TractiveEnvelopePolicy
 from tcenv.analysis.tractive import converter_curve, locked_curve, slope_speed
 from tcenv.config import load_preset
 from tcenv.config.scenario import Scenario
@@ -41,8 +42,9 @@ def _assert_losses_dissipate(e):
     Scenario(payload_kg=6000.0, target_speed_kmh=45.0),
     Scenario(grade_pct=5.0, adhesion_scale=0.1, target_speed_kmh=8.0),  # on ice: the wheels spin
 ])
-def test_energy_audit_closes(scenario):
-    res = accelerate(PaperPolicy(), scenario)
+@pytest.mark.parametrize("integrator", ["fixed", "adaptive"])
+def test_energy_audit_closes(scenario, integrator):
+    res = accelerate(PaperPolicy(), scenario, integrator=integrator)
     e = res.energy
     assert res.end_reason == ["target"]
     assert abs(e["residual_relative"][0]) < 5e-3  # the issue's bar: 0.5 %
@@ -60,8 +62,9 @@ def test_tyre_slip_loss_is_booked_when_the_wheels_spin():
     assert e["tyre_slip_loss"][0] > 0.1 * e["engine_work"][0]
 
 
-def test_energy_audit_with_engine_braking_and_hill_hold():
-    sim = Simulator("paper-14t", n=2)
+@pytest.mark.parametrize("integrator", ["fixed", "adaptive"])
+def test_energy_audit_with_engine_braking_and_hill_hold(integrator):
+    sim = Simulator("paper-14t", n=2, integrator=integrator)
     sim.reset([Scenario(start_speed_kmh=40.0, start_gear=3, target_speed_kmh=90.0), Scenario(grade_pct=30.0)])
     for k in range(100):
         lock = 1.0 if k > 5 else 0.0
@@ -113,3 +116,46 @@ def test_steady_state_speed_matches_analysis(grade, gear, locked):
     ro = sim.readout()
     assert abs(ro.acceleration[0]) < 1e-3  # settled
     assert ro.speed[0] == pytest.approx(v_ss, rel=0.01)
+
+
+# the reference replays the commands of a run held 2 s longer, so that it does not run out of them first
+PAD = 20
+
+
+def _padded(commands):
+    return np.vstack([commands, np.repeat(commands[-1:], PAD, axis=0)])
+
+
+@pytest.mark.parametrize(("suite", "name", "protections"), [
+    ("default", "flat-0-60", False), ("default", "grade10-0-30", False), ("hills", "grade15-0-20", True),
+    ("soft-soil", "soft-laden-0-20", False), ("heldout", "soft-grade3-0-22", True)])
+def test_adaptive_integrator_matches_the_reference(suite, name, protections):
+    """Shifts, lock-up engagements and releases, a near-asymptotic finish: both integrators within 0.25 %."""
+    from tcenv.config.suites import load_suite
+
+    sc = next(s for s in load_suite(suite).scenarios if s.name == name)
+    res = accelerate(TractiveEnvelopePolicy() if protections else PaperPolicy(), sc, protections=protections)
+    commands = _padded(res.commands[:, 0, :])
+    ref = reference_run("paper-14t", sc, commands, protections=protections)
+    assert np.isfinite(ref.target_time) and not ref.stalled
+    for integrator in ("fixed", "adaptive"):
+        sim = Simulator("paper-14t", n=1, protections=protections, integrator=integrator)
+        r = accelerate(replay(commands), sc, sim=sim)
+        assert abs(r.target_time[0] / ref.target_time - 1.0) < 2.5e-3, integrator
+
+
+def test_a_link_released_at_its_capacity_does_not_stick_again_in_the_reference():
+    """The lock-up breaking away during a shift on a 15 % grade: the fine fixed step and the reference agree.
+
+    The reference once stuck a link again at the instant it broke away (its slip is still zero there) and
+    held it past its capacity until its ramp ended; the simulator at 0.2 ms was then 0.9 % off it.
+    """
+    from tcenv.config.suites import load_suite
+
+    sc = next(s for s in load_suite("hills").scenarios if s.name == "grade15-0-20")
+    res = accelerate(TractiveEnvelopePolicy(), sc, protections=True)
+    commands = _padded(res.commands[:, 0, :])
+    ref = reference_run("paper-14t", sc, commands, protections=True)
+    assert ("release" in {k for _, k, _ in ref.events}) and ref.target_time > 0
+    fine = accelerate(replay(commands), sc, sim=Simulator("paper-14t", n=1, protections=True, substep_s=2e-4))
+    assert abs(fine.target_time[0] / ref.target_time - 1.0) < 1e-4

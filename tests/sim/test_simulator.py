@@ -26,21 +26,23 @@ SCENARIOS = [
 ]
 
 
+@pytest.mark.parametrize("integrator", ["fixed", "adaptive"])
 @pytest.mark.parametrize("parallel", [False, True])
-def test_batched_run_equals_single_runs_bitwise(parallel):
-    sim = Simulator("paper-14t", n=len(SCENARIOS), parallel=parallel)
+def test_batched_run_equals_single_runs_bitwise(parallel, integrator):
+    sim = Simulator("paper-14t", n=len(SCENARIOS), parallel=parallel, integrator=integrator)
     batched = accelerate(PaperPolicy(), SCENARIOS, sim=sim)
     for k, sc in enumerate(SCENARIOS):
-        single = accelerate(PaperPolicy(), sc)
+        single = accelerate(PaperPolicy(), sc, integrator=integrator)
         steps = single.trace["time"].shape[0]
         for name in ("time", "speed", "engine_speed", "turbine_speed", "gear", "fuel"):
             np.testing.assert_array_equal(batched.trace[name][:steps, k], single.trace[name][:, 0], err_msg=name)
         np.testing.assert_array_equal(batched.target_time[k], single.target_time[0])  # NaN-equal
 
 
-def test_deterministic():
-    a = accelerate(PaperPolicy(), SCENARIOS[1])
-    b = accelerate(PaperPolicy(), SCENARIOS[1])
+@pytest.mark.parametrize("integrator", ["fixed", "adaptive"])
+def test_deterministic(integrator):
+    a = accelerate(PaperPolicy(), SCENARIOS[1], integrator=integrator)
+    b = accelerate(PaperPolicy(), SCENARIOS[1], integrator=integrator)
     np.testing.assert_array_equal(a.trace["engine_speed"], b.trace["engine_speed"])
 
 
@@ -143,10 +145,11 @@ def test_bad_set_up_raises():
         sim.reset(Scenario(start_speed_kmh=80.0, start_gear=1, target_speed_kmh=100.0))
 
 
-def test_random_commands_never_give_nan():
+@pytest.mark.parametrize("integrator", ["fixed", "adaptive"])
+def test_random_commands_never_give_nan(integrator):
     rng = np.random.default_rng(0)
     n = 16
-    sim = Simulator("paper-14t", n=n)
+    sim = Simulator("paper-14t", n=n, integrator=integrator)
     scen = [Scenario(grade_pct=float(rng.uniform(-10, 40)), soil=str(rng.choice(["road", "soft"])),
                      payload_kg=float(rng.uniform(0, 8000))) for _ in range(n)]
     sim.reset(scen)
