@@ -74,11 +74,17 @@ class AccelerationCore:
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
         self.obs_scales = observation_scales(self.omega_rated, self.budget)
+        self.max_steps = config.max_episode_steps
         # v0's single env reports target_time_s None before the target; v1 keeps NaN (one type)
         self.info = InfoReader(self.sim, config.info, legacy_none=version == 0)
         # every readout, whatever the info level: what the dashboard shows
         self.readouts = InfoReader(self.sim, "full", legacy_none=version == 0)
+        # vehicle 0 in Python values, for the single env (numpy's scalar calls cost more than its arithmetic):
+        # S[0] and I[0] after the last step (None until the first), its steps and potential
         self.last_row: list[float] | None = None
+        self.last_irow: list[int] | None = None
+        self.steps_one = 0
+        self.prev_phi_one = 0.0
         self.suite = load_suite(config.suite).scenarios if config.suite else None
         for where, soil in [("env.scenario.soil", config.scenario.soil),
                             *(("env.random_soils", s) for s in config.random_soils),
@@ -225,6 +231,10 @@ class AccelerationCore:
         self.commands[idx] = np.column_stack([[s.start_gear for s in scenarios], np.zeros(len(scenarios)),
                                               np.zeros(len(scenarios))])
         self.prev_phi[idx] = self.potential()[idx]
+        if self.n == 1:
+            self.last_row = self.last_irow = None
+            self.steps_one = 0
+            self.prev_phi_one = float(self.prev_phi[0])
 
     # --- stepping -------------------------------------------------------------------------------
 
@@ -284,37 +294,45 @@ class AccelerationCore:
     # --- one vehicle, in Python floats (numpy calls cost more than the arithmetic at N = 1) ------
 
     def step_one(self, action: Any) -> tuple[np.ndarray, float, bool, bool, RewardTerms]:
-        """``advance`` + ``observation`` for N = 1; returns (obs, reward, terminated, truncated, terms)."""
-        U = self.sim.U
+        """``advance`` + ``observation`` for N = 1; returns (obs, reward, terminated, truncated, terms).
+
+        The same values as the batched path, in Python floats: vehicle 0's state rows are read as lists
+        once per step and kept for the info of the same step.
+        """
+        sim = self.sim
+        U = sim.U
+        before = sim.I[0].tolist() if self.last_irow is None else self.last_irow
         lockup_action = self.config.lockup_action
-        decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action,
-                          int(self.sim.I[0, L.I_PENDING]), lockup_action,
-                          int(self.sim.I[0, L.I_LU_CMD]) if lockup_action == "relative" else 0)
+        decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action, before[L.I_PENDING],
+                          lockup_action, before[L.I_LU_CMD] if lockup_action == "relative" else 0)
         self.commands[0] = U[0]
-        S = self.sim.S
-        t0 = float(S[0, L.S_T])
-        self.sim.advance_valid(U, self.dt)
-        self.steps[0] += 1
-        row = S[0].tolist()
+        t0 = float(sim.S[0, L.S_T]) if self.last_row is None else self.last_row[L.S_T]
+        sim.advance_valid(U, self.dt)
+        steps = self.steps_one + 1
+        self.steps_one = steps
+        self.steps[0] = steps
+        row = sim.S[0].tolist()
+        irow = sim.I[0].tolist()
         t_target = row[L.S_T_TARGET]
         reached = t_target == t_target  # not NaN
-        stalled = self.sim.I[0, L.I_STALLED] == 1
+        stalled = irow[L.I_STALLED] == 1
         r_time = -((t_target if reached else row[L.S_T]) - t0)
         r_stall = -(self.budget - row[L.S_T]) if (stalled and not reached) else 0.0
-        terminated = bool(reached or stalled)
+        terminated = reached or stalled
         r_shape = 0.0
         if self.config.shaping:
             phi = 0.0 if terminated else self.potential_one(row)
-            r_shape = self.config.shaping_gamma * phi - float(self.prev_phi[0])
+            r_shape = self.config.shaping_gamma * phi - self.prev_phi_one
+            self.prev_phi_one = phi
             self.prev_phi[0] = phi
-        truncated = (not terminated) and self.steps[0] >= self.config.max_episode_steps
+        truncated = (not terminated) and steps >= self.max_steps
         terms = RewardTerms(r_time, r_stall, r_shape)
-        self.last_row = row  # S[0] after this step as a list, for the info of the same step
-        return self.observation_one(row), terms.total, terminated, bool(truncated), terms
+        self.last_row, self.last_irow = row, irow  # for the info of the same step
+        return observation_one(sim, self.obs_scales), terms.total, terminated, truncated, terms
 
-    def observation_one(self, row: list[float] | None = None) -> np.ndarray:
+    def observation_one(self) -> np.ndarray:
         """The observation of vehicle 0 (same values as ``observation()[0]``)."""
-        return observation_one(self.sim, self.obs_scales, row)
+        return observation_one(self.sim, self.obs_scales)
 
     # --- faces ----------------------------------------------------------------------------------
 
@@ -326,8 +344,8 @@ class AccelerationCore:
         return self.info.arrays(self.commands)
 
     def info_one(self, row: list[float] | None = None) -> dict[str, Any]:
-        """Readouts of vehicle 0 as Python scalars (``row``: ``S[0]`` as a list, if at hand)."""
-        return self.info.one(self.commands, row)
+        """Readouts of vehicle 0 as Python scalars (``row``: ``S[0]`` as a list after the last step, if at hand)."""
+        return self.info.one(self.commands, row, self.last_irow if row is not None else None)
 
     def action_masks(self) -> np.ndarray:
         """(N, G + C + K) booleans for MaskablePPO (``tcenv.envs.masks.action_masks``)."""

@@ -108,9 +108,14 @@ class InfoReader:
             out["energy_residual"] = self.sim.energy_residual()
         return out
 
-    def one(self, commands: np.ndarray, row: list[float] | None = None) -> dict[str, Any]:
-        """Vehicle 0's ``INFO`` values as Python scalars (``row``: ``S[0]`` as a list, if at hand)."""
-        blocks = (self.sim.S[0].tolist() if row is None else row, self.sim.I[0].tolist(), commands[0].tolist())
+    def one(self, commands: np.ndarray, row: list[float] | None = None, irow: list[int] | None = None
+            ) -> dict[str, Any]:
+        """Vehicle 0's ``INFO`` values as Python scalars.
+
+        ``row``, ``irow``: ``S[0]`` and ``I[0]`` as lists, where the caller has them.
+        """
+        blocks = (self.sim.S[0].tolist() if row is None else row, self.sim.I[0].tolist() if irow is None else irow,
+                  commands[0].tolist())
         out: dict[str, Any] = {k: blocks[b][c] for k, b, c in self._plain}
         for k, b, c, f in self._scaled:
             out[k] = blocks[b][c] * f

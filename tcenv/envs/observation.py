@@ -2,22 +2,24 @@
 
 Each entry is a physical quantity ``q`` in its unit, normalised as ``(q - offset) / scale`` and
 clipped to ``[low, high]``. A scale is a number or the name of a reference of the env
-(``omega_rated``, ``time_budget``). The batched builder (``build_observation``, every vehicle of a
-simulator) and the single env's (``observation_one``, vehicle 0 read as Python floats, where slicing
-numpy columns would cost more than the arithmetic) read the same table and normalise with the same
-array operations, so their values are equal bit for bit (tested); the env docstring's table is
-tested against it too.
+(``omega_rated``, ``time_budget``). One compiled loop (``_observe``) builds it for every vehicle of a
+simulator (``build_observation``, the vector env) or for vehicle 0 (``observation_one``, the single
+env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit for
+bit by construction; the env docstring's table is tested against the table.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from typing import NamedTuple
 
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim import compile_cache
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
@@ -85,47 +87,67 @@ def observation_scales(omega_rated: float, time_budget_s: float) -> np.ndarray:
     return np.array([refs[o.scale] if isinstance(o.scale, str) else o.scale for o in OBSERVATION])
 
 
+@njit(cache=True, error_model="numpy")
+def _np_max(a, b):
+    # np.maximum's (and np.clip's) choice, equal values and signed zeros included: a if a > b, NaN propagated
+    return a if (a > b or a != a) else b
+
+
+@njit(cache=True, error_model="numpy")
+def _np_min(a, b):
+    return a if (a < b or a != a) else b
+
+
+@njit(cache=True, error_model="numpy")
+def _observe(S, I, X, P, scales, offset, low, high, body_mass, start, stop, out):
+    """Rows ``start:stop`` of the observation into ``out`` (float32, one row per vehicle, from row 0).
+
+    The table's entries in order, each ``(q - offset) / scale``, the speed-to-target entry from the
+    normalised speed and target, then clipped to ``[low, high]``: numpy's operations one by one (this
+    replaced the numpy expressions of 0.12.0, bit for bit; ``tests/sim/test_golden.py``).
+    """
+    q = np.empty(N_OBS)
+    for k in range(start, stop):
+        w_e = S[k, L.S_WE]
+        shifting = I[k, L.I_GB] > 0
+        q[0] = S[k, L.S_WV] * P[L.P_R]
+        q[1] = w_e
+        q[2] = S[k, L.S_WT]
+        q[3] = S[k, L.S_WT] / _np_max(w_e, 1.0)
+        q[4] = I[k, L.I_GA]
+        q[5] = I[k, L.I_GB] if shifting else I[k, L.I_GA]
+        q[6] = 1.0 if shifting else 0.0
+        q[7] = I[k, L.I_LU_CMD]
+        q[8] = S[k, L.S_LUF]
+        q[9] = 1.0 if (I[k, L.I_STUCK + L.L_LU] == 1 and S[k, L.S_LUF] > 0.0) else 0.0
+        q[10] = math.tan(X[k, L.X_ALPHA])
+        q[11] = X[k, L.X_VTARGET]
+        q[12] = S[k, L.S_T]
+        q[13] = S[k, L.S_ACC]
+        q[14] = X[k, L.X_FROLL]
+        q[15] = X[k, L.X_PHI]
+        q[16] = X[k, L.X_MASS] / body_mass
+        q[17] = 0.0
+        for j in range(N_OBS):
+            q[j] = (q[j] - offset[j]) / scales[j]
+        q[_I_RATIO] = q[_I_SPEED] / _np_max(q[_I_TARGET], SPEED_TO_TARGET_FLOOR)
+        for j in range(N_OBS):
+            out[k - start, j] = np.float32(_np_min(_np_max(q[j], low[j]), high[j]))
+
+
 def build_observation(sim: Simulator, scales: np.ndarray) -> np.ndarray:
     """The (N, 18) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``)."""
-    S, I, X, P = sim.S, sim.I, sim.X, sim.P
-    w_e = S[:, L.S_WE]
-    shifting = I[:, L.I_GB] > 0
-    q = np.empty((sim.n, N_OBS), dtype=np.float64)
-    q[:, 0] = S[:, L.S_WV] * P[L.P_R]
-    q[:, 1] = w_e
-    q[:, 2] = S[:, L.S_WT]
-    q[:, 3] = S[:, L.S_WT] / np.maximum(w_e, 1.0)
-    q[:, 4] = I[:, L.I_GA]
-    q[:, 5] = np.where(shifting, I[:, L.I_GB], I[:, L.I_GA])
-    q[:, 6] = shifting
-    q[:, 7] = I[:, L.I_LU_CMD]
-    q[:, 8] = S[:, L.S_LUF]
-    q[:, 9] = (I[:, L.I_STUCK + L.L_LU] == 1) & (S[:, L.S_LUF] > 0.0)
-    q[:, 10] = np.tan(X[:, L.X_ALPHA])
-    q[:, 11] = X[:, L.X_VTARGET]
-    q[:, 12] = S[:, L.S_T]
-    q[:, 13] = S[:, L.S_ACC]
-    q[:, 14] = X[:, L.X_FROLL]
-    q[:, 15] = X[:, L.X_PHI]
-    q[:, 16] = X[:, L.X_MASS] / sim.driveline.body.mass
-    obs = (q - _OFFSET) / scales
-    obs[:, _I_RATIO] = obs[:, _I_SPEED] / np.maximum(obs[:, _I_TARGET], SPEED_TO_TARGET_FLOOR)
-    return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+    out = np.empty((sim.n, N_OBS), dtype=np.float32)
+    _observe(sim.S, sim.I, sim.X, sim.P, scales, _OFFSET, _LOW64, _HIGH64, sim.driveline.body.mass, 0, sim.n, out)
+    return out
 
 
-def observation_one(sim: Simulator, scales: np.ndarray, row: list[float] | None = None) -> np.ndarray:
-    """The observation of vehicle 0 (equal to ``build_observation(sim, ...)[0]``); ``row``: ``S[0]`` as a list."""
-    s = sim.S[0].tolist() if row is None else row
-    i = sim.I[0].tolist()
-    x = sim.X[0].tolist()
-    w_e = s[L.S_WE]
-    shifting = i[L.I_GB] > 0
-    q = (
-        s[L.S_WV] * sim.P[L.P_R], w_e, s[L.S_WT], s[L.S_WT] / max(w_e, 1.0), float(i[L.I_GA]),
-        float(i[L.I_GB] if shifting else i[L.I_GA]), float(shifting), float(i[L.I_LU_CMD]), s[L.S_LUF],
-        float(i[L.I_STUCK + L.L_LU] == 1 and s[L.S_LUF] > 0.0), math.tan(x[L.X_ALPHA]), x[L.X_VTARGET], s[L.S_T],
-        s[L.S_ACC], x[L.X_FROLL], x[L.X_PHI], x[L.X_MASS] / sim.driveline.body.mass, 0.0,
-    )
-    obs = (np.array(q) - _OFFSET) / scales
-    obs[_I_RATIO] = obs[_I_SPEED] / max(obs[_I_TARGET], SPEED_TO_TARGET_FLOOR)
-    return np.minimum(np.maximum(obs, _LOW64), _HIGH64).astype(np.float32)
+def observation_one(sim: Simulator, scales: np.ndarray) -> np.ndarray:
+    """The observation of vehicle 0 (``build_observation(sim, scales)[0]``, from the same compiled loop)."""
+    out = np.empty((1, N_OBS), dtype=np.float32)
+    _observe(sim.S, sim.I, sim.X, sim.P, scales, _OFFSET, _LOW64, _HIGH64, sim.driveline.body.mass, 0, 1, out)
+    return out[0]
+
+
+# numba caches these keyed on this file alone; the layout's indices are compiled into them as constants
+compile_cache.guard("observation", (_observe, _np_max, _np_min), (sys.modules[__name__], L))

@@ -36,11 +36,25 @@ Every formula comes from ``tcenv.physics`` (engine, converter, gearbox, vehicle)
 from __future__ import annotations
 
 import math
+import sys
 
 from numba import njit, prange
 
+import tcenv.physics.converter_formulas as converter_formulas
+import tcenv.physics.driveline as driveline_module
+import tcenv.physics.engine as engine_module
+import tcenv.physics.gearbox as gearbox_module
+import tcenv.physics.interpolation as interpolation
+import tcenv.physics.jit as jit_module
+import tcenv.physics.vehicle as vehicle_module
+import tcenv.sim.borrow as borrow_module
+import tcenv.sim.chain as chain_module
+import tcenv.sim.integrators as integrators_module
+import tcenv.sim.layout as layout_module
+import tcenv.sim.substep as substep_module
 from tcenv.physics.jit import jitable
 from tcenv.physics.vehicle import adhesion_limit, grade_force, rolling_resistance
+from tcenv.sim import compile_cache
 from tcenv.sim.borrow import borrowed
 from tcenv.sim.chain import is_set, pick, settle, solve, with_bit
 from tcenv.sim.integrators import ADAPTIVE, H_MIN_S, adaptive_step, heun_step
@@ -370,3 +384,11 @@ def may_stick_row(link, luf, af, Irow):
     """``may_stick`` for one vehicle's integer state row."""
     stuck, _ = masks_of(Irow)
     return may_stick(link, luf, af, Irow[I_GB], Irow[I_A_RELEASED], stuck)
+
+
+# numba caches each entry point keyed on this file alone; these are the sources the code is compiled from
+_SOURCES = (sys.modules[__name__], chain_module, substep_module, integrators_module, layout_module, borrow_module,
+            jit_module, interpolation, engine_module, converter_formulas, gearbox_module, vehicle_module,
+            driveline_module)
+compile_cache.guard("kernel", (advance_serial, advance_parallel, solve_row, settle_row, start_shift_row, slips_row),
+                    _SOURCES)
