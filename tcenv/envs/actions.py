@@ -162,15 +162,17 @@ def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: 
                       gear_action: str = "absolute", target_gear: int = 1, lockup_action: str = "absolute",
                       lockup_command: int = 0) -> None:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
-    _decode_one(action, continuous, throttle_levels, out, gear_action, lockup_action)
+    gear, lockup, throttle = _decode_one(action, continuous, throttle_levels, gear_action, lockup_action)
     if gear_action == "relative":
-        out[0] = float(min(max(target_gear + int(out[0]) - 1, 1), N_GEARS))
+        gear = float(min(max(target_gear + int(gear) - 1, 1), N_GEARS))
     if lockup_action == "relative":
-        out[1] = float(min(max(lockup_command + int(out[1]) - 1, 0), 1))
+        lockup = float(min(max(lockup_command + int(lockup) - 1, 0), 1))
+    out[:] = (gear, lockup, throttle)  # one numpy call: at N = 1 each costs more than the arithmetic
 
 
-def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray, gear_action: str,
-                lockup_action: str) -> None:
+def _decode_one(action: Any, continuous: bool, throttle_levels: int, gear_action: str, lockup_action: str
+                ) -> tuple[float, float, float]:
+    """One action of the space as ``(gear or relative index, lock-up or relative index, throttle)`` floats."""
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
     n_lockup = lockup_choices(lockup_action)
@@ -190,21 +192,15 @@ def _decode_one(action: Any, continuous: bool, throttle_levels: int, out: np.nda
                 raise ValueError(f"action {a} contains NaN or infinity: allowed {_space_text(*space)}")
             a0, a1, a2 = (min(max(float(v), -1.0), 1.0) for v in a)
             if relative:
-                out[0] = _relative_from_box_one(a0)
+                gear = _relative_from_box_one(a0)
             else:
-                out[0] = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
-            if lockup_action == "relative":
-                out[1] = _relative_from_box_one(a1)
-            else:
-                out[1] = 1.0 if a1 > 0.0 else 0.0
-            out[2] = (a2 + 1.0) * 0.5
-            return
+                gear = min(max(int((a0 + 1.0) * (N_GEARS / 2.0)), 0), N_GEARS - 1) + 1.0
+            lockup = _relative_from_box_one(a1) if lockup_action == "relative" else (1.0 if a1 > 0.0 else 0.0)
+            return gear, lockup, (a2 + 1.0) * 0.5
         if not all(isinstance(v, int) or (math.isfinite(v) and v == int(v)) for v in a):
             raise ValueError(f"action {a} is not integer: allowed {_space_text(*space)}")
         a = [int(v) for v in a]
     g, lu, th = a
     if not (0 <= g < n_gear and 0 <= lu < n_lockup and 0 <= th < throttle_levels):
         raise ValueError(f"action {a} is outside MultiDiscrete([{n_gear}, {n_lockup}, {throttle_levels}])")
-    out[0] = g + (0.0 if relative else 1.0)
-    out[1] = float(lu)
-    out[2] = th / (throttle_levels - 1.0)
+    return g + (0.0 if relative else 1.0), float(lu), th / (throttle_levels - 1.0)

@@ -23,7 +23,7 @@ from tcenv.envs.actions import action_space, decode_action_one, decode_actions
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.info import InfoReader
 from tcenv.envs.masks import action_masks
-from tcenv.envs.observation import build_observation, observation_one, observation_scales
+from tcenv.envs.observation import build_observation, observation_constants, observation_one, observation_scales
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
@@ -74,6 +74,7 @@ class AccelerationCore:
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
         self.obs_scales = observation_scales(self.omega_rated, self.budget)
+        self.obs_constants = observation_constants(self.obs_scales, d.body.mass)
         self.max_steps = config.max_episode_steps
         # v0's single env reports target_time_s None before the target; v1 keeps NaN (one type)
         self.info = InfoReader(self.sim, config.info, legacy_none=version == 0)
@@ -328,16 +329,16 @@ class AccelerationCore:
         truncated = (not terminated) and steps >= self.max_steps
         terms = RewardTerms(r_time, r_stall, r_shape)
         self.last_row, self.last_irow = row, irow  # for the info of the same step
-        return observation_one(sim, self.obs_scales), terms.total, terminated, truncated, terms
+        return observation_one(sim, self.obs_constants), terms.total, terminated, truncated, terms
 
     def observation_one(self) -> np.ndarray:
         """The observation of vehicle 0 (same values as ``observation()[0]``)."""
-        return observation_one(self.sim, self.obs_scales)
+        return observation_one(self.sim, self.obs_constants)
 
     # --- faces ----------------------------------------------------------------------------------
 
     def observation(self) -> np.ndarray:
-        return build_observation(self.sim, self.obs_scales)
+        return build_observation(self.sim, self.obs_scales, self.obs_constants)
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Readouts of every vehicle in the units of ``tcenv.envs.info.INFO`` (fresh arrays)."""

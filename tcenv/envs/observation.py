@@ -99,13 +99,18 @@ def _np_min(a, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _observe(S, I, X, P, scales, offset, low, high, body_mass, start, stop, out):
+def _observe(S, I, X, P, C, start, stop, out):
     """Rows ``start:stop`` of the observation into ``out`` (float32, one row per vehicle, from row 0).
+
+    ``C``: ``observation_constants`` (scales, offsets, bounds and the preset's mass, one array: at N = 1
+    numba's dispatch of each argument costs more than the loop).
 
     The table's entries in order, each ``(q - offset) / scale``, the speed-to-target entry from the
     normalised speed and target, then clipped to ``[low, high]``: numpy's operations one by one (this
     replaced the numpy expressions of 0.12.0, bit for bit; ``tests/sim/test_golden.py``).
     """
+    scales, offset, low, high = C[_C_SCALE], C[_C_OFFSET], C[_C_LOW], C[_C_HIGH]
+    body_mass = C[_C_MASS, 0]
     q = np.empty(N_OBS)
     for k in range(start, stop):
         w_e = S[k, L.S_WE]
@@ -135,17 +140,29 @@ def _observe(S, I, X, P, scales, offset, low, high, body_mass, start, stop, out)
             out[k - start, j] = np.float32(_np_min(_np_max(q[j], low[j]), high[j]))
 
 
-def build_observation(sim: Simulator, scales: np.ndarray) -> np.ndarray:
-    """The (N, 18) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``)."""
+_C_SCALE, _C_OFFSET, _C_LOW, _C_HIGH, _C_MASS = range(5)  # the rows of observation_constants
+
+
+def observation_constants(scales: np.ndarray, body_mass_kg: float) -> np.ndarray:
+    """``(5, 18)``: each entry's scale, offset, lower and upper bound, and (every column) the preset's mass (kg)."""
+    return np.vstack([np.asarray(scales, dtype=float), _OFFSET, _LOW64, _HIGH64, np.full(N_OBS, float(body_mass_kg))])
+
+
+def build_observation(sim: Simulator, scales: np.ndarray, constants: np.ndarray | None = None) -> np.ndarray:
+    """The (N, 18) float32 observation of every vehicle of ``sim`` (table: ``OBSERVATION``).
+
+    ``constants``: ``observation_constants(scales, ...)``, where the caller keeps them.
+    """
+    C = observation_constants(scales, sim.driveline.body.mass) if constants is None else constants
     out = np.empty((sim.n, N_OBS), dtype=np.float32)
-    _observe(sim.S, sim.I, sim.X, sim.P, scales, _OFFSET, _LOW64, _HIGH64, sim.driveline.body.mass, 0, sim.n, out)
+    _observe(sim.S, sim.I, sim.X, sim.P, C, 0, sim.n, out)
     return out
 
 
-def observation_one(sim: Simulator, scales: np.ndarray) -> np.ndarray:
-    """The observation of vehicle 0 (``build_observation(sim, scales)[0]``, from the same compiled loop)."""
+def observation_one(sim: Simulator, constants: np.ndarray) -> np.ndarray:
+    """The observation of vehicle 0 (``build_observation(sim, ...)[0]``, from the same compiled loop)."""
     out = np.empty((1, N_OBS), dtype=np.float32)
-    _observe(sim.S, sim.I, sim.X, sim.P, scales, _OFFSET, _LOW64, _HIGH64, sim.driveline.body.mass, 0, 1, out)
+    _observe(sim.S, sim.I, sim.X, sim.P, constants, 0, 1, out)
     return out[0]
 
 
