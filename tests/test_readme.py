@@ -80,3 +80,7 @@ def test_readme_physics_figures_are_what_the_commands_print(tmp_path):
     _as_printed(100 * (row["quadratic_kmh"] / row["actual_kmh"] - 1), q_pct)
     _as_printed(row["cubic_kmh"] - row["actual_kmh"], c_err)
     _as_printed(100 * (row["cubic_kmh"] / row["actual_kmh"] - 1), c_pct)
+
+
+def test_readme_is_a_users_page_of_at_most_250_lines():
+    assert len((ROOT / "README.md").read_text().splitlines()) <= 250
