@@ -20,7 +20,12 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.presets import load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import Suite
+from tcenv.sim.lower_bound import lower_bound_s
 from tcenv.sim.run import RunResult, accelerate
+
+#: a policy "beats" the reference on a scenario where it is faster by more than this fraction (a batch-dependent
+#: policy such as PPO may round differently in another batch than in the reference's seed run)
+BEATS_REFERENCE_SLACK = 1e-4
 
 RECORD_FIELDS = ("policy", "scenario", "time_s", "reached", "end_reason", "shifts", "fuel_kg", "energy_residual")
 
@@ -35,6 +40,15 @@ RESULTS_SCHEMA: dict[str, Any] = {
         "preset": {"type": "string"},
         "protections": {"type": "boolean"},
         "integrator": {"enum": ["fixed", "adaptive"]},
+        # per scenario: the certified lower bound on its time (null: no run can reach the target) and the
+        # reference's time (null where the reference did not run or reached nothing)
+        "bracket": {
+            "type": "array",
+            "items": {"type": "object", "required": ["scenario", "lower_bound_s", "reference_s"],
+                      "properties": {"scenario": {"type": "string"},
+                                     "lower_bound_s": {"type": ["number", "null"], "minimum": 0},
+                                     "reference_s": {"type": ["number", "null"], "minimum": 0}}},
+        },
         # policies that did not run, and why (incompatible with the preset or the rules, an extra missing,
         # an error during their run); every other policy's records are complete
         "skipped": {
@@ -57,6 +71,14 @@ RESULTS_SCHEMA: dict[str, Any] = {
                     "mean_fuel_kg": {"type": "number", "minimum": 0},
                     "gap_to_oracle_pct": {"type": ["number", "null"]},
                     "mean_scenario_gap_pct": {"type": ["number", "null"]},
+                    # the same two figures against the reference and against the lower bound (null where
+                    # the reference did not run, or a scenario has no finite bound)
+                    "gap_to_reference_pct": {"type": ["number", "null"]},
+                    "mean_scenario_gap_to_reference_pct": {"type": ["number", "null"]},
+                    "gap_to_bound_pct": {"type": ["number", "null"]},
+                    "mean_scenario_gap_to_bound_pct": {"type": ["number", "null"]},
+                    # scenarios on which this policy is faster than the reference (by more than 0.01 %)
+                    "beats_reference": {"type": "integer", "minimum": 0},
                 },
             },
         },
@@ -98,6 +120,7 @@ class BenchmarkResult:
         protections: whether the policies ran under the simulator's TCU protections.
         skipped: ``{"policy", "reason"}`` of each policy that did not run.
         integrator: the simulator's integrator (``"fixed"``: v0's and v1's; ``"adaptive"``: v2's).
+        lower_bounds: per scenario name, the certified lower bound on its time (s; inf: unreachable).
     """
 
     suite: Suite
@@ -108,6 +131,7 @@ class BenchmarkResult:
     protections: bool = False
     skipped: list[dict[str, str]] = dataclasses.field(default_factory=list)
     integrator: str = "fixed"
+    lower_bounds: dict[str, float] = dataclasses.field(default_factory=dict)
 
     def time(self, policy: str, scenario: str) -> float | None:
         for r in self.records:
@@ -116,11 +140,14 @@ class BenchmarkResult:
         raise KeyError((policy, scenario))
 
     def summary(self) -> list[dict[str, Any]]:
-        """Per policy: mean time and the gaps to the oracle, in two figures.
+        """Per policy: mean time and the gaps to the oracle, the reference and the lower bound, two figures each.
 
         A failure counts as the scenario's time limit. ``gap_to_oracle_pct`` is the gap of the mean time
         (long scenarios weigh most); ``mean_scenario_gap_pct`` the mean of the per-scenario gaps, in
-        which every scenario counts equally (short climbs hide inside the mean time).
+        which every scenario counts equally (short climbs hide inside the mean time). The same pair
+        against the reference (``*_to_reference_pct``, where it ran) and against the lower bound
+        (``*_to_bound_pct``); ``beats_reference`` counts the scenarios where the policy is faster than
+        the reference, which the leaderboard shows rather than hides.
         """
         limits = {s.name: s.time_limit_s for s in self.suite.scenarios}
 
@@ -129,27 +156,46 @@ class BenchmarkResult:
                     for r in self.records if r["policy"] == policy}
 
         oracle = times("oracle") if "oracle" in self.policies else None
+        reference = times("reference") if "reference" in self.policies else None
+        bound = self.lower_bounds if self.lower_bounds and all(
+            math.isfinite(self.lower_bounds.get(s.name, math.inf)) for s in self.suite.scenarios) else None
         rows = []
         for p in self.policies:
             rec = [r for r in self.records if r["policy"] == p]
             t = times(p)
-            mean = float(np.mean(list(t.values())))
+            mine = list(t.values())
+
+            g_o, g_os = _gaps(t, oracle)
+            g_r, g_rs = _gaps(t, reference)
+            g_b, g_bs = _gaps(t, bound)
+            beats = sum(1 for r in rec if reference is not None and r["reached"]
+                        and r["time_s"] < reference[r["scenario"]] * (1.0 - BEATS_REFERENCE_SLACK))
             rows.append({
-                "policy": p, "mean_time_s": mean,
+                "policy": p, "mean_time_s": float(np.mean(mine)),
                 "reached": sum(r["reached"] for r in rec), "failed": sum(not r["reached"] for r in rec),
                 "mean_shifts": float(np.mean([r["shifts"] for r in rec])),
                 "mean_fuel_kg": float(np.mean([r["fuel_kg"] for r in rec])),
-                "gap_to_oracle_pct": gap_of_mean_time_pct(list(t.values()), [oracle[s] for s in t]) if oracle
-                else None,
-                "mean_scenario_gap_pct": mean_scenario_gap_pct(list(t.values()), [oracle[s] for s in t]) if oracle
-                else None,
+                "gap_to_oracle_pct": g_o, "mean_scenario_gap_pct": g_os,
+                "gap_to_reference_pct": g_r, "mean_scenario_gap_to_reference_pct": g_rs,
+                "gap_to_bound_pct": g_b, "mean_scenario_gap_to_bound_pct": g_bs,
+                "beats_reference": beats,
             })
         return rows
+
+    def bracket(self) -> list[dict[str, Any]]:
+        """Per scenario: the lower bound and the reference's time (s; None where there is none)."""
+        out = []
+        for sc in self.suite.scenarios:
+            lb = self.lower_bounds.get(sc.name, math.inf)
+            ref = next((r["time_s"] for r in self.records if r["policy"] == "reference" and r["scenario"] == sc.name),
+                       None)
+            out.append({"scenario": sc.name, "lower_bound_s": lb if math.isfinite(lb) else None, "reference_s": ref})
+        return out
 
     def to_json(self) -> dict[str, Any]:
         return {"suite": self.suite.name, "suite_version": self.suite.version, "tcenv_version": __version__,
                 "preset": self.preset, "protections": self.protections, "integrator": self.integrator,
-                "skipped": self.skipped,
+                "skipped": self.skipped, "bracket": self.bracket(),
                 "summary": self.summary(), "records": self.records}
 
     def write(self, out: Path) -> list[Path]:
@@ -168,26 +214,48 @@ class BenchmarkResult:
         rules = (", TCU protections on" if self.protections else "") + (
             f", {self.integrator} integrator" if self.integrator != "fixed" else "")
         lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}{rules}", "",
-                 "| policy | mean time s | gap to oracle (mean time) | mean per-scenario gap | reached | failed | "
-                 "shifts | fuel kg |",
-                 "|---|---|---|---|---|---|---|---|"]
+                 "Gaps as the gap of the mean time / the mean of the per-scenario gaps; a failure counts as the "
+                 "scenario's time limit.", "",
+                 "| policy | mean time s | gap to oracle | gap to reference | gap to lower bound | faster than "
+                 "reference | reached | failed | shifts | fuel kg |",
+                 "|---|---|---|---|---|---|---|---|---|---|"]
+
+        def pair(r: dict[str, Any], mean: str, per: str) -> str:
+            if r[mean] is None:
+                return "n/a"
+            return f"{r[mean]:+.2f} % / {r[per]:+.2f} %"
+
         for r in sorted(self.summary(), key=lambda r: r["mean_time_s"]):
-            gap = "n/a" if r["gap_to_oracle_pct"] is None else f"{r['gap_to_oracle_pct']:+.2f} %"
-            per = "n/a" if r["mean_scenario_gap_pct"] is None else f"{r['mean_scenario_gap_pct']:+.2f} %"
-            lines.append(f"| {r['policy']} | {r['mean_time_s']:.2f} | {gap} | {per} | {r['reached']} | {r['failed']} | "
-                         f"{r['mean_shifts']:.1f} | {r['mean_fuel_kg']:.3f} |")
+            beats = "n/a" if "reference" not in self.policies else str(r["beats_reference"])
+            lines.append(f"| {r['policy']} | {r['mean_time_s']:.2f} | "
+                         f"{pair(r, 'gap_to_oracle_pct', 'mean_scenario_gap_pct')} | "
+                         f"{pair(r, 'gap_to_reference_pct', 'mean_scenario_gap_to_reference_pct')} | "
+                         f"{pair(r, 'gap_to_bound_pct', 'mean_scenario_gap_to_bound_pct')} | {beats} | "
+                         f"{r['reached']} | {r['failed']} | {r['mean_shifts']:.1f} | {r['mean_fuel_kg']:.3f} |")
         if self.skipped:
             lines += ["", "Skipped (did not run):", ""] + [f"- {s['policy']}: {s['reason']}" for s in self.skipped]
-        lines += ["", "Time to target speed per scenario, s (failures: the end reason); a failure counts as the "
-                  "scenario's time limit in the mean.", "",
-                  "| scenario | " + " | ".join(self.policies) + " |", "|---" * (len(self.policies) + 1) + "|"]
+        lines += ["", "Time to target speed per scenario, s (failures: the end reason); lower bound: no command "
+                  "sequence is faster (n/a: none reaches the target).", "",
+                  "| scenario | lower bound | " + " | ".join(self.policies) + " |",
+                  "|---" * (len(self.policies) + 2) + "|"]
+        bracket = {b["scenario"]: b for b in self.bracket()}
         for sc in names:
-            cells = []
+            lb = bracket[sc]["lower_bound_s"]
+            cells = ["n/a" if lb is None else f"{lb:.2f}"]
             for p in self.policies:
                 r = next(x for x in self.records if x["policy"] == p and x["scenario"] == sc)
                 cells.append(f"{r['time_s']:.2f}" if r["reached"] else r["end_reason"])
             lines.append(f"| {sc} | " + " | ".join(cells) + " |")
         return "\n".join(lines) + "\n"
+
+
+def _gaps(times: dict[str, float], ref: dict[str, float] | None) -> tuple[float | None, float | None]:
+    """The gap of the mean time and the mean per-scenario gap of ``times`` to ``ref`` (by scenario), in %."""
+    if ref is None:
+        return None, None
+    mine = list(times.values())
+    theirs = [ref[s] for s in times]
+    return gap_of_mean_time_pct(mine, theirs), mean_scenario_gap_pct(mine, theirs)
 
 
 def policy_records(spec: str, scenarios: Sequence[Scenario], res: RunResult) -> list[dict[str, Any]]:
@@ -286,7 +354,8 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
     # records in the order of the policies, however the runs finished
     ran = [p for p in policies if p in done]
     records = [r for p in ran for r in done[p]]
-    return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped, integrator)
+    bounds = {sc.name: lower_bound_s(config, sc) for sc in scenarios}
+    return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped, integrator, bounds)
 
 
 def run_key(suite: Suite, preset: str, protections: bool, spec: str, policy: Policy,

@@ -5,7 +5,8 @@ or an instance), ``make_policy("maps/my_map.toml")`` (a shift map).
 
 Registered names map to lazy ``"module:attr"`` entry points, as Gymnasium's registry does: nothing is
 imported until a policy is made, so the registry imports no policy module and no policy module needs
-the registry (the oracle keeps its own seed list).
+the registry, but the reference, which is seeded by every registered policy (the oracle keeps its own
+seed list of schedule-type policies).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ POLICIES: dict[str, str] = {
     "tractive-envelope": "agents.baselines.tractive_envelope:TractiveEnvelopePolicy",
     "envelope-search": "agents.search.envelope_search:EnvelopeSearchPolicy",
     "oracle": "agents.search.oracle:OraclePolicy",
+    "reference": "agents.search.reference:ReferencePolicy",
     "random": "agents.baselines.random_policy:RandomPolicy",
     "ppo": "agents.rl.ppo:load_ppo_policy",
     "ppo-v1": "agents.rl.ppo:load_ppo_v1_policy",

@@ -259,3 +259,12 @@ def test_ray_options_without_the_ray_extra_say_what_to_install(monkeypatch, tmp_
     pytest.importorskip("stable_baselines3")
     with pytest.raises(SystemExit, match=r"needs the ray extra"):
         main(["train", "--ray", "--seeds", "0,1", "--out", str(tmp_path)])
+
+
+def test_bench_out_naming_an_existing_file_is_a_clear_error(tiny_suite, tmp_path, no_benchmark):
+    out = tmp_path / "results.json"
+    out.write_text("{}")
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--suite", str(tiny_suite), "--policies", "paper", "--out", str(out), "--no-progress"])
+    assert f"--out {str(out)!r} is a file: allowed a directory" in str(exc.value.code)
+    assert out.read_text() == "{}"  # left alone

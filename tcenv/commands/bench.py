@@ -12,7 +12,8 @@ from agents.cluster import DEFAULT_CHUNK  # a constant: the package imports no R
 if TYPE_CHECKING:
     from agents.benchmark import Distributor
 
-DEFAULT_POLICIES = "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1"
+DEFAULT_POLICIES = (
+    "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1,reference")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -61,8 +62,10 @@ def run(args: argparse.Namespace) -> int:
 
     from agents.benchmark import RecordStore, run_benchmark
     from tcenv.config.suites import load_suite
-    from tcenv.plots.bench import plot_gap, plot_traces
+    from tcenv.plots.bench import plot_bracket, plot_gap, plot_traces
 
+    if args.out.exists() and not args.out.is_dir():
+        raise SystemExit(f"tcenv bench: --out {str(args.out)!r} is a file: allowed a directory (new or existing)")
     suite = load_suite(args.suite)
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
     if not policies:
@@ -87,6 +90,11 @@ def run(args: argparse.Namespace) -> int:
     if result.policies:
         files.append(plot_gap(result.summary(), out / "gap_to_oracle.png",
                               f"Suite {suite.name} v{suite.version}: gap to the oracle"))
+        if "reference" in result.policies:
+            times = {p: {r["scenario"]: r["time_s"] for r in result.records if r["policy"] == p}
+                     for p in result.policies}
+            files.append(plot_bracket(result.bracket(), times, out / "bracket.png",
+                                      f"Suite {suite.name} v{suite.version}: the bracket per scenario"))
     # the fastest policy on the trace scenario, beside the paper's schedule
     reached = [p for p in result.policies if result.time(p, sc) is not None]
     best = min(reached, key=lambda p: result.time(p, sc) or 0.0) if reached else \

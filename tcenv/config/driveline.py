@@ -215,7 +215,7 @@ class ConverterConfig(Config):
         model_keys = ("eta1", "i1", "kh0", "k0")
         table_keys = ("table", "convention", "torque_ratio_points", "lambda_diameter_m", "lambda_density_kg_m3",
                       "lambda_gravity_m_s2")
-        forbidden = table_keys if self.model != "table" else model_keys
+        forbidden: tuple[str, ...] = table_keys if self.model != "table" else model_keys
         if self.model == "quadratic":
             forbidden = (*forbidden, "kh0")
         for k in forbidden:

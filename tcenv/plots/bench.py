@@ -1,4 +1,4 @@
-"""Benchmark figures: gap to the oracle per policy, and traces of two policies on one scenario."""
+"""Benchmark figures: gap to the oracle per policy, the bracket per scenario, traces of two policies on one scenario."""
 
 from __future__ import annotations
 
@@ -33,6 +33,44 @@ def plot_gap(summary: list[dict[str, Any]], path: Path, title: str) -> Path:
     ax.set_title(title)
     ax.set_xlim(min(0.0, min(gaps, default=0.0)) - 1, max(gaps, default=1.0) * 1.45 + 1)
     ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_bracket(bracket: list[dict[str, Any]], times: dict[str, dict[str, float | None]], path: Path,
+                 title: str) -> Path:
+    """Per scenario, the bracket [lower bound, reference] and every policy's time, relative to the reference.
+
+    ``bracket``: ``{"scenario", "lower_bound_s", "reference_s"}`` per scenario (``BenchmarkResult.bracket``);
+    ``times``: per policy, the time of each scenario (None: not reached, not drawn).
+    """
+    rows = [b for b in bracket if b["reference_s"]]
+    fig, ax = plt.subplots(figsize=(9, 0.5 * len(rows) + 2.0))
+    markers = "o^sDv<>pPX*h"
+    for y, b in enumerate(rows):
+        ref = b["reference_s"]
+        if b["lower_bound_s"] is not None:
+            lb = 100.0 * (b["lower_bound_s"] / ref - 1.0)
+            ax.plot([lb, 0.0], [y, y], color="0.75", lw=6, solid_capstyle="butt",
+                    label="bracket: lower bound to reference" if y == 0 else None)
+            ax.plot([lb], [y], "|", color="k", ms=14)
+    for j, (policy, per) in enumerate(t for t in times.items() if t[0] != "reference"):
+        xs, ys = [], []
+        for y, b in enumerate(rows):
+            t = per.get(b["scenario"])
+            if t is not None:
+                xs.append(100.0 * (t / b["reference_s"] - 1.0))
+                ys.append(y)
+        ax.plot(xs, ys, markers[j % len(markers)], ms=5, alpha=0.8, label=policy, ls="none")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_yticks(range(len(rows)), [b["scenario"] for b in rows])
+    ax.invert_yaxis()
+    ax.set_xlabel("time relative to the reference [%] (the bar: from the certified lower bound to the reference)")
+    ax.set_title(title)
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

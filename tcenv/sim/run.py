@@ -157,3 +157,30 @@ def accelerate(
     return RunResult(scen, trace, np.array(cmds).reshape(-1, n, 3), target_time, reasons, milestones,
                      sim.energy_audit(state_at_end),
                      at_end("shifts"), at_end("fuel"), at_end("rejected"), at_end("queued"), done_at.copy())
+
+
+def replay(sim: Simulator, scenarios: Sequence[Scenario], commands: np.ndarray, control_period_s: float = 0.1,
+           time_limits_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Open-loop runs: vehicle ``k`` of ``sim`` gets ``commands[t, k]`` in period ``t`` (the last row held after).
+
+    The loop of ``accelerate`` without readouts or traces: a vehicle is frozen when it reaches its target,
+    stalls or reaches its time limit (its scenario's, or ``time_limits_s``), so commands replayed from a
+    run of ``accelerate`` give that run's times to the bit. ``commands``: (T, N, 3) valid commands.
+    Returns the target times (s, NaN where not reached) and each vehicle's speed at its end (m/s).
+    """
+    n = len(scenarios)
+    if commands.ndim != 3 or commands.shape[1:] != (n, L.NU) or commands.shape[0] < 1:
+        raise ValueError(f"commands must have shape (T >= 1, {n}, 3), got {commands.shape}")
+    sim.reset(list(scenarios))
+    limit = np.array([s.time_limit_s for s in scenarios]) if time_limits_s is None else np.asarray(time_limits_s)
+    S, I = sim.S, sim.I
+    period = 0
+    while True:
+        done = (I[:, L.I_STALLED] == 1) | np.isfinite(S[:, L.S_T_TARGET]) | (S[:, L.S_T] >= limit - 1e-9)
+        I[done, L.I_FROZEN] = 1
+        if done.all():
+            break
+        u = commands[min(period, commands.shape[0] - 1)]
+        sim.advance_valid(np.ascontiguousarray(u, dtype=float), control_period_s)
+        period += 1
+    return S[:, L.S_T_TARGET].copy(), S[:, L.S_WV] * sim.P[L.P_R]

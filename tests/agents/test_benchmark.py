@@ -51,7 +51,8 @@ def test_results_json_validates_against_schema(tiny, tmp_path):
     assert {r["policy"] for r in rows} == {"paper", "tractive-optimal", "random"}
     assert len(files) == 3
     md = res.leaderboard()
-    assert "| policy | mean time s | gap to oracle (mean time) | mean per-scenario gap |" in md and "flat-0-25" in md
+    assert "| policy | mean time s | gap to oracle | gap to reference | gap to lower bound |" in md
+    assert "flat-0-25" in md
 
 
 def test_schema_rejects_a_broken_record():
@@ -144,7 +145,7 @@ def test_bench_cli_writes_everything(tiny, tmp_path, monkeypatch, capsys):
         assert summary[p]["mean_time_s"] == pytest.approx(mean, rel=1e-12)
         assert summary[p]["gap_to_oracle_pct"] == pytest.approx(gap, rel=1e-9)
         assert summary[p]["mean_scenario_gap_pct"] == pytest.approx(per, rel=1e-9)
-        assert f"| {p} | {mean:.2f} | {gap:+.2f} % | {per:+.2f} % |" in text
+        assert f"| {p} | {mean:.2f} | {gap:+.2f} % / {per:+.2f} % |" in text
     # the two figures differ here (the short climb weighs more in the mean of the gaps), so neither stands in
     # for the other unnoticed
     assert summary["paper"]["gap_to_oracle_pct"] != pytest.approx(summary["paper"]["mean_scenario_gap_pct"], abs=0.1)
@@ -199,3 +200,61 @@ def test_both_gap_figures_by_hand(tiny):
     assert rows["b"]["mean_time_s"] == pytest.approx((20.0 + limit) / 2)
     assert rows["b"]["mean_scenario_gap_pct"] == pytest.approx(100 * (limit / 4.0 - 1) / 2)
     assert rows["b"]["failed"] == 1 and rows["oracle"]["mean_scenario_gap_pct"] == 0.0
+
+
+def test_summary_reads_gaps_against_the_reference_and_the_bound_and_shows_who_beats_the_reference(tiny):
+    from agents.benchmark import BenchmarkResult
+
+    suite = load_suite(tiny)
+
+    def rec(policy, scenario, t):
+        return {"policy": policy, "scenario": scenario, "time_s": t, "reached": True, "end_reason": "target",
+                "shifts": 1, "fuel_kg": 0.1, "energy_residual": 0.0}
+
+    # reference 20 s and 4 s, bound 10 s and 2 s; "a" 1 s slower on each; "fast" beats the reference on the climb
+    records = [rec("reference", "flat-0-25", 20.0), rec("reference", "hill-0-12", 4.0),
+               rec("a", "flat-0-25", 21.0), rec("a", "hill-0-12", 5.0),
+               rec("fast", "flat-0-25", 20.0), rec("fast", "hill-0-12", 3.9)]
+    bounds = {"flat-0-25": 10.0, "hill-0-12": 2.0}
+    result = BenchmarkResult(suite, "paper-14t", ["reference", "a", "fast"], records, {}, lower_bounds=bounds)
+    rows = {r["policy"]: r for r in result.summary()}
+    assert rows["a"]["gap_to_reference_pct"] == pytest.approx(100 * (26.0 / 24.0 - 1))
+    assert rows["a"]["mean_scenario_gap_to_reference_pct"] == pytest.approx(15.0)
+    assert rows["a"]["gap_to_bound_pct"] == pytest.approx(100 * (26.0 / 12.0 - 1))
+    assert rows["a"]["mean_scenario_gap_to_bound_pct"] == pytest.approx(100 * (1.1 + 1.5) / 2)
+    assert rows["a"]["gap_to_oracle_pct"] is None  # no oracle ran: the old fields keep their meaning
+    assert [rows[p]["beats_reference"] for p in ("reference", "a", "fast")] == [0, 0, 1]
+    assert result.bracket() == [{"scenario": "flat-0-25", "lower_bound_s": 10.0, "reference_s": 20.0},
+                                {"scenario": "hill-0-12", "lower_bound_s": 2.0, "reference_s": 4.0}]
+    board = result.leaderboard()
+    assert "| fast | 11.95 |" in board and "| 1 |" in board  # the policy that beats the reference is shown
+    assert "| hill-0-12 | 2.00 | 4.00 | 5.00 | 3.90 |" in board
+    doc = result.to_json()
+    jsonschema.validate(doc, RESULTS_SCHEMA)
+    # a scenario no run can reach has no bound: null in the bracket, and no gap to the bound
+    unreachable = BenchmarkResult(suite, "paper-14t", ["reference", "a"], records[:4], {},
+                                  lower_bounds={"flat-0-25": 10.0, "hill-0-12": float("inf")})
+    assert unreachable.bracket()[1]["lower_bound_s"] is None
+    assert {r["policy"]: r for r in unreachable.summary()}["a"]["gap_to_bound_pct"] is None
+    jsonschema.validate(unreachable.to_json(), RESULTS_SCHEMA)
+
+
+def test_bench_cli_with_the_reference_draws_the_bracket(tiny, tmp_path, monkeypatch, capsys):
+    import agents.search.reference
+
+    monkeypatch.setenv("TCENV_CACHE_DIR", str(tmp_path / "cache"))
+    # the reference seeded by the paper's schedule alone, so that the test needs no oracle search
+    monkeypatch.setattr(agents.search.reference, "seed_names", lambda: ["paper"])
+    out = tmp_path / "bench"
+    assert main(["bench", "--suite", str(tiny), "--policies", "paper,reference", "--out", str(out),
+                 "--no-progress"]) == 0
+    assert (out / "bracket.png").is_file()
+    data = json.loads((out / "results.json").read_text())
+    jsonschema.validate(data, RESULTS_SCHEMA)
+    times = {(r["policy"], r["scenario"]): r["time_s"] for r in data["records"]}
+    for b in data["bracket"]:
+        ref = b["reference_s"]
+        assert b["lower_bound_s"] < ref == times["reference", b["scenario"]] <= times["paper", b["scenario"]]
+    summary = {r["policy"]: r for r in data["summary"]}
+    assert summary["paper"]["beats_reference"] == 0 and summary["paper"]["gap_to_reference_pct"] >= 0.0
+    assert "gap to lower bound" in capsys.readouterr().out
