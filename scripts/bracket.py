@@ -14,6 +14,7 @@ bound stand, and writes everything to ``--out`` as JSON.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -21,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.benchmark import BEATS_REFERENCE_SLACK, run_benchmark
+from agents.benchmark import BEATS_REFERENCE_SLACK, BenchmarkResult, run_benchmark
 from agents.registry import POLICIES
 from agents.rl.validation import validation_scenarios
 from tcenv.config.suites import Suite, load_suite
@@ -42,11 +43,24 @@ def scenario_set(spec: str) -> Suite:
     return load_suite(spec)
 
 
-def check(suite: Suite, protections: bool) -> dict[str, Any]:
-    """Every registered policy and the reference on ``suite`` under one rule set: who beats it, the bracket."""
+def check(suite: Suite, protections: bool, chunk: int) -> dict[str, Any]:
+    """Every registered policy and the reference on ``suite`` under one rule set: who beats it, the bracket.
+
+    The suite runs in chunks of ``chunk`` scenarios, each a benchmark of its own (every policy and the
+    reference's seeds run on the same chunk), merged into one result.
+    """
     policies = [p for p in POLICIES if p != "random"]
     t0 = time.perf_counter()
-    res = run_benchmark(suite, policies, protections=protections)
+    parts = []
+    for at in range(0, len(suite.scenarios), chunk):
+        part = dataclasses.replace(suite, scenarios=suite.scenarios[at:at + chunk])
+        parts.append(run_benchmark(part, policies, protections=protections))
+        print(f"  {suite.name}: {at + len(part.scenarios)} of {len(suite.scenarios)} scenarios", flush=True)
+    ran = [p for p in policies if all(p in r.policies for r in parts)]
+    records = [r for part in parts for r in part.records if r["policy"] in ran]
+    res = BenchmarkResult(suite, parts[0].preset, ran, records, {}, protections,
+                          [s for part in parts for s in part.skipped], parts[0].integrator,
+                          {k: v for part in parts for k, v in part.lower_bounds.items()})
     wall = time.perf_counter() - t0
     ref = {r["scenario"]: r["time_s"] for r in res.records if r["policy"] == "reference"}
     beaten = []
@@ -62,7 +76,7 @@ def check(suite: Suite, protections: bool) -> dict[str, Any]:
             "policies": res.policies, "skipped": res.skipped, "beaten": beaten,
             "scenarios_beaten": len({b["scenario"] for b in beaten}),
             "mean_bracket_width_pct": 100.0 * float(np.mean(widths)) if widths else None,
-            "summary": res.summary(), "bracket": res.bracket(), "wall_s": wall}
+            "summary": res.summary(), "bracket": res.bracket(), "records": res.records, "wall_s": wall}
 
 
 def main() -> None:
@@ -70,13 +84,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sets", default="default,heldout", help="comma-separated: suite names, validation, random:N:SEED")
     ap.add_argument("--rules", default="v0,v1", help="comma-separated: v0 (no protections), v1 (TCU protections)")
+    ap.add_argument("--chunk", type=int, default=50, help="scenarios per benchmark run (memory; default 50)")
     ap.add_argument("--out", type=Path, default=Path("out/bracket.json"))
     args = ap.parse_args()
     rows = []
     for spec in args.sets.split(","):
         suite = scenario_set(spec.strip())
         for rules in args.rules.split(","):
-            row = check(suite, protections=rules.strip() == "v1")
+            row = check(suite, protections=rules.strip() == "v1", chunk=args.chunk)
             rows.append(row)
             by = {r["policy"]: r for r in row["summary"]}
             oracle = by.get("oracle", {})

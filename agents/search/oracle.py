@@ -58,6 +58,9 @@ SEED_POLICIES: tuple[Callable[[], Policy], ...] = (
 #: cache).
 SEARCH_VERSION = "0.4.0"
 
+#: scenarios whose searches run side by side in one batch (their populations together)
+SEARCH_CHUNK = 16
+
 
 def cache_dir() -> Path:
     """Directory of the oracle's JSON cache: ``$TCENV_CACHE_DIR``, default ``~/.cache/tcenv``."""
@@ -193,9 +196,12 @@ class OraclePolicy(SchedulePolicy):
         results: list[OracleResult | None] = [
             OracleResult(**json.loads(p.read_text())) if self.use_cache and p.is_file() else None for p in paths]
         todo = [i for i, r in enumerate(results) if r is None]
-        if todo:
-            solved = self._search([scenarios[i] for i in todo], config, substep_s, protections, integrator)
-            for i, res in zip(todo, solved, strict=True):
+        # a chunk of searches at a time: a batch holds every population of its chunk with a full trace, and
+        # 200 scenarios at once took more than 22 GB (each search's result is the same either way)
+        for at in range(0, len(todo), SEARCH_CHUNK):
+            chunk = todo[at:at + SEARCH_CHUNK]
+            solved = self._search([scenarios[i] for i in chunk], config, substep_s, protections, integrator)
+            for i, res in zip(chunk, solved, strict=True):
                 results[i] = res
         done = [r for r in results if r is not None]
         texts = [json.dumps(dataclasses.asdict(r), indent=2) for r in done]

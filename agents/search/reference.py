@@ -4,7 +4,8 @@ A policy's run is a sequence of commands, one ``[gear, lock-up, throttle]`` per 
 and the simulator is deterministic: replayed open-loop, the sequence gives the run's time to the bit
 (``tcenv.sim.run.replay``). So the reference starts from the runs of every registered policy on the
 scenario (the oracle, the learnt ones and the rule-based ones, under the same rules and numerics)
-and keeps the fastest; it is then improved by a local search over the sequence itself:
+and keeps the fastest two distinct runs; each is then improved by a local search over the sequence
+itself, and the faster result is the reference:
 
 - every change of a command (an upshift, a lock-up engagement or release, a throttle step) moved
   earlier or later by 1 to ``max_shift`` periods;
@@ -57,7 +58,7 @@ class ReferenceResult:
         time_s: its time to the target speed (s), None where no seed reached it.
         commands: ``[gear, lock-up, throttle]`` per control period up to the target.
         seeds: each seed policy's time (s, None where not reached), by name.
-        start: the seed the search started from.
+        start: the seed whose search gave the result.
         rounds, evaluations: local-search rounds and simulated candidates.
     """
 
@@ -118,6 +119,7 @@ class ReferencePolicy(Policy):
         seeds: names of registered policies to seed with (default: every registered one but ``NOT_SEEDS``).
         max_rounds: local-search rounds at most.
         max_shift, finish_periods: the neighbourhood (see ``candidates``).
+        starts: the fastest distinct seed runs of each scenario searched from, each on its own.
         use_cache: read and write the JSON cache.
         progress: a line per round on stderr (default: when stderr is a terminal).
     """
@@ -128,7 +130,8 @@ class ReferencePolicy(Policy):
     batch_invariant = False
 
     def __init__(self, seeds: Sequence[str] | None = None, max_rounds: int = 30, max_shift: int = 3,
-                 finish_periods: int = 25, use_cache: bool = True, progress: bool | None = None) -> None:
+                 finish_periods: int = 25, starts: int = 2, use_cache: bool = True,
+                 progress: bool | None = None) -> None:
         self.seeds = list(seed_names() if seeds is None else seeds)
         unknown = [s for s in self.seeds if s not in POLICIES or s in NOT_SEEDS]
         if unknown:
@@ -136,6 +139,7 @@ class ReferencePolicy(Policy):
         self.max_rounds = max_rounds
         self.max_shift = max_shift
         self.finish_periods = finish_periods
+        self.starts = starts
         self.use_cache = use_cache
         self.progress = sys.stderr.isatty() if progress is None else progress
         self.results: list[ReferenceResult] = []
@@ -144,7 +148,7 @@ class ReferencePolicy(Policy):
 
     def settings(self) -> dict[str, Any]:
         return {"max_rounds": self.max_rounds, "max_shift": self.max_shift, "finish_periods": self.finish_periods,
-                "control_period_s": CONTROL_PERIOD_S}
+                "starts": self.starts, "control_period_s": CONTROL_PERIOD_S}
 
     # --- as a policy ------------------------------------------------------------------------------
 
@@ -165,6 +169,7 @@ class ReferencePolicy(Policy):
         return self._commands[period, np.arange(readout.time.size)]
 
     def cache_files(self) -> dict[str, str]:
+        """The reference's cache files of the last ``solve_many``, and those its seeds computed (the oracle's)."""
         return dict(self._files)
 
     # --- the search -------------------------------------------------------------------------------
@@ -197,8 +202,11 @@ class ReferencePolicy(Policy):
         results: list[ReferenceResult | None] = [
             ReferenceResult(**json.loads(p.read_text())) if self.use_cache and p.is_file() else None for p in paths]
         todo = [i for i, r in enumerate(results) if r is None]
+        seed_files: dict[str, str] = {}
         if todo:
             solved = self._search([scenarios[i] for i in todo], seeds, config, substep_s, protections, integrator)
+            for pol in seeds.values():  # the oracle's, say: a distributed benchmark writes them where it gathers
+                seed_files.update(pol.cache_files())
             for i, res in zip(todo, solved, strict=True):
                 results[i] = res
         done = [r for r in results if r is not None]
@@ -206,39 +214,53 @@ class ReferencePolicy(Policy):
         if self.use_cache:
             for i in todo:
                 write_cache_file(paths[i], texts[i])
-        self._files = {f"reference/{p.name}": text for p, text in zip(paths, texts, strict=True)}
+        self._files = {**seed_files, **{f"reference/{p.name}": text for p, text in zip(paths, texts, strict=True)}}
         return done
 
     def _search(self, scenarios: list[Scenario], seeds: dict[str, Policy], config: DrivelineConfig,
                 substep_s: float, protections: bool, integrator: str) -> list[ReferenceResult]:
         n = len(scenarios)
         limits = np.array([sc.time_limit_s for sc in scenarios])
-        best_time = np.full(n, np.inf)
-        best_cmds: list[np.ndarray] = [np.zeros((1, 3))] * n
-        best_name = [""] * n
         seed_times: list[dict[str, float | None]] = [{} for _ in scenarios]
+        runs: list[list[tuple[float, str, np.ndarray]]] = [[] for _ in scenarios]  # (time, seed, commands)
         for name, pol in seeds.items():
             res = accelerate(pol, scenarios, preset=config, substep_s=substep_s, protections=protections,
                              integrator=integrator)
             for k in range(n):
                 t = float(res.target_time[k])
                 seed_times[k][name] = t if np.isfinite(t) else None
-                if np.isfinite(t) and t < best_time[k]:
-                    best_time[k], best_name[k] = t, name
-                    best_cmds[k] = res.commands[:int(res.end_index[k]), k, :].copy()
+                if np.isfinite(t):
+                    runs[k].append((t, name, res.commands[:int(res.end_index[k]), k, :].copy()))
+        # search units: each scenario's fastest `starts` distinct seed runs, each searched on its own
+        unit_k: list[int] = []
+        unit_time: list[float] = []
+        unit_name: list[str] = []
+        unit_cmds: list[np.ndarray] = []
+        for k in range(n):
+            kept: list[np.ndarray] = []
+            for t, name, cmds in sorted(runs[k], key=lambda r: r[0]):
+                if len(kept) == self.starts:
+                    break
+                if any(c.shape == cmds.shape and np.array_equal(c, cmds) for c in kept):
+                    continue
+                kept.append(cmds)
+                unit_k.append(k)
+                unit_time.append(t)
+                unit_name.append(name)
+                unit_cmds.append(cmds)
         evaluations = [0] * n
         rounds = [0] * n
-        active = [k for k in range(n) if np.isfinite(best_time[k])]
+        active = list(range(len(unit_k)))
         sims: dict[int, Simulator] = {}
         for rnd in range(self.max_rounds):
             if not active:
                 break
-            batch_k, batch_c = [], []
-            for k in active:
+            batch_u, batch_c = [], []
+            for u in active:
                 # room after the target for moves that make the run slower than the best: padded with its last row
-                base = np.vstack([best_cmds[k], np.repeat(best_cmds[k][-1:], 5, axis=0)])
-                cands = candidates(base, len(best_cmds[k]) - 1, self.max_shift, self.finish_periods)
-                batch_k += [k] * len(cands)
+                base = np.vstack([unit_cmds[u], np.repeat(unit_cmds[u][-1:], 5, axis=0)])
+                cands = candidates(base, len(unit_cmds[u]) - 1, self.max_shift, self.finish_periods)
+                batch_u += [u] * len(cands)
                 batch_c += cands
             if not batch_c:
                 break
@@ -250,26 +272,34 @@ class ReferencePolicy(Policy):
                 cmds[len(c):, j] = c[-1]
             if m not in sims:
                 sims[m] = Simulator(config, n=m, substep_s=substep_s, protections=protections, integrator=integrator)
-            ks = np.array(batch_k)
-            # a candidate slower than the best is of no use: its run stops just after the best time
-            times, _ = replay(sims[m], [scenarios[k] for k in batch_k], cmds, CONTROL_PERIOD_S,
-                              np.minimum(limits[ks], best_time[ks] + CONTROL_PERIOD_S))
+            us = np.array(batch_u)
+            ks = np.array([unit_k[u] for u in batch_u])
+            best_of = np.array([unit_time[u] for u in batch_u])
+            # a candidate slower than its unit's best is of no use: its run stops just after that time
+            times, _ = replay(sims[m], [scenarios[k] for k in ks], cmds, CONTROL_PERIOD_S,
+                              np.minimum(limits[ks], best_of + CONTROL_PERIOD_S))
             still = []
-            for k in active:
-                idx = np.nonzero(ks == k)[0]
-                evaluations[k] += idx.size
-                rounds[k] += 1
+            for u in active:
+                idx = np.nonzero(us == u)[0]
+                evaluations[unit_k[u]] += idx.size
                 found = np.where(np.isfinite(times[idx]), times[idx], np.inf)
                 j = int(np.argmin(found))
-                if found[j] < best_time[k] - 1e-9:
-                    best_time[k] = float(found[j])
-                    c = batch_c[int(idx[j])]
-                    best_cmds[k] = c[:int(np.ceil(best_time[k] / CONTROL_PERIOD_S - 1e-9))]
-                    still.append(k)
+                if found[j] < unit_time[u] - 1e-9:
+                    unit_time[u] = float(found[j])
+                    unit_cmds[u] = batch_c[int(idx[j])][:int(np.ceil(unit_time[u] / CONTROL_PERIOD_S - 1e-9))]
+                    still.append(u)
+            for k in {unit_k[u] for u in active}:
+                rounds[k] += 1
             if self.progress:
-                print(f"reference: round {rnd + 1}, {m} candidates, {len(still)} of {n} scenarios improved",
+                print(f"reference: round {rnd + 1}, {m} candidates, {len(still)} of {len(unit_k)} searches improved",
                       file=sys.stderr)
             active = still
+        best_time = np.full(n, np.inf)
+        best_cmds: list[np.ndarray] = [np.zeros((1, 3))] * n
+        best_name = [""] * n
+        for u, k in enumerate(unit_k):
+            if unit_time[u] < best_time[k]:
+                best_time[k], best_cmds[k], best_name[k] = unit_time[u], unit_cmds[u], unit_name[u]
         return [ReferenceResult(float(best_time[k]) if np.isfinite(best_time[k]) else None,
                                 best_cmds[k].tolist(), seed_times[k], best_name[k], rounds[k], evaluations[k])
                 for k in range(n)]

@@ -47,7 +47,7 @@ def plot_bracket(bracket: list[dict[str, Any]], times: dict[str, dict[str, float
     ``times``: per policy, the time of each scenario (None: not reached, not drawn).
     """
     rows = [b for b in bracket if b["reference_s"]]
-    fig, ax = plt.subplots(figsize=(9, 0.5 * len(rows) + 2.0))
+    fig, ax = plt.subplots(figsize=(11, 0.5 * len(rows) + 2.0))
     markers = "o^sDv<>pPX*h"
     for y, b in enumerate(rows):
         ref = b["reference_s"]
@@ -70,7 +70,7 @@ def plot_bracket(bracket: list[dict[str, Any]], times: dict[str, dict[str, float
     ax.set_xlabel("time relative to the reference [%] (the bar: from the certified lower bound to the reference)")
     ax.set_title(title)
     ax.grid(axis="x", alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -52,7 +52,7 @@ from tcenv.sim.simulator import Simulator
 #: speed intervals of the LP's grid (its optimum converges to the relaxed problem's from below)
 GRID_INTERVALS = 400
 #: engine-speed samples for the largest full-load power, over [0, POWER_SPAN x rated speed]
-POWER_SAMPLES = 200_001
+POWER_SAMPLES = 20_001
 POWER_SPAN = 3.0
 #: relative and absolute (s) margins by which the LP's optimum is rounded down (HiGHS's tolerances are 1e-7)
 ROUND_DOWN_REL = 1e-5

@@ -74,7 +74,9 @@ def test_never_slower_than_its_seeds_and_replays_its_own_time(cache, protections
     # the paper's schedule leaves time on the table: the local search finds some of it
     assert results[0].time_s < results[0].seeds["paper"]
     # as a policy, through the simulator: the searched times, read back from the cache
-    assert len(list((cache / "reference").glob("*.json"))) == len(SCENARIOS)
+    files = sorted((cache / "reference").glob("*.json"))
+    assert len(files) == len(SCENARIOS)
+    assert sorted(ref.cache_files()) == [f"reference/{f.name}" for f in files]  # for a distributed benchmark
     run = accelerate(ReferencePolicy(seeds=["paper", "tractive-envelope"], max_rounds=4), SCENARIOS, preset=cfg,
                      protections=protections)
     np.testing.assert_array_equal(run.target_time, [r.time_s for r in results])
