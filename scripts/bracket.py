@@ -57,6 +57,8 @@ def check(suite: Suite, protections: bool, chunk: int) -> dict[str, Any]:
         parts.append(run_benchmark(part, policies, protections=protections))
         print(f"  {suite.name}: {at + len(part.scenarios)} of {len(suite.scenarios)} scenarios", flush=True)
     ran = [p for p in policies if all(p in r.policies for r in parts)]
+    if "reference" not in ran:
+        raise SystemExit(f"{suite.name}: the reference did not run: {[s for r in parts for s in r.skipped]}")
     records = [r for part in parts for r in part.records if r["policy"] in ran]
     res = BenchmarkResult(suite, parts[0].preset, ran, records, {}, protections,
                           [s for part in parts for s in part.skipped], parts[0].integrator,

@@ -219,18 +219,28 @@ class ReferencePolicy(Policy):
 
     def _search(self, scenarios: list[Scenario], seeds: dict[str, Policy], config: DrivelineConfig,
                 substep_s: float, protections: bool, integrator: str) -> list[ReferenceResult]:
+        if not seeds:
+            raise ValueError("the reference needs a seed policy that can drive this vehicle under these rules")
         n = len(scenarios)
         limits = np.array([sc.time_limit_s for sc in scenarios])
         seed_times: list[dict[str, float | None]] = [{} for _ in scenarios]
         runs: list[list[tuple[float, str, np.ndarray]]] = [[] for _ in scenarios]  # (time, seed, commands)
+        # where no seed reaches the target: the run that got fastest, replayed as it is (not searched)
+        fallback_speed = np.full(n, -np.inf)
+        fallback_name = [""] * n
+        fallback_cmds: list[np.ndarray] = [np.zeros((0, 3))] * n
         for name, pol in seeds.items():
             res = accelerate(pol, scenarios, preset=config, substep_s=substep_s, protections=protections,
                              integrator=integrator)
             for k in range(n):
                 t = float(res.target_time[k])
                 seed_times[k][name] = t if np.isfinite(t) else None
+                cmds_k = res.commands[:max(int(res.end_index[k]), 1), k, :].copy()
                 if np.isfinite(t):
-                    runs[k].append((t, name, res.commands[:int(res.end_index[k]), k, :].copy()))
+                    runs[k].append((t, name, cmds_k))
+                v_end = float(res.trace["speed"][res.end_index[k], k])
+                if v_end > fallback_speed[k]:
+                    fallback_speed[k], fallback_name[k], fallback_cmds[k] = v_end, name, cmds_k
         # search units: each scenario's fastest `starts` distinct seed runs, each searched on its own
         unit_k: list[int] = []
         unit_time: list[float] = []
@@ -295,8 +305,7 @@ class ReferencePolicy(Policy):
                       file=sys.stderr)
             active = still
         best_time = np.full(n, np.inf)
-        best_cmds: list[np.ndarray] = [np.zeros((1, 3))] * n
-        best_name = [""] * n
+        best_cmds, best_name = list(fallback_cmds), list(fallback_name)
         for u, k in enumerate(unit_k):
             if unit_time[u] < best_time[k]:
                 best_time[k], best_cmds[k], best_name[k] = unit_time[u], unit_cmds[u], unit_name[u]

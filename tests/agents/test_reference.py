@@ -95,3 +95,16 @@ def test_cache_key_follows_the_rules_and_the_seeds(cache):
 
 def test_registered_and_reported_as_such():
     assert isinstance(make_policy("reference"), ReferencePolicy)
+
+
+def test_a_scenario_no_seed_reaches_is_replayed_as_the_furthest_run(cache):
+    cfg = load_preset("paper-14t")
+    steep = Scenario(name="wall", grade_pct=60.0, target_speed_kmh=20.0, time_limit_s=8.0)
+    scenarios = [SCENARIOS[0], steep]
+    ref = ReferencePolicy(seeds=["paper", "tractive-envelope"], max_rounds=2)
+    results = ref.solve_many(cfg, scenarios)
+    assert results[1].time_s is None and all(t is None for t in results[1].seeds.values())
+    assert results[0].time_s is not None
+    run = accelerate(ReferencePolicy(seeds=["paper", "tractive-envelope"], max_rounds=2), scenarios, preset=cfg)
+    assert run.reached.tolist() == [True, False]
+    assert run.target_time[0] == results[0].time_s
