@@ -1,6 +1,6 @@
 """The bracket on scenario sets: does any registered policy beat the reference, and how wide is the bracket?
 
-Every registered policy (but ``random``) and the reference run on each set through the benchmark, under
+Every registered policy, the reference included, runs on each set through the benchmark, under
 v0's rules and v1's (``--rules``). A set is a suite name, ``validation`` (the 128 scenarios of model
 selection) or ``random:N:SEED`` (N fresh scenarios of v1's training distribution drawn from SEED). Per
 set and rules it prints the number of scenarios on which some policy is faster than the reference (by
@@ -49,7 +49,7 @@ def check(suite: Suite, protections: bool, chunk: int) -> dict[str, Any]:
     The suite runs in chunks of ``chunk`` scenarios, each a benchmark of its own (every policy and the
     reference's seeds run on the same chunk), merged into one result.
     """
-    policies = [p for p in POLICIES if p != "random"]
+    policies = list(POLICIES)
     t0 = time.perf_counter()
     parts = []
     for at in range(0, len(suite.scenarios), chunk):

@@ -17,9 +17,10 @@ itself, and the faster result is the reference:
 Each round evaluates every candidate of every scenario in one batched simulator run and keeps each
 scenario's best if it is faster; a scenario whose round finds nothing faster is done. The result is
 never slower than its seeds, so than every registered policy that could run (0 slack by construction;
-a batch-dependent policy such as PPO may round differently in another batch, hence the benchmark's
-0.01 % tolerance). Results are cached like the oracle's (``$TCENV_CACHE_DIR/reference``), keyed by the
-preset, scenario, rules, numerics, settings and every seed's fingerprint (a retrained model is a new key).
+a batch-dependent policy may act differently in another batch: PPO's inference may round differently,
+the random policy draws from one generator for its batch; hence the benchmark's 0.01 % tolerance).
+Results are cached like the oracle's (``$TCENV_CACHE_DIR/reference``), keyed by the preset, scenario,
+rules, numerics, settings and every seed's fingerprint (a retrained model is a new key).
 """
 
 from __future__ import annotations
@@ -45,9 +46,8 @@ from tcenv.sim.simulator import Readout, Simulator
 #: the search's version, part of the cache key: bumped when the search or the simulator's numerics change
 SEARCH_VERSION = "1"
 CONTROL_PERIOD_S = 0.1
-#: policies that are not seeds: the reference itself, and the random policy (its commands come from one
-#: generator for its whole batch, so they are not a scenario's own)
-NOT_SEEDS = frozenset({"reference", "random"})
+#: registered policies that are not seeds: the reference itself
+NOT_SEEDS = frozenset({"reference"})
 
 
 @dataclasses.dataclass
@@ -125,8 +125,8 @@ class ReferencePolicy(Policy):
     """
 
     name = "reference"
-    # each vehicle replays its own scenario's sequence, but the sequences come from seeds (PPO) whose batched
-    # inference may round differently in another batch: a distributed benchmark runs the suite in one task
+    # each vehicle replays its own scenario's sequence, but the sequences come from batch-dependent seeds (PPO,
+    # random): a distributed benchmark runs the suite in one task, as the local one does
     batch_invariant = False
 
     def __init__(self, seeds: Sequence[str] | None = None, max_rounds: int = 30, max_shift: int = 3,

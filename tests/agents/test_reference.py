@@ -56,10 +56,10 @@ def test_replay_of_a_run_gives_its_times_to_the_bit(protections):
     np.testing.assert_array_equal(times, run.target_time)
 
 
-def test_seeds_are_every_registered_policy_but_itself_and_random():
-    assert set(seed_names()) == set(POLICIES) - NOT_SEEDS
-    with pytest.raises(ValueError, match="seeds \\['random'\\] are not allowed"):
-        ReferencePolicy(seeds=["paper", "random"])
+def test_seeds_are_every_registered_policy_but_itself():
+    assert set(seed_names()) == set(POLICIES) - {"reference"} == set(POLICIES) - NOT_SEEDS
+    with pytest.raises(ValueError, match="seeds \\['reference', 'papr'\\] are not allowed"):
+        ReferencePolicy(seeds=["paper", "reference", "papr"])
 
 
 @pytest.mark.parametrize("protections", [False, True])
