@@ -24,7 +24,7 @@ from tcenv.sim.lower_bound import lower_bound_s
 from tcenv.sim.run import RunResult, accelerate
 
 #: a policy "beats" the reference on a scenario where it is faster by more than this fraction (a batch-dependent
-#: policy such as PPO may round differently in another batch than in the reference's seed run)
+#: policy, PPO or random, may act differently in another batch than in the reference's seed run)
 BEATS_REFERENCE_SLACK = 1e-4
 
 RECORD_FIELDS = ("policy", "scenario", "time_s", "reached", "end_reason", "shifts", "fuel_kg", "energy_residual")
