@@ -4,6 +4,7 @@ import json
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import yaml
 
 from tcenv.cli import main
 
+ROOT = Path(__file__).resolve().parents[1]
 SUBCOMMANDS = ["characteristics", "presets", "simulate", "bench", "train"]
 
 
@@ -222,15 +224,21 @@ def test_train_config_sets_env_settings_and_the_run_records_them(tmp_path, monke
     path = tmp_path / "ppo.yml"
     path.write_text(yaml.safe_dump(hp))
     run = tmp_path / "run"
+    # a user's own vehicle (docs/presets.md): the paper's, 2 t heavier
+    mine = tmp_path / "my_truck.toml"
+    paper = (ROOT / "tcenv" / "presets" / "paper-14t.toml").read_text()
+    mine.write_text(paper.replace('name = "paper-14t"', 'name = "my-truck"').replace("payload_kg = 0.0",
+                                                                                      "payload_kg = 2000.0"))
     assert main(["train", "--out", str(run), "--timesteps", "64", "--hyperparams", str(path), "--eval-suite",
                  str(tiny_suite), "--eval-freq", "64", "--no-progress", "--config",
-                 '{"lockup_action": "relative"}']) == 0
+                 '{"lockup_action": "relative"}', "--preset", str(mine)]) == 0
     meta = json.loads((run / "metadata.json").read_text())
     # on top of the YAML's env settings, not instead of them; the run's own YAML reproduces it
     assert meta["env_config"]["lockup_action"] == "relative" and meta["env_config"]["throttle_levels"] == 5
+    assert meta["env_config"]["preset"] == str(mine.resolve())
     assert meta["hyperparameters"] == str(run / "hyperparams.yml")
-    assert load_hyperparams(run / "hyperparams.yml")["env_kwargs"]["config"] == {"throttle_levels": 5,
-                                                                                 "lockup_action": "relative"}
+    assert load_hyperparams(run / "hyperparams.yml")["env_kwargs"]["config"] == {
+        "throttle_levels": 5, "lockup_action": "relative", "preset": str(mine.resolve())}
     with pytest.raises(SystemExit):  # not a JSON object: argparse names the option
         main(["train", "--config", "[1]"])
 

@@ -20,6 +20,8 @@ import numpy as np
 from agents.base import Policy
 from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
+from tcenv.config.fields import ConfigError
+from tcenv.config.presets import load_preset
 from tcenv.envs.actions import decode_actions, decode_for_readout, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
@@ -106,8 +108,14 @@ class PPOPolicy(Policy):
         return pol
 
     def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
-        if config.name != self.env_config.preset:
-            return f"the model was trained on preset {self.env_config.preset!r}, the run uses {config.name!r}"
+        # the env config names a shipped preset or a preset file: the vehicle's own name is what compares
+        trained = self.env_config.preset
+        try:
+            trained_name = load_preset(trained).name if trained.endswith(".toml") else trained
+        except (ConfigError, OSError) as exc:
+            return f"the model was trained on preset file {trained!r}, which cannot be read here ({exc})"
+        if config.name != trained_name:
+            return f"the model was trained on preset {trained!r}, the run uses {config.name!r}"
         if self.env_config.protections and not protections:
             # it never learnt to keep the engine above its minimum speed: the TCU did that for it
             return "the model was trained with the TCU protections, the run has none (tcenv bench --protections)"

@@ -20,6 +20,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=_json_object, default=None, metavar="JSON",
                    help="env settings on top of the YAML's env_kwargs.config, say '{\"lockup_action\": "
                         "\"relative\"}' (the run's hyperparams.yml records them)")
+    p.add_argument("--preset", default=None, metavar="NAME_OR_TOML",
+                   help="the vehicle: a preset name or your own preset file (docs/presets.md); sets the env "
+                        "config's preset, over the YAML's and --config's")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="override the YAML's n_envs")
     p.add_argument("--eval-suite", default=EVAL_SUITE,
@@ -63,8 +66,11 @@ def train_one(args: argparse.Namespace, seed: int, overrides: dict[str, Any], ou
     from tcenv.plots.learning import plot_learning_curve
 
     hyperparams = args.hyperparams
-    if args.config:
-        overrides = {**overrides, "env_kwargs": _env_kwargs(Path(args.hyperparams or HYPERPARAMS), args.config)}
+    config = dict(args.config or {})
+    if args.preset:  # a file by its absolute path, so that the run's hyperparams.yml works from anywhere
+        config["preset"] = str(Path(args.preset).resolve()) if args.preset.endswith(".toml") else args.preset
+    if config:
+        overrides = {**overrides, "env_kwargs": _env_kwargs(Path(args.hyperparams or HYPERPARAMS), config)}
     if overrides:
         out.mkdir(parents=True, exist_ok=True)
         hyperparams = _with_overrides(Path(args.hyperparams or HYPERPARAMS), overrides, out / "hyperparams.yml")

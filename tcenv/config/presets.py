@@ -85,8 +85,11 @@ def load_preset_with_provenance(name_or_path: str | Path) -> tuple[DrivelineConf
     provenance = data.pop("provenance", None)
     if not isinstance(provenance, dict):
         raise ConfigError(f"{path}: a preset needs a [provenance] table")
+    try:  # the values first: a misspelt key is reported as unknown, not as lacking its provenance
+        cfg = DrivelineConfig.from_mapping(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
     check_provenance(data, provenance, str(path))
-    cfg = DrivelineConfig.from_mapping(data)
     cfg = cfg.replace(base_dir=str(path.parent))
     return cfg, {str(k): str(v) for k, v in provenance.items()}
 
