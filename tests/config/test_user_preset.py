@@ -67,5 +67,5 @@ def test_a_bad_vehicle_file_names_the_file_and_the_key(tmp_path, old, new, messa
     with pytest.raises(ConfigError) as exc:
         load_preset(bad)
     assert str(exc.value).startswith(f"{bad}: ") and message in str(exc.value)
-    with pytest.raises(ConfigError, match="vehicle.mass_kg"):  # the env says the same, before any step
+    with pytest.raises(ConfigError, match=r"vehicle\.mass_kg"):  # the env says the same, before any step
         gym.make("tcenv/Acceleration-v2", config={"preset": str(bad)})
