@@ -67,6 +67,11 @@ def cache_dir() -> Path:
     return Path(os.environ.get("TCENV_CACHE_DIR", Path.home() / ".cache" / "tcenv"))
 
 
+def cache_key(key: dict[str, Any]) -> str:
+    """The file name (without ``.json``) of a cached result: the first 24 hex digits of the key's SHA-256."""
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+
+
 def write_cache_file(path: Path, text: str) -> None:
     """Write one cache file atomically (a reader, or a second writer of the same result, never sees half)."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -175,8 +180,7 @@ class OraclePolicy(SchedulePolicy):
                "protections": protections, "settings": self.settings(), "version": SEARCH_VERSION}
         if integrator != "fixed":  # the fixed integrator's keys are those of 0.12.0 and earlier (bit-equal numerics)
             key["integrator"] = integrator
-        blob = json.dumps(key, sort_keys=True)
-        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+        return cache_key(key)
 
     def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005,
               protections: bool = False, integrator: str = "fixed") -> OracleResult:

@@ -26,7 +26,6 @@ rules, numerics, settings and every seed's fingerprint (a retrained model is a n
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import sys
 from collections.abc import Sequence
@@ -36,7 +35,7 @@ import numpy as np
 
 from agents.base import Policy
 from agents.registry import POLICIES, MissingExtraError, make_policy
-from agents.search.oracle import cache_dir, write_cache_file
+from agents.search.oracle import cache_dir, cache_key, write_cache_file
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.physics.gearbox import N_GEARS
@@ -190,7 +189,7 @@ class ReferencePolicy(Policy):
         key = {"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
                "protections": protections, "integrator": integrator, "settings": self.settings(),
                "seeds": fingerprints, "version": SEARCH_VERSION}
-        return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+        return cache_key(key)
 
     def solve_many(self, config: DrivelineConfig, scenarios: Sequence[Scenario], substep_s: float = 0.005,
                    protections: bool = False, integrator: str = "fixed") -> list[ReferenceResult]:

@@ -35,7 +35,6 @@ tolerance.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import json
 import math
 
@@ -45,8 +44,8 @@ from scipy.sparse import csr_matrix
 
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
+from tcenv.physics.driveline import kinetic_energy
 from tcenv.physics.vehicle import adhesion_limit, aero_drag, grade_force, rolling_resistance
-from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
 #: speed intervals of the LP's grid (its optimum converges to the relaxed problem's from below)
@@ -80,38 +79,41 @@ def max_full_load_power(config: DrivelineConfig) -> float:
     A fine grid's maximum plus the most the curve can rise between two samples (twice its steepest
     sampled slope times the spacing).
     """
-    return _max_power(json.dumps(config.to_mapping(), sort_keys=True))
+    key = json.dumps(config.to_mapping(), sort_keys=True)  # the config holds lists: not hashable itself
+    if key not in _MAX_POWER_W:
+        engine = config.build().engine
+        w = np.linspace(0.0, POWER_SPAN * engine.omega_rated, POWER_SAMPLES)
+        p = engine.full_load_power(w)
+        if p[-1] > 0.0:
+            raise ValueError(f"the engine still delivers power at {POWER_SPAN} x its rated speed: no power bound")
+        step = w[1] - w[0]
+        slope = float(np.max(np.abs(np.diff(p)))) / step
+        _MAX_POWER_W[key] = float(np.max(p)) + 2.0 * slope * step
+    return _MAX_POWER_W[key]
 
 
-@functools.lru_cache(maxsize=64)
-def _max_power(config_json: str) -> float:
-    # keyed by the config's mapping (the config holds lists, so it is not hashable itself)
-    engine = DrivelineConfig.from_mapping(json.loads(config_json)).build().engine
-    w = np.linspace(0.0, POWER_SPAN * engine.omega_rated, POWER_SAMPLES)
-    p = engine.full_load_power(w)
-    if p[-1] > 0.0:
-        raise ValueError(f"the engine still delivers power at {POWER_SPAN} x its rated speed: no power bound")
-    step = w[1] - w[0]
-    slope = float(np.max(np.abs(np.diff(p)))) / step
-    return float(np.max(p)) + 2.0 * slope * step
+#: ``max_full_load_power`` per preset (by its mapping): the grid is the bound's dearest part
+_MAX_POWER_W: dict[str, float] = {}
 
 
 def relaxation(config: DrivelineConfig, scenario: Scenario) -> Relaxation:
     """The relaxed vehicle of ``scenario`` (its start state read off the simulator's own reset)."""
     sim = Simulator(config, n=1)
     sim.reset([scenario])
-    P, X, S = sim.P, sim.X[0], sim.S[0]
-    gb = config.build().gearbox
+    d, ro, cond = sim.driveline, sim.readout(), sim.conditions(0)
+    gb, body = d.gearbox, d.body
     eta_max = max(gb.overall_efficiency(g) for g in range(1, gb.n_gears + 1))
-    mass, alpha, g = float(X[L.X_MASS]), float(X[L.X_ALPHA]), float(P[L.P_G])
-    reservoir0 = eta_max * 0.5 * (P[L.P_J_E] * S[L.S_WE] ** 2 + P[L.P_J_T] * S[L.S_WT] ** 2) \
-        + 0.5 * P[L.P_J_W] * S[L.S_WW] ** 2
+    mass, alpha, g = cond.mass_kg, cond.slope_rad, body.gravity
+    w_e, w_t, w_w = float(ro.engine_speed[0]), float(ro.turbine_speed[0]), float(ro.wheel_speed[0])
+    # the reservoir eta_max (KE_e + KE_t) + KE_w, the kinetic energies by the simulator's own formula
+    ke_et = kinetic_energy(d.engine_node_inertia, d.input_inertia, 0.0, body.wheel_radius, 0.0, w_e, w_t, 0.0, 0.0)
+    ke_w = kinetic_energy(0.0, 0.0, body.wheel_inertia, body.wheel_radius, 0.0, 0.0, 0.0, w_w, 0.0)
     return Relaxation(
         mass_kg=mass, p_max_w=max_full_load_power(config), eta_max=float(eta_max),
-        f_cap_n=float(adhesion_limit(X[L.X_PHI], mass, g, alpha)),
-        f_rg_n=float(rolling_resistance(X[L.X_FROLL], mass, g, alpha) + grade_force(mass, g, alpha)),
-        rho_cda=float(P[L.P_RHO] * P[L.P_CDA]), reservoir0_j=float(reservoir0),
-        v_start_m_s=float(S[L.S_WV] * P[L.P_R]), v_target_m_s=float(X[L.X_VTARGET]))
+        f_cap_n=float(adhesion_limit(cond.adhesion, mass, g, alpha)),
+        f_rg_n=float(rolling_resistance(cond.rolling_coefficient, mass, g, alpha) + grade_force(mass, g, alpha)),
+        rho_cda=body.air_density * body.drag_area, reservoir0_j=float(eta_max * ke_et + ke_w),
+        v_start_m_s=float(ro.speed[0]), v_target_m_s=float(ro.target_speed[0]))
 
 
 def lower_bound_s(config: DrivelineConfig, scenario: Scenario, intervals: int = GRID_INTERVALS) -> float:

@@ -16,16 +16,6 @@ from tcenv.sim.run import accelerate
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "docs" / "examples" / "my-truck.toml"
 
-TINY_SUITE = """
-name = "tiny"
-version = "1"
-preset = "paper-14t"
-
-[[scenario]]
-name = "flat-0-20"
-target_speed_kmh = 20.0
-"""
-
 
 def test_the_worked_example_is_the_paper_vehicle_with_what_it_says_changed():
     mine, paper = load_preset(EXAMPLE), load_preset("paper-14t")
@@ -44,9 +34,7 @@ def test_the_worked_example_drives_in_the_simulator_the_env_and_the_benchmark(tm
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     env.close()
-    suite = tmp_path / "tiny.toml"
-    suite.write_text(TINY_SUITE)
-    assert main(["bench", "--suite", str(suite), "--preset", str(EXAMPLE), "--policies", "paper,ppo-v1",
+    assert main(["bench", "--suite", "default", "--preset", str(EXAMPLE), "--policies", "paper,ppo-v1",
                  "--protections", "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     text = capsys.readouterr().out
     assert "preset " + str(EXAMPLE) in text and "| paper |" in text
