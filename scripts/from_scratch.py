@@ -4,6 +4,7 @@
     python scripts/from_scratch.py --seed 0 --minutes inf --timesteps 15e6    # a step budget, no clock
     python scripts/from_scratch.py --algo ppo_mask      # sb3-contrib MaskablePPO, the env's action masks
     python scripts/from_scratch.py --algo sac           # SAC on tcenv/AccelerationContinuous-v1
+    python scripts/from_scratch.py --env-id tcenv/Acceleration-v3 --native --seed 0   # v3's recipe (0.15.0)
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
     python scripts/from_scratch.py --validate RUN [RUN ...] [--config JSON]   # best models on a validation set
     python scripts/from_scratch.py --validate RUN --worst 10    # ... and where their per-scenario gap comes from
@@ -39,7 +40,7 @@ import numpy as np
 
 from agents.gaps import gaps, mean_scenario_gap_pct, scenario_gaps_pct
 from agents.rl.selection import SELECT_ON, selection_key
-from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
+from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, fresh_test_scenarios, validation_scenarios
 from tcenv.units import kmh_to_m_s
 
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "agents" / "rl" / "hyperparams" / "from_scratch.yml"
@@ -66,17 +67,18 @@ def _sb3_policy(model: Any, obs_rms: Any, env_config: Any, continuous: bool) -> 
 
 
 def suite_figures(policy: Any, env_config: Any) -> dict[str, Any]:
-    """Both gap figures, the failures and the oracle's mean of ``policy`` on the default and held-out suites.
+    """Both gap figures, the failures and the oracle's mean of ``policy`` on the suites and the test set.
 
-    Under the env's rules, beside the oracle's times (``agents.rl.training.oracle_times``, cached on disk);
-    a failure counts as the scenario's time limit.
+    The default and held-out suites, and the test set of the training distribution (``TEST_SIZE``
+    scenarios from ``TEST_SEED``, which chooses nothing). Under the env's rules, beside the oracle's times
+    (``agents.rl.training.oracle_times``, cached on disk); a failure counts as the scenario's time limit.
     """
     from agents.rl.training import oracle_times
     from tcenv.config.suites import load_suite
 
     out: dict[str, Any] = {}
-    for name in ("default", "heldout"):
-        scenarios = list(load_suite(name).scenarios)
+    for name in ("default", "heldout", "test"):
+        scenarios = fresh_test_scenarios(env_config) if name == "test" else list(load_suite(name).scenarios)
         out[name] = figures(scenarios, _run_times(policy, scenarios, env_config), oracle_times(scenarios, env_config))
     return out
 
@@ -89,10 +91,11 @@ ALGOS: dict[str, tuple[str, str, str]] = {
 }
 
 
-def hyperparameters(algo: str, path: Path | None = None) -> dict[str, Any]:
+def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = None) -> dict[str, Any]:
     """The RL Zoo entry of the algorithm's env id, with its string fields parsed as RL Zoo parses them.
 
     ``path``: another RL-Zoo-format file holding that entry (an ablation); default the algorithm's own.
+    ``env_id``: the entry of another id (default the algorithm's, ``ALGOS``).
     """
     import ast
 
@@ -100,7 +103,8 @@ def hyperparameters(algo: str, path: Path | None = None) -> dict[str, Any]:
 
     from agents.rl.training import _linear_schedule, _parse_dict_call
 
-    _, env_id, name = ALGOS[algo]
+    _, default_id, name = ALGOS[algo]
+    env_id = env_id or default_id
     hp = dict(yaml.safe_load((path or HYPERPARAMS.parent / name).read_text())[env_id])
     norm = hp.get("normalize", False)
     hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
@@ -113,13 +117,16 @@ def hyperparameters(algo: str, path: Path | None = None) -> dict[str, Any]:
 
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
           hyperparams: Path | None = None, select_on: str = "mean_time",
-          timesteps: int | None = None) -> dict[str, Any]:
+          timesteps: int | None = None, env_id: str | None = None, native: bool = False) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
     ``select_on``: the validation figure that picks the best model, one of ``SELECT_ON``; ``timesteps``: the
     run's length in place of the file's ``n_timesteps`` (the schedules stretch with it, as in RL Zoo's
     ``-n``); it stops at whichever comes first, ``timesteps`` or ``minutes`` (``inf``: no wall budget).
+    ``env_id``: train on this id (its entry in the file; default the algorithm's id). ``native``: the env's
+    native vector env (``agents.rl.sb3_vec_env.NativeVecEnv``: one batched simulator for the file's
+    ``n_envs``) in place of ``make_vec_env``'s ``DummyVecEnv`` of single envs; the same MDP.
     """
     if select_on not in SELECT_ON:
         raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
@@ -133,10 +140,11 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
 
     import tcenv  # noqa: F401  (registers the ids)
 
-    cls_path, env_id, _ = ALGOS[algo]
+    cls_path, default_id, _ = ALGOS[algo]
+    env_id = env_id or default_id
     module, _, cls_name = cls_path.partition(":")
     algo_cls = getattr(importlib.import_module(module), cls_name)
-    hp = hyperparameters(algo, hyperparams)
+    hp = hyperparameters(algo, hyperparams, env_id)
     made = gym.make(env_id, config=config or {}).unwrapped
     env_config = made.config
     continuous = bool(made.continuous)
@@ -149,7 +157,17 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     val_oracle = oracle_times(validation, env_config)
     t_start += time.perf_counter() - t_oracle
     val_limits = np.array([s.time_limit_s for s in validation])
-    venv = make_vec_env(env_id, n_envs=int(hp.pop("n_envs", 1)), seed=seed, env_kwargs={"config": config or {}})
+    n_envs = int(hp.pop("n_envs", 1))
+    if native:
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from agents.rl.sb3_vec_env import NativeVecEnv
+        from tcenv.envs.registration import env_version
+
+        venv = VecMonitor(NativeVecEnv(n_envs, config or {}, continuous=continuous, version=env_version(env_id)))
+        venv.seed(seed)
+    else:
+        venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs={"config": config or {}})
     norm = hp.pop("normalize")
     venv = VecNormalize(venv, **norm) if norm else venv
     file_timesteps = int(hp.pop("n_timesteps"))
@@ -195,7 +213,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config)
     # the run ends here; the oracle's times are the benchmark's reference (cached on disk), not the run's work
     total_s = time.perf_counter() - t_start
-    record = {"algo": f"sb3-{algo}", "env_id": env_id, "config_overrides": config or {},
+    record = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
+              "config_overrides": config or {},
               "hyperparams": str(hyperparams) if hyperparams else ALGOS[algo][2], "seed": seed,
               "timesteps": model.num_timesteps,
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
@@ -261,7 +280,8 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     from tcenv.config.suites import load_suite
 
     record = json.loads((run / "record.json").read_text())
-    cls_path, env_id, _ = ALGOS[record["algo"].removeprefix("sb3-")]
+    cls_path, _, _ = ALGOS[record["algo"].removeprefix("sb3-")]
+    env_id = record["env_id"]
     module, _, cls_name = cls_path.partition(":")
     model = getattr(importlib.import_module(module), cls_name).load(run / "best_model.zip", device="cpu")
     norm = run / "vecnormalize.pkl"
@@ -406,12 +426,13 @@ def plot(root: Path, out: Path) -> None:
 def table(root: Path) -> str:
     """The markdown table of every ``record.json`` under ``root``."""
     lines = ["| algorithm | env | seed | timesteps | wall (all) | "
-             "default: gap of mean / mean per-scenario gap / failed | held-out: same |",
-             "|---|---|---|---|---|---|---|"]
+             "default: gap of mean / mean per-scenario gap / failed | held-out: same | test: same |",
+             "|---|---|---|---|---|---|---|---|"]
     for p in sorted(root.glob("*/record.json")):
         r = json.loads(p.read_text())
+        # the test set's figures from 0.15.0 on (earlier records have the two suites only)
         cells = [f"{r['suites'][s]['gap_mean_time_pct']:+.2f} % / {r['suites'][s]['mean_scenario_gap_pct']:+.2f} % / "
-                 f"{r['suites'][s]['failed']}" for s in ("default", "heldout")]
+                 f"{r['suites'][s]['failed']}" if s in r["suites"] else "-" for s in ("default", "heldout", "test")]
         # the env id's version and the config overrides of an ablation
         overrides = r.get("config_overrides", {})
         env = " ".join([r["env_id"].rsplit("-", 1)[-1], *(f"{k}={v}" for k, v in overrides.items())])
@@ -421,7 +442,7 @@ def table(root: Path) -> str:
         if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()}:
             algo = f"{algo} ({Path(hp).stem})"
         lines.append(f"| {algo} | {env} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
-                     f"{cells[0]} | {cells[1]} |")
+                     f"{cells[0]} | {cells[1]} | {cells[2]} |")
     return "\n".join(lines)
 
 
@@ -445,6 +466,10 @@ def main() -> None:
                     help="the validation figure that picks the best model (default: the mean time, as every "
                          "earlier run chose; mean_scenario_gap: as tcenv train chooses; reached_then_gap: the "
                          "most targets reached, then the lowest mean per-scenario gap, as the shipped model)")
+    ap.add_argument("--env-id", default=None,
+                    help="train on this id, with its entry of the hyperparameter file (default: the algorithm's id)")
+    ap.add_argument("--native", action="store_true",
+                    help="the native vector env (one batched simulator) in place of make_vec_env's DummyVecEnv")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -484,7 +509,7 @@ def main() -> None:
         return
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
-                args.select_on, None if args.timesteps is None else int(args.timesteps))
+                args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native)
     print(json.dumps(rec, indent=2))
 
 

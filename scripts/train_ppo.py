@@ -53,7 +53,7 @@ from tcenv import __version__
 from tcenv.cli import main as tcenv_main
 from tcenv.commands.bench import DEFAULT_POLICIES
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.observation import OBSERVATION
+from tcenv.envs.observation import OBSERVATIONS
 from tcenv.plots.learning import plot_learning_curve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -135,7 +135,7 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
     hp = load_hyperparams(hyperparams if hyperparams.is_absolute() else HYPERPARAMS_DIR / hyperparams, record["env_id"])
     return {
         "tcenv_version": __version__, "env_id": record["env_id"], "env_config": cfg.to_mapping(),
-        "observation_size": len(OBSERVATION),
+        "observation_size": len(OBSERVATIONS[cfg.observation_features]),
         "training": "from scratch (no teacher, no demonstrations, no warm start): domain randomisation over "
                     "env_config's random_* ranges", "evaluation_suite": "validation",
         "timesteps": int(record["timesteps"]), "seed": int(record["seed"]), "n_envs": int(hp["n_envs"]),

@@ -25,7 +25,7 @@ from tcenv.config.presets import load_preset
 from tcenv.envs.actions import decode_actions, decode_for_readout, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
-from tcenv.envs.observation import OBSERVATION, build_observation, observation_scales
+from tcenv.envs.observation import OBSERVATIONS, ObservationBuilder
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
@@ -34,6 +34,8 @@ SHIPPED_V1 = MODELS_DIR / "ppo_acceleration_v1"  # the v1 model (tcenv/Accelerat
 ENV_ID = "tcenv/Acceleration-v0"
 
 
+#: a decision is due when the readout's time is this close to it (s): 0.1 s periods sum with rounding errors
+DECISION_TOLERANCE_S = 1e-6
 CLIP_OBS = 10.0  # VecNormalize's default clip of normalised observations
 NORM_EPS = 1e-8  # VecNormalize's default epsilon
 
@@ -58,9 +60,10 @@ def check_metadata(meta: dict[str, Any], env_id: str = ENV_ID, config: EnvConfig
             if getattr(trained, key) != getattr(config, key):
                 raise ModelMismatchError(f"the model was trained with {key} = {getattr(trained, key)!r}, the env has "
                                          f"{getattr(config, key)!r}")
-    if meta.get("observation_size") != len(OBSERVATION):
-        raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, the env gives "
-                                 f"{len(OBSERVATION)}")
+    size = len(OBSERVATIONS[trained.observation_features])
+    if meta.get("observation_size") != size:
+        raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, its env config "
+                                 f"gives {size}")
 
 
 def load_ppo(path: str | Path | None = None, config: EnvConfig | None = None) -> tuple[Any, Any, dict[str, Any]]:
@@ -96,6 +99,9 @@ class PPOPolicy(Policy):
         self.model, self.obs_rms, self.meta = load_ppo(path)
         self.env_config = EnvConfig.from_mapping(self.meta["env_config"])
         self._sim: Simulator | None = None
+        self._observer: ObservationBuilder | None = None
+        self._next_decision_s: np.ndarray = np.zeros(0)
+        self._held: np.ndarray | None = None  # the commands of the latest decision, per vehicle
 
     @classmethod
     def from_model(cls, model: Any, obs_rms: Any, env_config: EnvConfig, meta: dict[str, Any] | None = None,
@@ -103,7 +109,8 @@ class PPOPolicy(Policy):
         """A policy of a model in memory (during training), with the env config it trains on."""
         pol = cls.__new__(cls)
         pol.path = path  # None: a model in memory, with no files to fingerprint
-        pol.model, pol.obs_rms, pol.env_config, pol._sim = model, obs_rms, env_config, None
+        pol.model, pol.obs_rms, pol.env_config, pol._sim, pol._observer = model, obs_rms, env_config, None, None
+        pol._next_decision_s, pol._held = np.zeros(0), None
         pol.meta = dict(meta or {})
         return pol
 
@@ -143,10 +150,19 @@ class PPOPolicy(Policy):
         if reason is not None:
             raise ModelMismatchError(reason)
         self._sim = sim
+        # the env's observation of these vehicles, from their conditions (set by sim.reset before this)
+        self._observer = ObservationBuilder(sim.driveline, self.env_config.time_budget_s,
+                                            self.env_config.observation_features, sim.n)
+        self._observer.reset_rows(sim, np.arange(sim.n))
+        # a model decides once per its env's control period and its command holds in between, as in the env,
+        # whatever the period the simulator is driven at (the benchmark's 0.1 s; v3 trains at 0.5 s)
+        self._next_decision_s = np.zeros(sim.n)
+        self._held = None
 
     def observe(self, sim: Simulator) -> np.ndarray:
-        scales = observation_scales(sim.driveline.engine.omega_rated, self.env_config.time_budget_s)
-        obs = build_observation(sim, scales)
+        if self._observer is None:
+            raise RuntimeError("PPOPolicy.observe before reset(sim)")
+        obs = self._observer.build(sim)
         if self.obs_rms is not None:
             obs = normalise_observation(obs, self.obs_rms, float(self.meta.get("clip_obs", CLIP_OBS)))
         return obs.astype(np.float32)
@@ -154,6 +170,19 @@ class PPOPolicy(Policy):
     def act(self, readout: Readout) -> np.ndarray:
         if self._sim is None:
             raise RuntimeError("PPOPolicy.act before reset(sim)")
+        due = readout.time >= self._next_decision_s - DECISION_TOLERANCE_S
+        if self._held is not None and not np.any(due):
+            return self._held.copy()
+        u = self._decide(readout)
+        if self._held is None:
+            self._held = u
+        self._held[due] = u[due]
+        self._next_decision_s[due] = readout.time[due] + self.env_config.control_period_s
+        return self._held.copy()
+
+    def _decide(self, readout: Readout) -> np.ndarray:
+        """The model's commands ``[gear, lock-up, throttle]`` for every vehicle from the state now."""
+        assert self._sim is not None
         kwargs: dict[str, Any] = {}
         if self._masked:
             # a MaskablePPO model chose among the env's valid actions in training: unmasked, its argmax can

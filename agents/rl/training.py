@@ -35,7 +35,7 @@ from tcenv.config.scenario import Scenario
 from tcenv.config.suites import Suite, load_suite
 from tcenv.envs import config as env_configs
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.observation import OBSERVATION
+from tcenv.envs.observation import OBSERVATIONS
 from tcenv.envs.registration import env_version
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
@@ -406,8 +406,9 @@ def train(run_dir: str | Path, timesteps: int | None = None, hyperparams: str | 
     prev = json.loads((run / "metadata.json").read_text()) if (resume and (run / "metadata.json").is_file()) else {}
     meta = {
         "tcenv_version": __version__, "env_id": env_id, "env_config": env_config.to_mapping(),
-        "observation_size": len(OBSERVATION), "training": "domain randomisation over env_config's random_* ranges"
-        if env_config.randomize else f"suite {env_config.suite}", "evaluation_suite": eval_suite,
+        "observation_size": len(OBSERVATIONS[env_config.observation_features]),
+        "training": ("domain randomisation over env_config's random_* ranges" if env_config.randomize
+                     else f"suite {env_config.suite}"), "evaluation_suite": eval_suite,
         "timesteps": int(model.num_timesteps), "seed": seed, "n_envs": n, "hyperparameters": str(hyperparams or
                                                                                                   HYPERPARAMS.name),
         "libraries": library_versions(), "wall_time_s": wall + float(prev.get("wall_time_s", 0.0)),

@@ -1,4 +1,4 @@
-"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0/-v1/-v2`` and their ``Continuous`` twins."""
+"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` to ``-v3`` and their ``Continuous`` twins."""
 
 from __future__ import annotations
 
@@ -20,16 +20,16 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     A heavy off-road vehicle (the seed paper's 14 t 6x6 by default: 195 kW Diesel, hydrodynamic torque
     converter with lock-up clutch, 6-speed powershift planetary gearbox) must reach a target speed as
-    fast as possible. The agent commands, every control period (0.1 s), the target gear, the lock-up
-    clutch and the throttle; a compiled time-domain simulator integrates engine, turbine, wheels and
+    fast as possible. The agent commands, every control period (0.1 s; 0.5 s from v3), the target gear,
+    the lock-up clutch and the throttle; a compiled time-domain simulator integrates engine, turbine, wheels and
     vehicle with friction clutches, clutch-to-clutch shifts, tyre adhesion and a hill holder (v0, v1:
-    sub-steps of 5 ms; v2: Heun's method with each sub-step as long as an error tolerance allows, up to
-    the control period, stick/slip events located as in v1).
+    sub-steps of 5 ms; v2, v3: Heun's method with each sub-step as long as an error tolerance allows, up
+    to 0.1 s, stick/slip events located as in v1).
 
     ## Action Space
 
     ``MultiDiscrete([G, C, K])``: gear, lock-up, throttle level (0..K-1 -> throttle 0..1 in K steps;
-    ``throttle_levels`` K, default 11). The lock-up component depends on ``lockup_action``:
+    ``throttle_levels`` K, 11 up to v2, 2 from v3). The lock-up component depends on ``lockup_action``:
     ``"absolute"`` (every version's default), C = 2: 0 released, 1 engaged; ``"relative"`` (opt-in),
     C = 3: 0 release, 1 hold, 2 engage from the latest lock-up command. The gear component depends on
     ``gear_action``: ``"absolute"`` (v0's default), G = 6, index 0..5 -> gears 1..6; ``"relative"`` (v1's
@@ -57,7 +57,11 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (18,), float32)``, all entries normalised and clipped to finite bounds:
+    ``Box(low, high, (18,), float32)`` (v0-v2), ``(26,)`` from v3 (``observation_features = "tractive"``:
+    entries 18-25, ``tcenv.envs.tractive_features``), all entries normalised and clipped to finite bounds.
+    The steady accelerations are at full throttle at the current speed, on the episode's grade and soil
+    with its mass and the tyres' adhesion; "target gear" is the gear the vehicle heads for (the relative
+    gear action steps from it); a gear and mode with no force at that speed counts with zero wheel force:
 
     | Num | Observation | Unit / normalisation | Min | Max |
     |-----|-------------|----------------------|-----|-----|
@@ -79,6 +83,14 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     | 15 | adhesion coefficient | phi / 1.5 | 0 | 1 |
     | 16 | vehicle mass | m / preset mass / 5 | 0 | 1 |
     | 17 | speed relative to the target | v / v_target | 0 | 1.5 |
+    | 18 | steady acceleration, target gear, converter | a / 5 m/s^2 | -2 | 2 |
+    | 19 | steady acceleration, target gear, locked | a / 5 m/s^2 | -2 | 2 |
+    | 20 | steady acceleration, next gear up, converter | a / 5 m/s^2 | -2 | 2 |
+    | 21 | steady acceleration, next gear up, locked | a / 5 m/s^2 | -2 | 2 |
+    | 22 | steady acceleration, next gear down, converter | a / 5 m/s^2 | -2 | 2 |
+    | 23 | steady acceleration, next gear down, locked | a / 5 m/s^2 | -2 | 2 |
+    | 24 | steady acceleration, best gear and mode | a / 5 m/s^2 | -2 | 2 |
+    | 25 | envelope's time from v to the target | T / 10 s | 0 | 6 |
 
     ## Rewards
 
@@ -118,7 +130,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Episode End
 
     Terminated when the vehicle reaches the target speed or the engine stalls; truncated by
-    ``TimeLimit`` after ``max_episode_steps = 600`` steps (the default 60 s budget); the env also
+    ``TimeLimit`` after ``max_episode_steps = 600`` steps (120 in v3: the default 60 s budget); the env also
     truncates itself when a configured ``time_budget_s`` runs out.
 
     ## Arguments
@@ -130,6 +142,13 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
+    * v3 (tcenv 0.15): v2 made cheaper to learn: a control period of 0.5 s (``control_period_s``; 120
+      steps in the 60 s budget), within which the command goes to the simulator every 0.1 s
+      (``command_period_s``, as the benchmark drives a policy that holds its command), the 8 tractive
+      features in the observation (entries 18-25), two throttle levels (``throttle_levels = 2``: off and
+      full), and half the random episodes drawn target first (``random_target_first_probability = 0.5``:
+      targets uniform over 12-80 km/h, then a grade that can reach them). Same dynamics, numerics,
+      protections, reward and shaping as v2.
     * v2 (tcenv 0.13): v1 integrated by the adaptive integrator (``integrator = "adaptive"``): the same
       MDP, spaces, defaults, rewards and scenarios; about five times fewer sub-steps. Times to the target
       differ from v1's by the two integrators' errors, which are of the same size against an exact
@@ -157,7 +176,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.version = version
         self.core = AccelerationCore(cfg, 1, self.continuous, version)
         self.action_space = self.core.action_space()
-        self.observation_space = observation_space()
+        self.observation_space = observation_space(cfg.observation_features)
         self.scenario = cfg.scenario
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None

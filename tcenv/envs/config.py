@@ -21,6 +21,11 @@ class EnvConfig(Config):
     Attributes:
         preset: preset name or TOML path of the vehicle.
         control_period_s: time between agent decisions (one env step).
+        command_period_s: the transmission controller's period within a control period: the action's command
+            goes to the simulator again every ``command_period_s``, so that a command refused by the
+            protections (an upshift at too low a speed, the lock-up below the minimum speed) is taken as soon
+            as it is allowed, as the benchmark's 0.1 s periods take a policy's held command (v3's 0.1 s);
+            None (v0-v2): once per control period. The control period is a whole number of them.
         substep_s: integration sub-step of the simulator (the adaptive integrator's first).
         integrator: ``"fixed"`` (v0's and v1's: sub-steps of ``substep_s``, tcenv 0.12.0's numerics bit for
             bit) or ``"adaptive"`` (v2's: Heun's method with each sub-step as long as the simulator's error
@@ -65,6 +70,10 @@ class EnvConfig(Config):
         lockup_action: ``"absolute"`` (v0's and v1's: the lock-up component is the command, released /
             engaged) or ``"relative"`` (opt-in: release / hold / engage from the latest lock-up command,
             so that one action closes the clutch for good and holding it needs no action at all).
+        observation_features: ``"basic"`` (v0-v2: the 18 entries of ``tcenv.envs.observation.OBSERVATION``)
+            or ``"tractive"`` (v3's: those and 8 tractive features, ``TRACTIVE_OBSERVATION``: the steady
+            full-throttle accelerations of the target gear and its neighbours with the converter and
+            locked, the envelope's, and the envelope's time to go; ``tcenv.envs.tractive_features``).
         info: ``"full"`` (every readout and the energy residual, recomputed each step) or ``"thin"``
             (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``).
     """
@@ -72,6 +81,7 @@ class EnvConfig(Config):
     section: ClassVar[str] = "env"
     preset: str = text("paper-14t", optional=False)
     control_period_s: float = number(0.1, lo=0.01, hi=1.0, unit="s")
+    command_period_s: float | None = number(None, lo=0.01, hi=1.0, unit="s", optional=True)
     substep_s: float = number(0.005, lo=1e-4, hi=0.01, unit="s")
     integrator: str = choice("fixed", ("fixed", "adaptive"))
     throttle_levels: int = integer(11, lo=2, hi=101)
@@ -95,6 +105,7 @@ class EnvConfig(Config):
     protections: bool = flag(False)
     gear_action: str = choice("absolute", ("absolute", "relative"))
     lockup_action: str = choice("absolute", ("absolute", "relative"))
+    observation_features: str = choice("basic", ("basic", "tractive"))
     info: str = choice("full", ("full", "thin"))
 
     def check(self) -> None:
@@ -115,6 +126,16 @@ class EnvConfig(Config):
         steps = self.time_budget_s / self.control_period_s
         if abs(steps - round(steps)) > 1e-9:
             raise ConfigError(f"{self.key('time_budget_s')} must be a whole number of control periods")
+        if self.command_period_s is not None:
+            k = self.control_period_s / self.command_period_s
+            if abs(k - round(k)) > 1e-9 or round(k) < 1:
+                raise ConfigError(f"{self.key('command_period_s')} = {self.command_period_s} is out of range: allowed "
+                                  f"a whole fraction of control_period_s = {self.control_period_s}")
+
+    @property
+    def submissions_per_period(self) -> int:
+        """How many times a control period's command goes to the simulator (``command_period_s``)."""
+        return 1 if self.command_period_s is None else round(self.control_period_s / self.command_period_s)
 
     @property
     def max_episode_steps(self) -> int:
@@ -160,7 +181,17 @@ V1_DEFAULTS: dict[str, Any] = {
 }
 #: ``tcenv/Acceleration-v2``: v1 integrated by the adaptive integrator (about 5x fewer sub-steps)
 V2_DEFAULTS: dict[str, Any] = {**V1_DEFAULTS, "integrator": "adaptive"}
-DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS}
+#: ``tcenv/Acceleration-v3``: v2 made cheaper to learn (docs/results.md, 0.15.0): a control period of 0.5 s
+#: (longer than the lock-up's 0.3 s engagement and a shift's 0.3 s ramp, so that one action's effect shows
+#: in its own step: at 0.1 s a random lock-up command never stays long enough to close the clutch; the
+#: command goes to the simulator every 0.1 s, as the benchmark drives a policy's held command), the
+#: tractive features in the observation, two throttle levels (off, full: every search and rule-based policy
+#: drives full throttle, and with eleven a random policy's throttle averages 0.5), and half the random
+#: episodes drawn target first (targets uniform over 12-80 km/h as the suites' are; v1's median is 17 km/h)
+V3_DEFAULTS: dict[str, Any] = {**V2_DEFAULTS, "control_period_s": 0.5, "command_period_s": 0.1,
+                               "observation_features": "tractive",
+                               "throttle_levels": 2, "random_target_first_probability": 0.5}
+DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS, 3: V3_DEFAULTS}
 
 
 def env_config(config: EnvConfig | Mapping[str, Any] | None, version: int = 0) -> EnvConfig:

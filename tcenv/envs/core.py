@@ -23,7 +23,8 @@ from tcenv.envs.actions import action_space, decode_action_one, decode_actions
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.info import InfoReader
 from tcenv.envs.masks import action_masks
-from tcenv.envs.observation import build_observation, observation_constants, observation_one, observation_scales
+from tcenv.envs.observation import ObservationBuilder
+from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
@@ -31,7 +32,6 @@ from tcenv.units import KMH_TO_M_S, M_S_TO_KMH, RPM_TO_RAD_S, angle_to_grade_per
 
 ROLLING_START_MIN_RPM = 1200.0  # the start gear of a random rolling start keeps the engine above this
 ROLLING_START_MAX_FRACTION = 0.95  # ... and below this fraction of the over-speed limit
-TRACTIVE_CURVE_POINTS = 400  # grid points of each gear's tractive curve (TopSpeed's default resolution)
 
 
 class RewardTerms(NamedTuple):
@@ -69,12 +69,13 @@ class AccelerationCore:
         self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s, protections=config.protections,
                              integrator=config.integrator)
         self.dt = config.control_period_s
+        # the command goes to the simulator once per command period (the whole control period where None)
+        self.submissions = config.submissions_per_period
+        self.dt_submission = self.dt / self.submissions
         self.budget = config.time_budget_s
         self.k = config.throttle_levels
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
-        self.obs_scales = observation_scales(self.omega_rated, self.budget)
-        self.obs_constants = observation_constants(self.obs_scales, d.body.mass)
         self.max_steps = config.max_episode_steps
         # v0's single env reports target_time_s None before the target; v1 keeps NaN (one type)
         self.info = InfoReader(self.sim, config.info, legacy_none=version == 0)
@@ -104,6 +105,9 @@ class AccelerationCore:
         self.time_to_go = (EnvelopeTimeToGo(d, curves=self._tractive_curves())
                            if config.shaping and config.shaping_potential == "envelope" else None)
         self.ttg_tables = np.zeros((n, self.time_to_go.points if self.time_to_go else 0))
+        self.observer = ObservationBuilder(d, self.budget, config.observation_features, n,
+                                           curves=self._tractive_curves()
+                                           if config.observation_features == "tractive" else None)
 
     # --- spaces ---------------------------------------------------------------------------------
 
@@ -229,6 +233,7 @@ class AccelerationCore:
             X = self.sim.X[idx]
             self.ttg_tables[idx] = self.time_to_go.tables(X[:, L.X_MASS], X[:, L.X_ALPHA], X[:, L.X_FROLL],
                                                           X[:, L.X_PHI], X[:, L.X_VTARGET])
+        self.observer.reset_rows(self.sim, np.asarray(idx))
         self.commands[idx] = np.column_stack([[s.start_gear for s in scenarios], np.zeros(len(scenarios)),
                                               np.zeros(len(scenarios))])
         self.prev_phi[idx] = self.potential()[idx]
@@ -253,7 +258,9 @@ class AccelerationCore:
         S = self.sim.S
         t0 = S[:, L.S_T].copy()
         self.commands[:] = commands
-        self.sim.advance_valid(np.ascontiguousarray(commands, dtype=np.float64), self.dt)
+        u = np.ascontiguousarray(commands, dtype=np.float64)
+        for _ in range(self.submissions):
+            self.sim.advance_valid(u, self.dt_submission)
         self.steps += 1
         reached = np.isfinite(S[:, L.S_T_TARGET])
         stalled = self.sim.I[:, L.I_STALLED] == 1
@@ -308,7 +315,8 @@ class AccelerationCore:
                           lockup_action, before[L.I_LU_CMD] if lockup_action == "relative" else 0)
         self.commands[0] = U[0]
         t0 = float(sim.S[0, L.S_T]) if self.last_row is None else self.last_row[L.S_T]
-        sim.advance_valid(U, self.dt)
+        for _ in range(self.submissions):
+            sim.advance_valid(U, self.dt_submission)
         steps = self.steps_one + 1
         self.steps_one = steps
         self.steps[0] = steps
@@ -329,16 +337,16 @@ class AccelerationCore:
         truncated = (not terminated) and steps >= self.max_steps
         terms = RewardTerms(r_time, r_stall, r_shape)
         self.last_row, self.last_irow = row, irow  # for the info of the same step
-        return observation_one(sim, self.obs_constants), terms.total, terminated, truncated, terms
+        return self.observer.one(sim), terms.total, terminated, truncated, terms
 
     def observation_one(self) -> np.ndarray:
         """The observation of vehicle 0 (same values as ``observation()[0]``)."""
-        return observation_one(self.sim, self.obs_constants)
+        return self.observer.one(self.sim)
 
     # --- faces ----------------------------------------------------------------------------------
 
     def observation(self) -> np.ndarray:
-        return build_observation(self.sim, self.obs_scales, self.obs_constants)
+        return self.observer.build(self.sim)
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Readouts of every vehicle in the units of ``tcenv.envs.info.INFO`` (fresh arrays)."""

@@ -1,11 +1,12 @@
-"""The observation: one table of entries (name, unit, scale, bounds) and its two builders.
+"""The observation: tables of entries (name, unit, scale, bounds) and their builder.
 
 Each entry is a physical quantity ``q`` in its unit, normalised as ``(q - offset) / scale`` and
 clipped to ``[low, high]``. A scale is a number or the name of a reference of the env
-(``omega_rated``, ``time_budget``). One compiled loop (``_observe``) builds it for every vehicle of a
-simulator (``build_observation``, the vector env) or for vehicle 0 (``observation_one``, the single
-env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit for
-bit by construction; the env docstring's table is tested against the table.
+(``omega_rated``, ``time_budget``). ``OBSERVATION`` is v0-v2's 18 entries; v3 appends the 8 tractive
+features of ``TRACTIVE_OBSERVATION`` (``EnvConfig.observation_features = "tractive"``). One compiled loop
+(``_observe``) builds the 18 for every vehicle of a simulator (the vector env) or for vehicle 0 (the
+single env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit
+for bit by construction; the env docstring's table is tested against the tables.
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ import numpy as np
 from gymnasium import spaces
 from numba import njit
 
+from tcenv.analysis.tractive import TractiveCurve, tractive_curves
+from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS, TractiveFeatures
+from tcenv.physics.driveline import Driveline
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import compile_cache
 from tcenv.sim import layout as L
@@ -28,6 +32,7 @@ A_REF_M_S2 = 5.0  # acceleration scale
 F_REF = 0.5  # rolling-resistance coefficient scale
 PHI_REF = 1.5  # adhesion coefficient scale
 MASS_REF = 5.0  # mass scale, in multiples of the preset's mass
+T_REF_S = 10.0  # time-to-go scale
 SPEED_TO_TARGET_FLOOR = 1e-3  # normalised target speed below which speed/target is taken against this
 
 
@@ -66,6 +71,22 @@ OBSERVATION: tuple[ObservationEntry, ...] = (
     # the target speed itself is an entry too, but how close the vehicle is to it decides the last lock-up
     _E("speed_to_target", "speed relative to the target", "v / v_target", 1.0, 0.0, 1.5),
 )
+#: v3's tractive features (``tcenv.envs.tractive_features``, in its order), after the entries above; the
+#: steady accelerations are at full throttle, "target gear" is the gear the vehicle heads for
+TRACTIVE_OBSERVATION: tuple[ObservationEntry, ...] = (
+    _E("accel_converter", "steady acceleration, target gear, converter", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
+    _E("accel_locked", "steady acceleration, target gear, locked", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
+    _E("accel_up_converter", "steady acceleration, next gear up, converter", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
+    _E("accel_up_locked", "steady acceleration, next gear up, locked", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
+    _E("accel_down_converter", "steady acceleration, next gear down, converter", "a / 5 m/s^2", A_REF_M_S2,
+       -2.0, 2.0),
+    _E("accel_down_locked", "steady acceleration, next gear down, locked", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
+    _E("accel_envelope", "steady acceleration, best gear and mode", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
+    _E("time_to_go", "envelope's time from v to the target", "T / 10 s", T_REF_S, 0.0, 6.0),
+)
+#: the observation of each ``EnvConfig.observation_features`` setting
+OBSERVATIONS: dict[str, tuple[ObservationEntry, ...]] = {
+    "basic": OBSERVATION, "tractive": OBSERVATION + TRACTIVE_OBSERVATION}
 N_OBS = len(OBSERVATION)
 OBS_LOW = np.array([o.low for o in OBSERVATION], dtype=np.float32)
 OBS_HIGH = np.array([o.high for o in OBSERVATION], dtype=np.float32)
@@ -76,9 +97,11 @@ _NAMES = [o.name for o in OBSERVATION]
 _I_SPEED, _I_TARGET, _I_RATIO = (_NAMES.index(n) for n in ("speed", "target_speed", "speed_to_target"))
 
 
-def observation_space() -> spaces.Box:
-    """``Box(OBS_LOW, OBS_HIGH, (18,), float32)``."""
-    return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+def observation_space(features: str = "basic") -> spaces.Box:
+    """``Box(low, high, (n,), float32)`` of the entries of ``OBSERVATIONS[features]`` (18 basic, 26 tractive)."""
+    table = OBSERVATIONS[features]
+    return spaces.Box(np.array([o.low for o in table], dtype=np.float32),
+                      np.array([o.high for o in table], dtype=np.float32), dtype=np.float32)
 
 
 def observation_scales(omega_rated: float, time_budget_s: float) -> np.ndarray:
@@ -159,11 +182,53 @@ def build_observation(sim: Simulator, scales: np.ndarray, constants: np.ndarray 
     return out
 
 
-def observation_one(sim: Simulator, constants: np.ndarray) -> np.ndarray:
-    """The observation of vehicle 0 (``build_observation(sim, ...)[0]``, from the same compiled loop)."""
-    out = np.empty((1, N_OBS), dtype=np.float32)
-    _observe(sim.S, sim.I, sim.X, sim.P, constants, 0, 1, out)
-    return out[0]
+_TR_SCALE = np.array([float(o.scale) for o in TRACTIVE_OBSERVATION])
+_TR_LOW = np.array([o.low for o in TRACTIVE_OBSERVATION])
+_TR_HIGH = np.array([o.high for o in TRACTIVE_OBSERVATION])
+
+
+class ObservationBuilder:
+    """The observation of every vehicle of a simulator, for one ``observation_features`` setting.
+
+    ``"basic"``: the 18 entries of ``OBSERVATION`` (``build_observation``); ``"tractive"``: those and the
+    8 of ``TRACTIVE_OBSERVATION``, which need each vehicle's time-to-go table: ``reset_rows`` builds it
+    when a vehicle's episode starts. The env and a trained policy build theirs with one of these.
+    """
+
+    def __init__(self, driveline: Driveline, time_budget_s: float, features: str, n: int,
+                 curves: list[TractiveCurve] | None = None) -> None:
+        if features not in OBSERVATIONS:
+            raise ValueError(f"observation features {features!r}: allowed one of {sorted(OBSERVATIONS)}")
+        self.features = features
+        self.table = OBSERVATIONS[features]
+        self.size = len(self.table)
+        self.scales = observation_scales(driveline.engine.omega_rated, time_budget_s)
+        self.constants = observation_constants(self.scales, driveline.body.mass)
+        self.tractive = None
+        if features == "tractive":
+            self.tractive = TractiveFeatures(driveline, curves if curves is not None else
+                                             tractive_curves(driveline, n=TRACTIVE_CURVE_POINTS), n)
+
+    def reset_rows(self, sim: Simulator, idx: np.ndarray) -> None:
+        """Vehicles ``idx`` start an episode (their conditions ``sim.X[idx]`` are set)."""
+        if self.tractive is not None:
+            self.tractive.reset_rows(sim.X, np.asarray(idx))
+
+    def build(self, sim: Simulator) -> np.ndarray:
+        """``(sim.n, size)`` float32."""
+        return self._rows(sim, 0, sim.n)
+
+    def one(self, sim: Simulator) -> np.ndarray:
+        """Vehicle 0's row (``build(sim)[0]``, without the other rows)."""
+        return self._rows(sim, 0, 1)[0]
+
+    def _rows(self, sim: Simulator, start: int, stop: int) -> np.ndarray:
+        out = np.empty((stop - start, self.size), dtype=np.float32)
+        _observe(sim.S, sim.I, sim.X, sim.P, self.constants, start, stop, out)
+        if self.tractive is not None:
+            q = self.tractive.values(sim.S, sim.I, sim.X, sim.P, start, stop)
+            out[:, N_OBS:] = np.clip(q / _TR_SCALE, _TR_LOW, _TR_HIGH)
+        return out
 
 
 # numba caches these keyed on this file alone; the layout's indices are compiled into them as constants

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-VERSIONS = (0, 1, 2)
+VERSIONS = (0, 1, 2, 3)
 ENV_IDS = tuple(f"tcenv/{name}-v{v}" for v in VERSIONS for name in ("Acceleration", "AccelerationContinuous"))
 NEWEST_ENV_ID = f"tcenv/Acceleration-v{VERSIONS[-1]}"
-MAX_EPISODE_STEPS = 600  # the default time budget (60 s) in control periods (0.1 s)
+MAX_EPISODE_STEPS = 600  # v0-v2's default time budget (60 s) in control periods (0.1 s)
+#: each version's ``max_episode_steps``: its default time budget in its default control periods
+MAX_EPISODE_STEPS_BY_VERSION = {0: MAX_EPISODE_STEPS, 1: MAX_EPISODE_STEPS, 2: MAX_EPISODE_STEPS, 3: 120}
 
 
 def register_envs() -> None:
@@ -22,7 +24,7 @@ def register_envs() -> None:
             if env_id in gym.registry:
                 continue
             gym.register(id=env_id, entry_point=entry, vector_entry_point=vector_entry,
-                         max_episode_steps=MAX_EPISODE_STEPS, kwargs={"version": version})
+                         max_episode_steps=MAX_EPISODE_STEPS_BY_VERSION[version], kwargs={"version": version})
 
 
 def env_version(env_id: str) -> int:

@@ -102,7 +102,7 @@ def test_make_vec_modes(env_id, mode):
         assert venv.single_observation_space == single.observation_space
         assert venv.single_action_space == single.action_space
         obs, _ = venv.reset(seed=5)
-        assert obs.shape == (3, 18)
+        assert obs.shape == (3, 26 if env_id.endswith("-v3") else 18)  # v3: the 8 tractive features
         for _ in range(12):
             obs, rew, term, _, _ = venv.step(venv.action_space.sample())
         assert obs.dtype == np.float32 and rew.shape == (3,) and term.dtype == bool

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tcenv.envs.acceleration import AccelerationEnv
-from tcenv.envs.observation import OBSERVATION, build_observation, observation_scales
+from tcenv.envs.observation import OBSERVATION, OBSERVATIONS, build_observation, observation_scales
 
 
 def _docstring_rows():
@@ -20,16 +20,21 @@ def _docstring_rows():
 
 
 def test_env_docstring_table_equals_the_observation_table():
+    # the docstring's table is v3's: v0-v2's 18 entries, then the 8 tractive features
+    table = OBSERVATIONS["tractive"]
+    assert table[:len(OBSERVATION)] == OBSERVATION and OBSERVATIONS["basic"] == OBSERVATION
     rows = _docstring_rows()
-    assert [r[0] for r in rows] == list(range(len(OBSERVATION)))
-    for (_, desc, norm, low, high), entry in zip(rows, OBSERVATION, strict=True):
+    assert [r[0] for r in rows] == list(range(len(table)))
+    for (_, desc, norm, low, high), entry in zip(rows, table, strict=True):
         assert (desc, norm) == (entry.description, entry.normalisation)
         assert (float(low), float(high)) == (entry.low, entry.high)
-    env = gym.make("tcenv/Acceleration-v0")
-    assert env.observation_space.shape == (len(OBSERVATION),)
-    np.testing.assert_array_equal(env.observation_space.low, np.float32([o.low for o in OBSERVATION]))
-    np.testing.assert_array_equal(env.observation_space.high, np.float32([o.high for o in OBSERVATION]))
-    env.close()
+    for env_id, entries in (("tcenv/Acceleration-v0", OBSERVATION), ("tcenv/Acceleration-v2", OBSERVATION),
+                            ("tcenv/Acceleration-v3", table)):
+        env = gym.make(env_id)
+        assert env.observation_space.shape == (len(entries),)
+        np.testing.assert_array_equal(env.observation_space.low, np.float32([o.low for o in entries]))
+        np.testing.assert_array_equal(env.observation_space.high, np.float32([o.high for o in entries]))
+        env.close()
 
 
 def test_entries_are_their_quantities_over_their_scales():

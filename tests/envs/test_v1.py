@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import tcenv  # noqa: F401  (registers the ids)
+from tcenv.config.fields import ConfigError
 from tcenv.envs.actions import LOCKUP_ENGAGE, LOCKUP_HOLD, LOCKUP_RELEASE
-from tcenv.envs.config import V1_DEFAULTS, EnvConfig
+from tcenv.envs.config import V1_DEFAULTS, V2_DEFAULTS, V3_DEFAULTS, EnvConfig
 from tcenv.envs.registration import ENV_IDS, NEWEST_ENV_ID, env_version
 from tcenv.envs.vector import AccelerationVectorEnv
 from tcenv.sim import layout as L
@@ -23,7 +24,7 @@ FLAT = {"randomize": False, "scenario": {"name": "flat-0-60", "target_speed_kmh"
 
 
 def test_ids_and_defaults():
-    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v2"
+    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v3"
     v1 = gym.make(V1).unwrapped
     for key, value in V1_DEFAULTS.items():
         assert getattr(v1.config, key) == (tuple(value) if isinstance(value, tuple) else value), key
@@ -44,6 +45,39 @@ def test_v2_is_v1_with_the_adaptive_integrator():
     assert gym.make("tcenv/AccelerationContinuous-v2").unwrapped.core.sim.integrator == "adaptive"
     # the integrator is a setting like the others: v1's numerics in v2, v2's in v1
     assert gym.make("tcenv/Acceleration-v2", config={"integrator": "fixed"}).unwrapped.core.sim.integrator == "fixed"
+
+
+def test_v3_is_v2_with_the_tractive_features_two_throttle_levels_and_target_first_draws():
+    v2, v3 = gym.make("tcenv/Acceleration-v2").unwrapped, gym.make("tcenv/Acceleration-v3").unwrapped
+    assert v3.config == v2.config.replace(**{k: v for k, v in V3_DEFAULTS.items() if k not in V2_DEFAULTS
+                                             or V2_DEFAULTS[k] != v})
+    assert (v3.config.observation_features, v3.config.throttle_levels) == ("tractive", 2)
+    assert v3.config.random_target_first_probability == 0.5 and v3.core.sim.integrator == "adaptive"
+    assert v3.observation_space.shape == (26,) and v2.observation_space.shape == (18,)
+    assert v3.action_space == gym.spaces.MultiDiscrete([3, 2, 2])
+    # the first 18 entries are v2's observation of the same state, bit for bit
+    cfg = {"randomize": False, "scenario": {"grade_pct": 8.0, "target_speed_kmh": 40.0}}
+    a = gym.make("tcenv/Acceleration-v3", config={**cfg, "control_period_s": v2.config.control_period_s})
+    b = gym.make("tcenv/Acceleration-v2", config=cfg)
+    oa, _ = a.reset(seed=0)
+    ob, _ = b.reset(seed=0)
+    for t in range(40):
+        np.testing.assert_array_equal(oa[:18], ob, err_msg=f"step {t}")
+        oa, *_ = a.step(np.array([1 if t % 15 else 2, int(t > 20), 1]))
+        ob, *_ = b.step(np.array([1 if t % 15 else 2, int(t > 20), 10]))  # full throttle: level 1 of 2, 10 of 11
+    # every id is registered with its own default time budget in its own control periods
+    for version in range(4):
+        for name in ("Acceleration", "AccelerationContinuous"):
+            spec = gym.spec(f"tcenv/{name}-v{version}")
+            assert spec.max_episode_steps == gym.make(spec.id).unwrapped.config.max_episode_steps, spec.id
+
+
+def test_a_command_period_must_divide_the_control_period():
+    with pytest.raises(ConfigError, match=r"env.command_period_s = 0.3 is out of range: allowed a whole fraction of "
+                                          r"control_period_s = 0.5"):
+        gym.make("tcenv/Acceleration-v3", config={"command_period_s": 0.3})
+    assert EnvConfig(control_period_s=0.5, command_period_s=0.1).submissions_per_period == 5
+    assert EnvConfig().submissions_per_period == 1 and EnvConfig().command_period_s is None
 
 
 def test_v0_info_is_unchanged_and_v1_thin():
@@ -151,7 +185,7 @@ def test_bad_actions_are_refused_clearly(env_id, action, words):
 
 
 def test_env_version_reads_the_registration():
-    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2]
+    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2, 3, 3]
     with pytest.raises(ValueError, match="not a tcenv id"):
         env_version("CartPole-v1")
 

@@ -24,6 +24,7 @@ CFG = {"randomize": True, "random_grade_pct": [0.0, 15.0], "random_soils": ["roa
 DISCRETE, CONTINUOUS = "tcenv/Acceleration-v0", "tcenv/AccelerationContinuous-v0"
 DISCRETE_V1, CONTINUOUS_V1 = "tcenv/Acceleration-v1", "tcenv/AccelerationContinuous-v1"
 DISCRETE_V2, CONTINUOUS_V2 = "tcenv/Acceleration-v2", "tcenv/AccelerationContinuous-v2"
+DISCRETE_V3, CONTINUOUS_V3 = "tcenv/Acceleration-v3", "tcenv/AccelerationContinuous-v3"
 #: the opt-in envelope potential and target-first draws, whose per-vehicle tables the vector env must look up
 #: as the single env does
 OPTIONS = {"shaping_potential": "envelope", "random_target_first_probability": 0.5}
@@ -69,7 +70,9 @@ def assert_info_row(vinfo, i, info, where):
     (DISCRETE_V1, 1, ("target", "time"), OPTIONS), (CONTINUOUS_V1, 1, ("target", "time"), OPTIONS),
     (DISCRETE_V1, 1, ("target", "time"), RELATIVE_LOCKUP), (CONTINUOUS_V1, 1, ("target", "time"), RELATIVE_LOCKUP),
     # v2: v1 with the adaptive integrator, whose sub-steps each vehicle chooses for itself
-    (DISCRETE_V2, 2, ("target", "time"), {}), (CONTINUOUS_V2, 2, ("target", "time"), {})])
+    (DISCRETE_V2, 2, ("target", "time"), {}), (CONTINUOUS_V2, 2, ("target", "time"), {}),
+    # v3: the tractive features, whose time-to-go tables each vehicle builds at its reset
+    (DISCRETE_V3, 3, ("target", "time"), {}), (CONTINUOUS_V3, 3, ("target", "time"), {})])
 def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
@@ -85,6 +88,8 @@ def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, opti
             actions[..., 0] = rng.uniform(-1.0, 1.0, (steps, n))
     else:
         actions = discrete_actions(rng, steps, n, gear_choices=3 if version >= 1 else 2)
+        if version >= 3:  # two throttle levels: mostly full
+            actions[..., 2] = (rng.random((steps, n)) < 0.8).astype(np.int64)
     if options == RELATIVE_LOCKUP:  # release / hold / engage, mostly holds
         if continuous:
             actions[..., 1] = rng.uniform(-1.0, 1.0, (steps, n))

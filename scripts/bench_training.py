@@ -1,0 +1,101 @@
+"""Training throughput: SB3 PPO with the recipe's hyperparameters, steps/s and where the time goes.
+
+    python scripts/bench_training.py [--env-id tcenv/Acceleration-v3] [--seconds 60] [--variants dummy,native]
+
+Each variant trains for ``--seconds`` of wall time from a fresh model (numba warm, compiled before the
+clock starts) and reports its steps/s and the share of the time spent in PPO's update (``PPO.train``) and
+in collecting the rollouts (the rest: env steps, policy forward passes, the buffer). Variants:
+``dummy``: ``make_vec_env`` (SB3's ``DummyVecEnv`` of single envs, each behind a ``Monitor``), as RL Zoo and
+``scripts/from_scratch.py`` build it; ``native``: ``agents.rl.sb3_vec_env.NativeVecEnv`` (one batched
+simulator for all envs) behind ``VecMonitor``. Both with the RL Zoo file's ``n_envs``, ``n_steps``,
+``batch_size``, the rest of its entry, and ``VecNormalize`` as the file says. The variants run one after the
+other in this process: a ratio between them is measured in the same run, on the same machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+
+def measure(env_id: str, variant: str, seconds: float, seed: int = 0) -> dict[str, Any]:
+    """Train one variant for ``seconds``; its steps/s and time shares."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    import tcenv  # noqa: F401  (registers the ids)
+    from agents.rl.sb3_vec_env import NativeVecEnv
+    from tcenv.envs.registration import env_version
+
+    from_scratch = _load_from_scratch()
+    hp = from_scratch.hyperparameters("ppo", env_id=env_id)
+    n_envs = int(hp.pop("n_envs"))
+    norm = hp.pop("normalize")
+    for key in ("n_timesteps", "env_kwargs"):
+        hp.pop(key, None)
+    policy = hp.pop("policy")
+    if variant == "native":
+        venv: Any = VecMonitor(NativeVecEnv(n_envs, {}, version=env_version(env_id)))
+        venv.seed(seed)
+    elif variant == "dummy":
+        venv = make_vec_env(env_id, n_envs=n_envs, seed=seed)
+    else:
+        raise ValueError(f"variant {variant!r}: allowed dummy, native")
+    venv = VecNormalize(venv, **norm) if norm else venv
+    update_s = [0.0]
+
+    class TimedPPO(PPO):
+        def train(self) -> None:
+            t = time.perf_counter()
+            super().train()
+            update_s[0] += time.perf_counter() - t
+
+    model = TimedPPO(policy, venv, seed=seed, verbose=0, device="cpu", **hp)
+    deadline = [0.0]
+
+    class Clock(BaseCallback):
+        def _on_step(self) -> bool:
+            return time.perf_counter() < deadline[0]
+
+    model.learn(2 * n_envs * int(hp.get("n_steps", 2048)))  # compiles and warms up, not counted
+    steps0, update_s[0] = model.num_timesteps, 0.0
+    t0 = time.perf_counter()
+    deadline[0] = t0 + seconds
+    model.learn(10**9, callback=Clock(), reset_num_timesteps=False)
+    wall = time.perf_counter() - t0
+    steps = model.num_timesteps - steps0
+    return {"variant": variant, "n_envs": n_envs, "steps": steps, "wall_s": wall, "steps_per_s": steps / wall,
+            "update_share": update_s[0] / wall, "rollout_share": 1.0 - update_s[0] / wall}
+
+
+def _load_from_scratch() -> Any:
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("from_scratch", Path(__file__).with_name("from_scratch.py"))
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def main() -> None:  # noqa: D103
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env-id", default="tcenv/Acceleration-v3")
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--variants", default="dummy,native")
+    args = ap.parse_args()
+    rows = [measure(args.env_id, v, args.seconds) for v in args.variants.split(",")]
+    ref = rows[0]["steps_per_s"]
+    print(f"{args.env_id}, {args.seconds:g} s each\n\n| variant | n_envs | steps/s | ratio to {rows[0]['variant']} | "
+          "update share | rollout share |\n|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['variant']} | {r['n_envs']} | {r['steps_per_s']:.0f} | {r['steps_per_s'] / ref:.2f} | "
+              f"{r['update_share']:.0%} | {r['rollout_share']:.0%} |")
+
+
+if __name__ == "__main__":
+    main()

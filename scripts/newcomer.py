@@ -1,0 +1,186 @@
+"""A newcomer's PPO: Stable-Baselines3 PPO with its default hyperparameters on ``make_vec_env`` of an env id.
+
+Training uses nothing of the project but the registered id: ``make_vec_env(env_id, n_envs)`` with the id's
+defaults and ``PPO("MlpPolicy", env, seed=seed)``; no YAML, no observation normalisation, no project helper.
+A checkpoint is saved every ``--checkpoint-every`` steps (SB3's ``CheckpointCallback``, which changes no
+training step) with its wall time, and evaluated afterwards, so that evaluation costs the run no time:
+
+    python scripts/newcomer.py --env-id tcenv/Acceleration-v3 --seed 0 --out out/newcomer
+    python scripts/newcomer.py --evaluate out/newcomer/tcenv-Acceleration-v3-seed0   # curve + final figures
+    python scripts/newcomer.py --table out/newcomer                                  # the runs' table
+
+The evaluation drives the simulator with each checkpoint's deterministic policy (``PPOPolicy.from_model``)
+under the id's rules: every checkpoint on the validation set (128 scenarios of the id's training
+distribution), the last one also on the default and held-out suites and the 200-scenario test set. The gap
+to the oracle is given both ways; a failure counts as the scenario's time limit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.gaps import gaps, scenario_gaps_pct
+from agents.rl.validation import fresh_test_scenarios, validation_scenarios
+from tcenv.config.suites import load_suite
+from tcenv.envs.config import env_config
+from tcenv.envs.registration import env_version
+
+#: the thresholds of the steps-to-within columns: the validation set's mean per-scenario gap (failures at the limit)
+WITHIN_PCT = (5.0, 2.0, 1.0)
+
+
+def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: Path,
+          config: dict[str, Any] | None = None, name: str | None = None) -> Path:
+    """Train one seed with SB3's defaults; returns the run's folder (``record.json``, ``checkpoints/``).
+
+    ``config``: overrides of the id's defaults, for ablations (a newcomer's row has none).
+    """
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+
+    import tcenv  # noqa: F401  (registers the ids)
+
+    run = out / (name or f"{env_id.replace('/', '-')}-seed{seed}")
+    (run / "checkpoints").mkdir(parents=True, exist_ok=True)
+    assert gym.spec(env_id) is not None
+    t0 = time.perf_counter()
+    walls: list[dict[str, float]] = []
+
+    class Checkpoints(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps // every > len(walls):
+                walls.append({"timesteps": self.num_timesteps, "wall_s": time.perf_counter() - t0})
+                self.model.save(run / "checkpoints" / f"model_{self.num_timesteps}")
+            return True
+
+    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs={"config": config} if config else None)
+    model = PPO("MlpPolicy", env, seed=seed, verbose=0)
+    model.learn(timesteps, callback=Checkpoints())
+    if not walls or walls[-1]["timesteps"] != model.num_timesteps:
+        model.save(run / "checkpoints" / f"model_{model.num_timesteps}")
+        walls.append({"timesteps": model.num_timesteps, "wall_s": time.perf_counter() - t0})
+    record = {"env_id": env_id, "config_overrides": config or {}, "seed": seed, "n_envs": n_envs,
+              "timesteps": int(model.num_timesteps),
+              "wall_s": walls[-1]["wall_s"], "checkpoints": walls,
+              "hyperparameters": "stable-baselines3 PPO defaults",
+              "steps_per_s": model.num_timesteps / walls[-1]["wall_s"]}
+    (run / "record.json").write_text(json.dumps(record, indent=1))
+    return run
+
+
+def _figures(model: Any, env_id: str, scenarios: list[Any], config: dict[str, Any] | None = None) -> dict[str, Any]:
+    from agents.rl.ppo import PPOPolicy
+    from agents.rl.training import oracle_times
+    from tcenv.sim.run import accelerate
+
+    cfg = env_config(config, env_version(env_id))
+    res = accelerate(PPOPolicy.from_model(model, None, cfg), scenarios, preset=cfg.preset, substep_s=cfg.substep_s,
+                     protections=cfg.protections, integrator=cfg.integrator)
+    limits = np.array([s.time_limit_s for s in scenarios])
+    times = np.where(res.reached, res.target_time, limits)
+    oracle = oracle_times(scenarios, cfg)
+    g = gaps(times, oracle)
+    per = scenario_gaps_pct(times, oracle)
+    return {"gap_of_mean_pct": g["gap_mean_time_pct"], "mean_scenario_gap_pct": g["mean_scenario_gap_pct"],
+            "failed": int((~res.reached).sum()), "worst_scenario_gap_pct": float(np.max(per))}
+
+
+def evaluate(run: Path) -> dict[str, Any]:
+    """The validation curve of a run's checkpoints and its last model's figures; written to its record."""
+    from stable_baselines3 import PPO
+
+    record = json.loads((run / "record.json").read_text())
+    env_id, overrides = record["env_id"], record.get("config_overrides") or None
+    cfg = env_config(overrides, env_version(env_id))
+    validation = validation_scenarios(cfg)
+    curve = []
+    for point in record["checkpoints"]:
+        model = PPO.load(run / "checkpoints" / f"model_{point['timesteps']}", device="cpu")
+        curve.append({**point, **_figures(model, env_id, validation, overrides)})
+        print(f"{point['timesteps']:>9} {point['wall_s']:7.0f} s  validation {curve[-1]['gap_of_mean_pct']:+.2f} % / "
+              f"{curve[-1]['mean_scenario_gap_pct']:+.2f} %  failed {curve[-1]['failed']}", flush=True)
+    final = {"default": list(load_suite("default").scenarios), "heldout": list(load_suite("heldout").scenarios),
+             "test": fresh_test_scenarios(cfg)}
+    figures = {name: _figures(model, env_id, sc, overrides) for name, sc in final.items()}
+    for name, f in figures.items():
+        print(f"final {name}: {f['gap_of_mean_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} %, failed "
+              f"{f['failed']}, worst scenario {f['worst_scenario_gap_pct']:+.2f} %")
+    record.update({"curve": curve, "final": figures})
+    (run / "record.json").write_text(json.dumps(record, indent=1))
+    return record
+
+
+def table(root: Path) -> str:
+    """A Markdown row per env id of the evaluated runs under ``root``: medians over their seeds."""
+    rows = []
+    records = [json.loads(p.read_text()) for p in sorted(root.glob("*/record.json"))]
+    by_id: dict[str, list[dict[str, Any]]] = {}
+    for r in records:
+        if "final" in r:  # evaluated; an ablation's rows are its id with its overrides
+            overrides = " ".join(f"{k}={v}" for k, v in (r.get("config_overrides") or {}).items())
+            by_id.setdefault(f"{r['env_id']} {overrides}".strip(), []).append(r)
+    rows.append("| env id | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation, median) | default | "
+                "held-out | test | failed (default, held-out, test) |")
+    rows.append("|---|---|---|---|---|---|---|---|")
+    for env_id, rs in by_id.items():
+        def med(key: str, name: str, rs: list[dict[str, Any]] = rs) -> float:
+            return statistics.median(r["final"][name][key] for r in rs)
+
+        within = []
+        for pct in WITHIN_PCT:
+            # the mean per-scenario gap with failures at the time limit, as every gap here
+            hits = [next(((p["timesteps"], p["wall_s"]) for p in r["curve"] if p["mean_scenario_gap_pct"] <= pct),
+                         None) for r in rs]
+            ok = [h for h in hits if h is not None]
+            # the median over the seeds, where every seed got there; else how many did
+            within.append(f"{statistics.median(h[0] for h in ok) / 1e6:.2f} M, "
+                          f"{statistics.median(h[1] for h in ok) / 60:.0f} min" if len(ok) == len(hits) else
+                          f"{len(ok)}/{len(hits)} seeds")
+        cells = [f"{med('gap_of_mean_pct', n):+.2f} % / {med('mean_scenario_gap_pct', n):+.2f} %"
+                 for n in ("default", "heldout", "test")]
+        failed = ", ".join("/".join(str(r["final"][n]["failed"]) for r in rs) for n in ("default", "heldout", "test"))
+        rows.append(f"| {env_id} | {len(rs)} | {statistics.median(r['steps_per_s'] for r in rs):.0f} | "
+                    f"{' / '.join(within)} | {' | '.join(cells)} | {failed} |")
+    return "\n".join(rows)
+
+
+def main() -> None:  # noqa: D103
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env-id", default="tcenv/Acceleration-v3")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--n-envs", type=int, default=8)
+    ap.add_argument("--timesteps", type=float, default=1e6)
+    ap.add_argument("--checkpoint-every", type=int, default=100_000)
+    ap.add_argument("--out", type=Path, default=Path("out/newcomer"))
+    ap.add_argument("--evaluate", type=Path, nargs="*", help="evaluate these runs (no training)")
+    ap.add_argument("--config", type=json.loads, default=None, help="overrides of the id's defaults (ablations)")
+    ap.add_argument("--name", default=None, help="the run's folder name (default: <id>-seed<seed>)")
+    ap.add_argument("--train-only", action="store_true", help="train, evaluate later with --evaluate")
+    ap.add_argument("--table", type=Path, help="print the table of the evaluated runs under this folder")
+    args = ap.parse_args()
+    if args.table:
+        print(table(args.table))
+        return
+    if args.evaluate:
+        for run in args.evaluate:
+            evaluate(run)
+        return
+    run = train(args.env_id, args.seed, args.n_envs, int(args.timesteps), args.checkpoint_every, args.out,
+                args.config, args.name)
+    print(f"trained: {run}", file=sys.stderr)
+    if not args.train_only:
+        evaluate(run)
+
+
+if __name__ == "__main__":
+    main()
