@@ -30,10 +30,13 @@ def test_the_worked_example_is_the_paper_vehicle_with_what_it_says_changed():
 def test_the_worked_example_drives_in_the_simulator_the_env_and_the_benchmark(tmp_path, capsys):
     run = accelerate(PaperPolicy(), Scenario(name="s", target_speed_kmh=40.0), preset=load_preset(EXAMPLE))
     assert run.reached[0] and abs(run.energy["residual_relative"][0]) < 1e-4
-    env = gym.make("tcenv/Acceleration-v2", config={"preset": str(EXAMPLE)})
-    obs, _ = env.reset(seed=0)
-    assert env.observation_space.contains(obs)
-    env.close()
+    for env_id in ("tcenv/Acceleration-v2", "tcenv/Acceleration-v3"):  # v3: the tractive features of this vehicle
+        env = gym.make(env_id, config={"preset": str(EXAMPLE)})
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        obs, *_ = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs)
+        env.close()
     assert main(["bench", "--suite", "default", "--preset", str(EXAMPLE), "--policies", "paper,ppo-v1",
                  "--protections", "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     text = capsys.readouterr().out
