@@ -91,6 +91,10 @@ ALGOS: dict[str, tuple[str, str, str]] = {
 }
 
 
+#: (algorithm, env id) -> its RL Zoo file where the id is not the algorithm's own (``ALGOS``)
+RECIPE_FILES: dict[tuple[str, str], str] = {("ppo", "tcenv/Acceleration-v3"): "from_scratch_v3.yml"}
+
+
 def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = None) -> dict[str, Any]:
     """The RL Zoo entry of the algorithm's env id, with its string fields parsed as RL Zoo parses them.
 
@@ -105,6 +109,7 @@ def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = No
 
     _, default_id, name = ALGOS[algo]
     env_id = env_id or default_id
+    name = RECIPE_FILES.get((algo, env_id), name)
     hp = dict(yaml.safe_load((path or HYPERPARAMS.parent / name).read_text())[env_id])
     norm = hp.get("normalize", False)
     hp["normalize"] = ast.literal_eval(norm) if isinstance(norm, str) else norm
@@ -215,7 +220,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     total_s = time.perf_counter() - t_start
     record = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
               "config_overrides": config or {},
-              "hyperparams": str(hyperparams) if hyperparams else ALGOS[algo][2], "seed": seed,
+              "hyperparams": str(hyperparams) if hyperparams else RECIPE_FILES.get((algo, env_id), ALGOS[algo][2]),
+              "seed": seed,
               "timesteps": model.num_timesteps,
               "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
               "total_wall_s": total_s, "validation_seed": VALIDATION_SEED,
@@ -280,8 +286,8 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     from tcenv.config.suites import load_suite
 
     record = json.loads((run / "record.json").read_text())
-    cls_path, _, _ = ALGOS[record["algo"].removeprefix("sb3-")]
-    env_id = record["env_id"]
+    cls_path, default_id, _ = ALGOS[record["algo"].removeprefix("sb3-")]
+    env_id = record.get("env_id", default_id)  # the algorithm's id in records that do not name theirs
     module, _, cls_name = cls_path.partition(":")
     model = getattr(importlib.import_module(module), cls_name).load(run / "best_model.zip", device="cpu")
     norm = run / "vecnormalize.pkl"
@@ -439,7 +445,7 @@ def table(root: Path) -> str:
         # an ablation's hyperparameter file (a path where --hyperparams gave one; the algorithm's own by name)
         algo = r["algo"]
         hp = r.get("hyperparams")
-        if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()}:
+        if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values()):
             algo = f"{algo} ({Path(hp).stem})"
         lines.append(f"| {algo} | {env} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
                      f"{cells[0]} | {cells[1]} | {cells[2]} |")

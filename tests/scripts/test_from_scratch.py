@@ -19,6 +19,12 @@ def _script():
     return load_script("from_scratch")
 
 
+def test_v3s_recipe_file_has_v1s_settings():
+    fs = _script()
+    v1, v3 = fs.hyperparameters("ppo"), fs.hyperparameters("ppo", env_id="tcenv/Acceleration-v3")
+    assert v3 == v1 and fs.RECIPE_FILES[("ppo", "tcenv/Acceleration-v3")] == "from_scratch_v3.yml"
+
+
 def test_hyperparams_file_replaces_the_algorithms_own():
     fs = _script()
     own = fs.hyperparameters("ppo")
@@ -55,9 +61,19 @@ def test_table_names_the_env_version_and_an_ablations_overrides(tmp_path):
             {"algo": "sb3-ppo", "env_id": "tcenv/Acceleration-v1", "config_overrides": overrides, "seed": 3,
              "timesteps": 1234567, "total_wall_s": 600.0, "suites": suites, "hyperparams": hp}))
     rows = fs.table(tmp_path).splitlines()
-    assert rows[2] == "| sb3-ppo | v1 | 3 | 1,234,567 | 10.0 min | +1.23 % / -0.50 % / 1 | +1.23 % / -0.50 % / 1 |"
+    # a record before 0.15.0 has no test set: "-" there
+    assert rows[2] == ("| sb3-ppo | v1 | 3 | 1,234,567 | 10.0 min | +1.23 % / -0.50 % / 1 | +1.23 % / -0.50 % / 1 "
+                       "| - |")
     assert rows[3].startswith("| sb3-ppo | v1 shaping_potential=envelope | 3 |")
     assert rows[4].startswith("| sb3-ppo (sb3_cleanrl_vf) | v1 | 3 |")  # an ablation names its file
+    # v3's own recipe file is no ablation; its test set is a column
+    (tmp_path / "d").mkdir()
+    (tmp_path / "d" / "record.json").write_text(json.dumps(
+        {"algo": "sb3-ppo", "env_id": "tcenv/Acceleration-v3", "config_overrides": {}, "seed": 0, "timesteps": 10,
+         "total_wall_s": 60.0, "suites": {**suites, "test": {**figures, "failed": 9}},
+         "hyperparams": "from_scratch_v3.yml"}))
+    assert fs.table(tmp_path).splitlines()[5] == ("| sb3-ppo | v3 | 0 | 10 | 1.0 min | +1.23 % / -0.50 % / 1 | "
+                                                  "+1.23 % / -0.50 % / 1 | +1.23 % / -0.50 % / 9 |")
 
 
 def test_validate_runs_a_best_model_on_the_validation_set_of_the_given_overrides(tmp_path, monkeypatch):

@@ -25,14 +25,3 @@ tcenv/Acceleration-v1:
   batch_size: 1024
   gamma: 0.99
   ent_coef: 0.01
-# v3 (0.15.0): the same file's settings on the id made cheaper to learn (tractive features, two throttle
-# levels, target-first draws); scripts/from_scratch.py --env-id tcenv/Acceleration-v3 [--native]
-tcenv/Acceleration-v3:
-  n_envs: 32
-  n_timesteps: !!float 5.5e6
-  policy: 'MlpPolicy'
-  normalize: "{'norm_obs': True, 'norm_reward': False}"
-  n_steps: 128
-  batch_size: 1024
-  gamma: 0.99
-  ent_coef: 0.01
