@@ -43,7 +43,6 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
 
     ``config``: overrides of the id's defaults, for ablations (a newcomer's row has none).
     """
-    import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
@@ -52,7 +51,6 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
 
     run = out / (name or f"{env_id.replace('/', '-')}-seed{seed}")
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
-    assert gym.spec(env_id) is not None
     t0 = time.perf_counter()
     walls: list[dict[str, float]] = []
 

@@ -101,13 +101,18 @@ class AccelerationCore:
         self._curves: list[TractiveCurve] | None = None
         self._top: TopSpeed | None = None
         self._steepest: SteepestGrade | None = None
-        # the envelope potential's time-to-go table of each vehicle's episode (built at its reset)
-        self.time_to_go = (EnvelopeTimeToGo(d, curves=self._tractive_curves())
-                           if config.shaping and config.shaping_potential == "envelope" else None)
-        self.ttg_tables = np.zeros((n, self.time_to_go.points if self.time_to_go else 0))
         self.observer = ObservationBuilder(d, self.budget, config.observation_features, n,
                                            curves=self._tractive_curves()
                                            if config.observation_features == "tractive" else None)
+        # the envelope potential's time-to-go table of each vehicle's episode (built at its reset): the
+        # tractive features' own tables where the observation has them (the same curves and grid)
+        envelope = config.shaping and config.shaping_potential == "envelope"
+        shared = self.observer.tractive if envelope else None
+        self.time_to_go = (shared.time_to_go if shared is not None else
+                           EnvelopeTimeToGo(d, curves=self._tractive_curves()) if envelope else None)
+        self._own_ttg = envelope and shared is None
+        self.ttg_tables = (shared.ttg_tables if shared is not None else
+                           np.zeros((n, self.time_to_go.points if self.time_to_go else 0)))
 
     # --- spaces ---------------------------------------------------------------------------------
 
@@ -229,11 +234,11 @@ class AccelerationCore:
     def reset_rows(self, idx: Sequence[int] | np.ndarray, scenarios: Sequence[Scenario]) -> None:
         self.sim.reset(list(scenarios), indices=np.asarray(idx))
         self.steps[idx] = 0
-        if self.time_to_go is not None:
+        self.observer.reset_rows(self.sim, np.asarray(idx))  # before the potential: it may read their tables
+        if self._own_ttg and self.time_to_go is not None:
             X = self.sim.X[idx]
             self.ttg_tables[idx] = self.time_to_go.tables(X[:, L.X_MASS], X[:, L.X_ALPHA], X[:, L.X_FROLL],
                                                           X[:, L.X_PHI], X[:, L.X_VTARGET])
-        self.observer.reset_rows(self.sim, np.asarray(idx))
         self.commands[idx] = np.column_stack([[s.start_gear for s in scenarios], np.zeros(len(scenarios)),
                                               np.zeros(len(scenarios))])
         self.prev_phi[idx] = self.potential()[idx]

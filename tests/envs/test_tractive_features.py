@@ -90,3 +90,16 @@ def test_an_upshift_pays_where_the_next_gears_acceleration_is_higher():
             break
     assert obs[i_up] > obs[i_cur], "2nd gear never became better than 1st"
     env.close()
+
+
+def test_the_envelope_potential_of_v3_is_minus_the_observed_time_to_go():
+    # the potential reads the features' own time-to-go tables: Phi = -T(v), T the observed entry times 10 s
+    env = gym.make("tcenv/Acceleration-v3", config={"shaping_potential": "envelope"})
+    obs, _ = env.reset(seed=0, options={"scenario": {"grade_pct": 6.0, "target_speed_kmh": 30.0}})
+    core = env.unwrapped.core
+    assert core.time_to_go is core.observer.tractive.time_to_go
+    for _ in range(6):
+        assert core.potential()[0] == pytest.approx(-obs[-1] * 10.0, rel=1e-6)
+        assert 0.0 < obs[-1] < 6.0
+        obs, *_ = env.step(np.array([1, 0, 1]))
+    env.close()

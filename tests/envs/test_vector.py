@@ -72,7 +72,9 @@ def assert_info_row(vinfo, i, info, where):
     # v2: v1 with the adaptive integrator, whose sub-steps each vehicle chooses for itself
     (DISCRETE_V2, 2, ("target", "time"), {}), (CONTINUOUS_V2, 2, ("target", "time"), {}),
     # v3: the tractive features, whose time-to-go tables each vehicle builds at its reset
-    (DISCRETE_V3, 3, ("target", "time"), {}), (CONTINUOUS_V3, 3, ("target", "time"), {})])
+    (DISCRETE_V3, 3, ("target", "time"), {}), (CONTINUOUS_V3, 3, ("target", "time"), {}),
+    # v3 with the envelope potential, which reads the tractive features' time-to-go tables
+    (DISCRETE_V3, 3, ("target", "time"), {"shaping_potential": "envelope"})])
 def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
