@@ -1,4 +1,4 @@
-"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` to ``-v3`` and their ``Continuous`` twins."""
+"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` to ``-v4`` and their ``Continuous`` twins."""
 
 from __future__ import annotations
 
@@ -8,8 +8,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from tcenv.config.driveline import DrivelineConfig
+from tcenv.config.fields import ConfigError
 from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.core import AccelerationCore, RewardTerms
+from tcenv.envs.fleet import Fleet
 from tcenv.envs.observation import observation_space
 
 
@@ -57,8 +60,10 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(low, high, (18,), float32)`` (v0-v2), ``(26,)`` from v3 (``observation_features = "tractive"``:
-    entries 18-25, ``tcenv.envs.tractive_features``), all entries normalised and clipped to finite bounds.
+    ``Box(low, high, (18,), float32)`` (v0-v2), ``(26,)`` in v3 (``observation_features = "tractive"``:
+    entries 18-25, ``tcenv.envs.tractive_features``), ``(32,)`` in v4 (``observation_context = True``:
+    entries 26-31, the vehicle context, ``tcenv.envs.vehicle_context``; ``(26,)`` with it hidden), all
+    entries normalised and clipped to finite bounds.
     The steady accelerations are at full throttle at the current speed, on the episode's grade and soil
     with its mass and the tyres' adhesion; "target gear" is the gear the vehicle heads for (the relative
     gear action steps from it); a gear and mode with no force at that speed counts with zero wheel force:
@@ -91,6 +96,15 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     | 23 | steady acceleration, next gear down, locked | a / 5 m/s^2 | -2 | 2 |
     | 24 | steady acceleration, best gear and mode | a / 5 m/s^2 | -2 | 2 |
     | 25 | envelope's time from v to the target | T / 10 s | 0 | 6 |
+    | 26 | rated power per vehicle mass | P / m / 20 W/kg | 0 | 3 |
+    | 27 | converter stall speed at full throttle | omega_stall / omega_rated | 0 | 1.5 |
+    | 28 | converter stall torque ratio | Kh(0) / 3 | 0 | 2 |
+    | 29 | ratio spread, 1st / 6th gear | spread / 10 | 0 | 2 |
+    | 30 | speed at rated engine speed, target gear, locked | v / 30 m/s | 0 | 3 |
+    | 31 | speed at rated engine speed, next gear up, locked | v / 30 m/s | 0 | 3 |
+
+    "preset mass" (entry 16) is the kerb mass of the vehicle driven; the mass of entries 16 and 26
+    includes the scenario's payload.
 
     ## Rewards
 
@@ -116,6 +130,16 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     Each value keeps one type for the whole episode from v1 on (``target_time_s`` is +inf before the target;
     v0 gives None there).
 
+    ## Vehicles
+
+    One vehicle, ``preset``, up to v3. From v4 (``vehicles = "train"``) each episode drives one of the
+    256 vehicles of the vehicle set ``train`` (``tcenv/vehicle_sets/train.toml``: 10-20 t, 145-265 kW,
+    converters, ratio spreads, final drives, tyres and clutch times drawn around ``preset``;
+    ``tcenv.analysis.vehicle_draw``), picked uniformly by the env's generator before the scenario, or
+    ``reset(options={"vehicle": k})``; ``env.unwrapped.vehicle`` is its ``DrivelineConfig``. The sets
+    ``interpolation`` and ``extrapolation`` are test vehicles inside and outside the training ranges.
+    Gymnasium's ``gym.make_vec(..., vectorization_mode="sync")`` (the default for v4) is its vector env.
+
     ## Starting State
 
     The scenario's start (rest by default: engine at idle, 1st gear, converter working, hill holder
@@ -130,7 +154,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Episode End
 
     Terminated when the vehicle reaches the target speed or the engine stalls; truncated by
-    ``TimeLimit`` after ``max_episode_steps = 600`` steps (120 in v3: the default 60 s budget); the env also
+    ``TimeLimit`` after ``max_episode_steps = 600`` steps (120 in v3 and v4: the default 60 s budget); the env also
     truncates itself when a configured ``time_budget_s`` runs out.
 
     ## Arguments
@@ -142,6 +166,9 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
+    * v4 (tcenv 0.16): v3 on many vehicles: each episode's vehicle drawn from the set ``train``
+      (``vehicles``), and the vehicle context in the observation (entries 26-31, ``observation_context``).
+      Same dynamics, numerics, actions, reward, shaping and scenario draws (on the episode's vehicle) as v3.
     * v3 (tcenv 0.15): v2 made cheaper to learn: a control period of 0.5 s (``control_period_s``; 120
       steps in the 60 s budget), within which the command goes to the simulator every 0.1 s
       (``command_period_s``, as the benchmark drives a policy that holds its command), the 8 tractive
@@ -174,14 +201,32 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.config = cfg
         self.render_mode = render_mode
         self.version = version
-        self.core = AccelerationCore(cfg, 1, self.continuous, version)
+        # with a vehicle set, each episode's vehicle has its own core (built when first driven)
+        self.fleet = Fleet(cfg, self.continuous, version) if cfg.vehicles is not None else None
+        self.vehicle_index = 0
+        self.core = self.fleet.core(0) if self.fleet is not None else AccelerationCore(cfg, 1, self.continuous,
+                                                                                         version)
         self.action_space = self.core.action_space()
-        self.observation_space = observation_space(cfg.observation_features)
+        self.observation_space = observation_space(cfg.observation_features, cfg.observation_context)
         self.scenario = cfg.scenario
+
+    @property
+    def vehicle(self) -> DrivelineConfig:
+        """The vehicle of the current episode."""
+        return self.core.sim.config
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
+        if options and "vehicle" in options:
+            if self.fleet is None:
+                raise ConfigError("reset option 'vehicle' needs a vehicle set (env.vehicles)")
+            options = dict(options)
+            self.vehicle_index = int(options.pop("vehicle"))
+            self.core = self.fleet.core(self.vehicle_index)
+        elif self.fleet is not None:
+            self.vehicle_index = int(self.np_random.integers(len(self.fleet)))
+            self.core = self.fleet.core(self.vehicle_index)
         self.scenario = self.core.pick_scenario(self.np_random, options)
         self.core.reset_rows([0], [self.scenario])
         return self.core.observation_one(), self._info(RewardTerms(0.0, 0.0, 0.0))

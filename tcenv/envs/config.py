@@ -74,6 +74,11 @@ class EnvConfig(Config):
             or ``"tractive"`` (v3's: those and 8 tractive features, ``TRACTIVE_OBSERVATION``: the steady
             full-throttle accelerations of the target gear and its neighbours with the converter and
             locked, the envelope's, and the envelope's time to go; ``tcenv.envs.tractive_features``).
+        vehicles: a vehicle set (``tcenv.config.vehicle_sets``: ``"train"``, v4's; or a TOML path) drawn around
+            ``preset``: each episode drives one of its vehicles, picked uniformly (or named in
+            ``reset(options={"vehicle": k})``); None (v0-v3): ``preset`` itself.
+        observation_context: append the vehicle context (``tcenv.envs.vehicle_context``, 6 entries of
+            ``CONTEXT_OBSERVATION``) to the observation (v4's default; False hides it, CARL's hidden context).
         info: ``"full"`` (every readout and the energy residual, recomputed each step) or ``"thin"``
             (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``).
     """
@@ -106,6 +111,8 @@ class EnvConfig(Config):
     gear_action: str = choice("absolute", ("absolute", "relative"))
     lockup_action: str = choice("absolute", ("absolute", "relative"))
     observation_features: str = choice("basic", ("basic", "tractive"))
+    vehicles: str | None = text(None)
+    observation_context: bool = flag(False)
     info: str = choice("full", ("full", "thin"))
 
     def check(self) -> None:
@@ -191,7 +198,11 @@ V2_DEFAULTS: dict[str, Any] = {**V1_DEFAULTS, "integrator": "adaptive"}
 V3_DEFAULTS: dict[str, Any] = {**V2_DEFAULTS, "control_period_s": 0.5, "command_period_s": 0.1,
                                "observation_features": "tractive",
                                "throttle_levels": 2, "random_target_first_probability": 0.5}
-DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS, 3: V3_DEFAULTS}
+#: ``tcenv/Acceleration-v4``: v3 on many vehicles (docs/results.md, 0.16.0): each episode drives one of the
+#: ``train`` set's 256 vehicles drawn around the preset, and the observation carries the vehicle context
+V4_DEFAULTS: dict[str, Any] = {**V3_DEFAULTS, "vehicles": "train", "observation_context": True}
+DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS, 3: V3_DEFAULTS,
+                                                  4: V4_DEFAULTS}
 
 
 def env_config(config: EnvConfig | Mapping[str, Any] | None, version: int = 0) -> EnvConfig:

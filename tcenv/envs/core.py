@@ -16,6 +16,7 @@ from gymnasium import spaces
 
 from tcenv.analysis.time_to_go import EnvelopeTimeToGo, lookup, lookup_one
 from tcenv.analysis.tractive import SteepestGrade, TopSpeed, TractiveCurve, tractive_curves
+from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
@@ -61,13 +62,15 @@ class StepOutcome(NamedTuple):
 class AccelerationCore:
     """N vehicles, their episodes and the environment's faces of them (see the module docstring)."""
 
-    def __init__(self, config: EnvConfig, n: int, continuous: bool, version: int = 0) -> None:
+    def __init__(self, config: EnvConfig, n: int, continuous: bool, version: int = 0,
+                 vehicle: DrivelineConfig | None = None, curves: list[TractiveCurve] | None = None) -> None:
+        """``vehicle``: the vehicle driven (default ``config.preset``); ``curves``: its tractive curves where known."""
         self.config = config
         self.n = n
         self.continuous = continuous
         self.version = version
-        self.sim = Simulator(config.preset, n=n, substep_s=config.substep_s, protections=config.protections,
-                             integrator=config.integrator)
+        self.sim = Simulator(vehicle if vehicle is not None else config.preset, n=n, substep_s=config.substep_s,
+                             protections=config.protections, integrator=config.integrator)
         self.dt = config.control_period_s
         # the command goes to the simulator once per command period (the whole control period where None)
         self.submissions = config.submissions_per_period
@@ -98,12 +101,13 @@ class AccelerationCore:
         self.prev_phi = np.zeros(n)
         self.ratios = d.gearbox.overall_ratios
         self.w_max = self.sim.P[L.P_W_MAX]
-        self._curves: list[TractiveCurve] | None = None
+        self._curves: list[TractiveCurve] | None = curves
         self._top: TopSpeed | None = None
         self._steepest: SteepestGrade | None = None
         self.observer = ObservationBuilder(d, self.budget, config.observation_features, n,
                                            curves=self._tractive_curves()
-                                           if config.observation_features == "tractive" else None)
+                                           if config.observation_features == "tractive" else None,
+                                           context=config.observation_context)
         # the envelope potential's time-to-go table of each vehicle's episode (built at its reset): the
         # tractive features' own tables where the observation has them (the same curves and grid)
         envelope = config.shaping and config.shaping_potential == "envelope"
@@ -223,13 +227,21 @@ class AccelerationCore:
         return M_S_TO_KMH * self._top(d.body.mass + payload_kg, alpha, sl.rolling_coefficient, sl.adhesion)
 
     def _start_gear(self, v_kmh: float) -> int:
-        """The highest gear that keeps the engine above ``ROLLING_START_MIN_RPM`` at a rolling start (1 at rest)."""
+        """The highest gear that keeps the engine above ``ROLLING_START_MIN_RPM`` at a rolling start (1 at rest).
+
+        Below ``ROLLING_START_MAX_FRACTION`` of the over-speed limit in any case.
+        """
         if v_kmh <= 0.0:
             return 1
         w_w = v_kmh / M_S_TO_KMH / self.sim.driveline.body.wheel_radius
         lo, hi = ROLLING_START_MIN_RPM * RPM_TO_RAD_S, ROLLING_START_MAX_FRACTION * self.w_max
         ok = [g for g in range(1, N_GEARS + 1) if lo <= self.ratios[g - 1] * w_w <= hi]
-        return max(ok) if ok else 1
+        if ok:
+            return max(ok)
+        # no gear between the two: the lowest one below the over-speed bound (at a low speed 1st gear; a
+        # drawn vehicle's wide 1st-2nd step can put 1st above the bound and 2nd below the minimum)
+        below = [g for g in range(1, N_GEARS + 1) if self.ratios[g - 1] * w_w <= hi]
+        return min(below) if below else N_GEARS
 
     def reset_rows(self, idx: Sequence[int] | np.ndarray, scenarios: Sequence[Scenario]) -> None:
         self.sim.reset(list(scenarios), indices=np.asarray(idx))

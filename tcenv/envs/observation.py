@@ -3,7 +3,8 @@
 Each entry is a physical quantity ``q`` in its unit, normalised as ``(q - offset) / scale`` and
 clipped to ``[low, high]``. A scale is a number or the name of a reference of the env
 (``omega_rated``, ``time_budget``). ``OBSERVATION`` is v0-v2's 18 entries; v3 appends the 8 tractive
-features of ``TRACTIVE_OBSERVATION`` (``EnvConfig.observation_features = "tractive"``). One compiled loop
+features of ``TRACTIVE_OBSERVATION`` (``EnvConfig.observation_features = "tractive"``), v4 the 6 of the
+vehicle context, ``CONTEXT_OBSERVATION`` (``EnvConfig.observation_context``). One compiled loop
 (``_observe``) builds the 18 for every vehicle of a simulator (the vector env) or for vehicle 0 (the
 single env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit
 for bit by construction; the env docstring's table is tested against the tables.
@@ -21,6 +22,7 @@ from numba import njit
 
 from tcenv.analysis.tractive import TractiveCurve, tractive_curves
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS, TractiveFeatures
+from tcenv.envs.vehicle_context import VehicleContext
 from tcenv.physics.driveline import Driveline
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import compile_cache
@@ -33,6 +35,9 @@ F_REF = 0.5  # rolling-resistance coefficient scale
 PHI_REF = 1.5  # adhesion coefficient scale
 MASS_REF = 5.0  # mass scale, in multiples of the preset's mass
 T_REF_S = 10.0  # time-to-go scale
+POWER_TO_MASS_REF_W_KG = 20.0  # power-per-mass scale (W/kg; paper-14t: 13.9)
+KH_REF = 3.0  # stall-torque-ratio scale
+SPREAD_REF = 10.0  # ratio-spread scale
 SPEED_TO_TARGET_FLOOR = 1e-3  # normalised target speed below which speed/target is taken against this
 
 
@@ -84,9 +89,26 @@ TRACTIVE_OBSERVATION: tuple[ObservationEntry, ...] = (
     _E("accel_envelope", "steady acceleration, best gear and mode", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
     _E("time_to_go", "envelope's time from v to the target", "T / 10 s", T_REF_S, 0.0, 6.0),
 )
-#: the observation of each ``EnvConfig.observation_features`` setting
+#: v4's vehicle context (``tcenv.envs.vehicle_context``, in its order), after the entries above
+#: (``EnvConfig.observation_context``); power per mass in W/kg (= kW/t)
+CONTEXT_OBSERVATION: tuple[ObservationEntry, ...] = (
+    _E("power_to_mass", "rated power per vehicle mass", "P / m / 20 W/kg", POWER_TO_MASS_REF_W_KG, 0.0, 3.0),
+    _E("stall_speed", "converter stall speed at full throttle", "omega_stall / omega_rated", 1.0, 0.0, 1.5),
+    _E("stall_torque_ratio", "converter stall torque ratio", "Kh(0) / 3", KH_REF, 0.0, 2.0),
+    _E("ratio_spread", "ratio spread, 1st / 6th gear", "spread / 10", SPREAD_REF, 0.0, 2.0),
+    _E("gear_speed", "speed at rated engine speed, target gear, locked", "v / 30 m/s", V_REF_M_S, 0.0, 3.0),
+    _E("gear_speed_up", "speed at rated engine speed, next gear up, locked", "v / 30 m/s", V_REF_M_S, 0.0, 3.0),
+)
+#: the observation of each ``EnvConfig.observation_features`` setting (without the context)
 OBSERVATIONS: dict[str, tuple[ObservationEntry, ...]] = {
     "basic": OBSERVATION, "tractive": OBSERVATION + TRACTIVE_OBSERVATION}
+
+
+def observation_entries(features: str = "basic", context: bool = False) -> tuple[ObservationEntry, ...]:
+    """The entries of an observation: ``OBSERVATIONS[features]``, then the context's where ``context``."""
+    if features not in OBSERVATIONS:
+        raise ValueError(f"observation features {features!r}: allowed one of {sorted(OBSERVATIONS)}")
+    return OBSERVATIONS[features] + (CONTEXT_OBSERVATION if context else ())
 N_OBS = len(OBSERVATION)
 OBS_LOW = np.array([o.low for o in OBSERVATION], dtype=np.float32)
 OBS_HIGH = np.array([o.high for o in OBSERVATION], dtype=np.float32)
@@ -97,9 +119,12 @@ _NAMES = [o.name for o in OBSERVATION]
 _I_SPEED, _I_TARGET, _I_RATIO = (_NAMES.index(n) for n in ("speed", "target_speed", "speed_to_target"))
 
 
-def observation_space(features: str = "basic") -> spaces.Box:
-    """``Box(low, high, (n,), float32)`` of the entries of ``OBSERVATIONS[features]`` (18 basic, 26 tractive)."""
-    table = OBSERVATIONS[features]
+def observation_space(features: str = "basic", context: bool = False) -> spaces.Box:
+    """``Box(low, high, (n,), float32)`` of ``observation_entries(features, context)``.
+
+    18 entries basic, 26 tractive, 6 more with the context.
+    """
+    table = observation_entries(features, context)
     return spaces.Box(np.array([o.low for o in table], dtype=np.float32),
                       np.array([o.high for o in table], dtype=np.float32), dtype=np.float32)
 
@@ -185,6 +210,9 @@ def build_observation(sim: Simulator, scales: np.ndarray, constants: np.ndarray 
 _TR_SCALE = np.array([float(o.scale) for o in TRACTIVE_OBSERVATION])
 _TR_LOW = np.array([o.low for o in TRACTIVE_OBSERVATION])
 _TR_HIGH = np.array([o.high for o in TRACTIVE_OBSERVATION])
+_CX_SCALE = np.array([float(o.scale) for o in CONTEXT_OBSERVATION])
+_CX_LOW = np.array([o.low for o in CONTEXT_OBSERVATION])
+_CX_HIGH = np.array([o.high for o in CONTEXT_OBSERVATION])
 
 
 class ObservationBuilder:
@@ -192,16 +220,16 @@ class ObservationBuilder:
 
     ``"basic"``: the 18 entries of ``OBSERVATION`` (``build_observation``); ``"tractive"``: those and the
     8 of ``TRACTIVE_OBSERVATION``, which need each vehicle's time-to-go table: ``reset_rows`` builds it
-    when a vehicle's episode starts. The env and a trained policy build theirs with one of these.
+    when a vehicle's episode starts; ``context``: then the 6 of ``CONTEXT_OBSERVATION``. The env and a
+    trained policy build theirs with one of these.
     """
 
     def __init__(self, driveline: Driveline, time_budget_s: float, features: str, n: int,
-                 curves: list[TractiveCurve] | None = None) -> None:
-        if features not in OBSERVATIONS:
-            raise ValueError(f"observation features {features!r}: allowed one of {sorted(OBSERVATIONS)}")
+                 curves: list[TractiveCurve] | None = None, context: bool = False) -> None:
         self.features = features
-        self.table = OBSERVATIONS[features]
+        self.table = observation_entries(features, context)
         self.size = len(self.table)
+        self.context = VehicleContext(driveline) if context else None
         self.scales = observation_scales(driveline.engine.omega_rated, time_budget_s)
         self.constants = observation_constants(self.scales, driveline.body.mass)
         self.tractive = None
@@ -227,7 +255,10 @@ class ObservationBuilder:
         _observe(sim.S, sim.I, sim.X, sim.P, self.constants, start, stop, out)
         if self.tractive is not None:
             q = self.tractive.values(sim.S, sim.I, sim.X, sim.P, start, stop)
-            out[:, N_OBS:] = np.clip(q / _TR_SCALE, _TR_LOW, _TR_HIGH)
+            out[:, N_OBS:N_OBS + len(TRACTIVE_OBSERVATION)] = np.clip(q / _TR_SCALE, _TR_LOW, _TR_HIGH)
+        if self.context is not None:
+            q = self.context.values(sim.I, sim.X, start, stop)
+            out[:, self.size - len(CONTEXT_OBSERVATION):] = np.clip(q / _CX_SCALE, _CX_LOW, _CX_HIGH)
         return out
 
 

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-VERSIONS = (0, 1, 2, 3)
+VERSIONS = (0, 1, 2, 3, 4)
 ENV_IDS = tuple(f"tcenv/{name}-v{v}" for v in VERSIONS for name in ("Acceleration", "AccelerationContinuous"))
 NEWEST_ENV_ID = f"tcenv/Acceleration-v{VERSIONS[-1]}"
 MAX_EPISODE_STEPS = 600  # v0-v2's default time budget (60 s) in control periods (0.1 s)
 #: each version's ``max_episode_steps``: its default time budget in its default control periods
-MAX_EPISODE_STEPS_BY_VERSION = {0: MAX_EPISODE_STEPS, 1: MAX_EPISODE_STEPS, 2: MAX_EPISODE_STEPS, 3: 120}
+MAX_EPISODE_STEPS_BY_VERSION = {0: MAX_EPISODE_STEPS, 1: MAX_EPISODE_STEPS, 2: MAX_EPISODE_STEPS, 3: 120, 4: 120}
+#: the versions whose default config drives many vehicles: Gymnasium's sync vector env is their vector env
+#: (the native one batches one vehicle), so they register no vector entry point
+FLEET_VERSIONS = (4,)
 
 
 def register_envs() -> None:
@@ -23,7 +26,8 @@ def register_envs() -> None:
             env_id = f"tcenv/{name}-v{version}"
             if env_id in gym.registry:
                 continue
-            gym.register(id=env_id, entry_point=entry, vector_entry_point=vector_entry,
+            gym.register(id=env_id, entry_point=entry,
+                         vector_entry_point=None if version in FLEET_VERSIONS else vector_entry,
                          max_episode_steps=MAX_EPISODE_STEPS_BY_VERSION[version], kwargs={"version": version})
 
 

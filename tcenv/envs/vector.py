@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from tcenv.config.fields import ConfigError
 from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.core import AccelerationCore, RewardTerms
 from tcenv.envs.observation import observation_space
@@ -42,6 +43,11 @@ class AccelerationVectorEnv(VectorEnv):
             cfg = cfg.replace(preset=preset)
         if max_episode_steps is not None and max_episode_steps != cfg.max_episode_steps:
             cfg = cfg.replace(time_budget_s=max_episode_steps * cfg.control_period_s)
+        if cfg.vehicles is not None:
+            # one batched simulator holds one vehicle: rows of other vehicles would need their own parameters
+            raise ConfigError(f"env.vehicles = {cfg.vehicles!r}: the native vector env drives one vehicle; make the "
+                              "vector env with gym.make_vec(..., vectorization_mode='sync') or SB3's make_vec_env "
+                              "(each sub-env draws its own vehicles)")
         mode = AutoresetMode(autoreset_mode)
         if mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode = DISABLED is not supported: allowed NEXT_STEP or SAME_STEP")
@@ -56,7 +62,7 @@ class AccelerationVectorEnv(VectorEnv):
         self.core = AccelerationCore(cfg, self.num_envs, self.continuous, version)
         self.single_action_space = self.core.action_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.single_observation_space = observation_space(cfg.observation_features)
+        self.single_observation_space = observation_space(cfg.observation_features, cfg.observation_context)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(self.num_envs)]
         self.scenarios = [cfg.scenario] * self.num_envs

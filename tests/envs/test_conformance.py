@@ -11,7 +11,10 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import tcenv  # noqa: F401  (registers the ids)
 from tcenv.envs import ENV_IDS
+from tcenv.envs.registration import FLEET_VERSIONS, env_version
 
+#: the observation size of each version: v3 adds the 8 tractive features, v4 the 6 context entries
+OBS_SIZE = {0: 18, 1: 18, 2: 18, 3: 26, 4: 32}
 RANDOM = {"randomize": True, "random_grade_pct": [0.0, 15.0], "random_target_speed_kmh": [15.0, 40.0]}
 
 
@@ -96,13 +99,19 @@ def test_spec_to_json(env_id):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("mode", ["sync", "async", "vector_entry_point"])
 def test_make_vec_modes(env_id, mode):
+    if mode == "vector_entry_point" and env_version(env_id) in FLEET_VERSIONS:
+        # many vehicles: Gymnasium's sync vector env is the id's vector env (make_vec's default for it)
+        with pytest.raises(gym.error.Error, match="vector entry point"):
+            gym.make_vec(env_id, num_envs=3, vectorization_mode=mode)
+        assert isinstance(gym.make_vec(env_id, num_envs=2), gym.vector.SyncVectorEnv)
+        return
     venv = gym.make_vec(env_id, num_envs=3, vectorization_mode=mode)
     try:
         single = gym.make(env_id)
         assert venv.single_observation_space == single.observation_space
         assert venv.single_action_space == single.action_space
         obs, _ = venv.reset(seed=5)
-        assert obs.shape == (3, 26 if env_id.endswith("-v3") else 18)  # v3: the 8 tractive features
+        assert obs.shape == (3, OBS_SIZE[env_version(env_id)])
         for _ in range(12):
             obs, rew, term, _, _ = venv.step(venv.action_space.sample())
         assert obs.dtype == np.float32 and rew.shape == (3,) and term.dtype == bool
@@ -118,7 +127,9 @@ def test_vector_env_equals_single_envs(env_id):
     if not env_id.endswith("-v0"):
         # v1's and v2's random gears and throttle under the protections are slow on soft soil with payload: road, empty
         cfg.update(random_soils=["road"], random_payload_kg=[0.0, 0.0])
-    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", config=cfg)
+    # v4's vector env is Gymnasium's sync one: its sub-envs seeded seed + i draw the singles' vehicles
+    mode = "sync" if env_version(env_id) in FLEET_VERSIONS else "vector_entry_point"
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode=mode, config=cfg)
     singles = [gym.make(env_id, config=cfg) for _ in range(n)]
     space = singles[0].action_space
     space.seed(0)
@@ -146,14 +157,17 @@ def test_vector_env_equals_single_envs(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_long_random_rollout_stays_finite(env_id):
-    venv = gym.make_vec(env_id, num_envs=100, vectorization_mode="vector_entry_point",
+    fleet = env_version(env_id) in FLEET_VERSIONS
+    # many vehicles (v4): each sub-env builds a vehicle's core when first driven, so fewer, shorter rows
+    n, steps = (8, 1500) if fleet else (100, 1000)
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync" if fleet else "vector_entry_point",
                         config={**RANDOM, "random_grade_pct": [-10.0, 50.0], "random_soils": ["road", "soft"],
                                 "random_payload_kg": [0.0, 10000.0], "random_start_speed_kmh": [0.0, 15.0],
                                 "random_target_speed_kmh": [20.0, 90.0]})
     venv.reset(seed=0)
     venv.action_space.seed(0)
     space = venv.single_observation_space
-    for _ in range(1000):  # 10^5 env steps
+    for _ in range(steps):  # 10^5 env steps (v4: 1.2 * 10^4)
         obs, rew, *_ = venv.step(venv.action_space.sample())
         assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew))
         assert np.all(obs >= space.low) and np.all(obs <= space.high)

@@ -7,7 +7,14 @@ import numpy as np
 import pytest
 
 from tcenv.envs.acceleration import AccelerationEnv
-from tcenv.envs.observation import OBSERVATION, OBSERVATIONS, build_observation, observation_scales
+from tcenv.envs.observation import (
+    CONTEXT_OBSERVATION,
+    OBSERVATION,
+    OBSERVATIONS,
+    build_observation,
+    observation_entries,
+    observation_scales,
+)
 
 
 def _docstring_rows():
@@ -20,16 +27,18 @@ def _docstring_rows():
 
 
 def test_env_docstring_table_equals_the_observation_table():
-    # the docstring's table is v3's: v0-v2's 18 entries, then the 8 tractive features
-    table = OBSERVATIONS["tractive"]
+    # the docstring's table is v4's: v0-v2's 18 entries, then v3's 8 tractive features, then the 6 of the context
+    table = observation_entries("tractive", context=True)
     assert table[:len(OBSERVATION)] == OBSERVATION and OBSERVATIONS["basic"] == OBSERVATION
+    assert table[:len(OBSERVATIONS["tractive"])] == OBSERVATIONS["tractive"]
+    assert table[len(OBSERVATIONS["tractive"]):] == CONTEXT_OBSERVATION
     rows = _docstring_rows()
     assert [r[0] for r in rows] == list(range(len(table)))
     for (_, desc, norm, low, high), entry in zip(rows, table, strict=True):
         assert (desc, norm) == (entry.description, entry.normalisation)
         assert (float(low), float(high)) == (entry.low, entry.high)
     for env_id, entries in (("tcenv/Acceleration-v0", OBSERVATION), ("tcenv/Acceleration-v2", OBSERVATION),
-                            ("tcenv/Acceleration-v3", table)):
+                            ("tcenv/Acceleration-v3", OBSERVATIONS["tractive"]), ("tcenv/Acceleration-v4", table)):
         env = gym.make(env_id)
         assert env.observation_space.shape == (len(entries),)
         np.testing.assert_array_equal(env.observation_space.low, np.float32([o.low for o in entries]))

@@ -1,0 +1,66 @@
+"""The vehicles of a randomised-vehicle env (``EnvConfig.vehicles``), each built into its core on first use.
+
+A vehicle set's members are drawn once (milliseconds); a member's core (its simulator, observation tables,
+target draws) costs about 70 ms to build, most of it the tractive curves. So each env keeps the cores of
+the members it has driven, and the curves are kept once per process for all envs in it (SB3's
+``DummyVecEnv`` holds its envs in one process): a vehicle's curves depend on nothing but the vehicle.
+"""
+
+from __future__ import annotations
+
+from tcenv.analysis.tractive import TractiveCurve, tractive_curves
+from tcenv.analysis.vehicle_draw import VehicleDraw, vehicle_set_members
+from tcenv.config.fields import ConfigError
+from tcenv.config.presets import load_preset, preset_path
+from tcenv.config.vehicle_sets import VehicleSet, load_vehicle_set
+from tcenv.envs.config import EnvConfig
+from tcenv.envs.core import AccelerationCore
+from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS
+
+#: per process: (vehicle set, its version, the centre preset's file) -> the members, and their curves
+_MEMBERS: dict[tuple[str, str, str], list[VehicleDraw]] = {}
+_CURVES: dict[tuple[str, str, str, int], list[TractiveCurve]] = {}
+
+
+def _fleet_key(vehicle_set: VehicleSet, preset: str) -> tuple[str, str, str]:
+    return vehicle_set.name, vehicle_set.version, str(preset_path(preset).resolve())
+
+
+def fleet_members(vehicle_set: VehicleSet, preset: str) -> list[VehicleDraw]:
+    """The members of ``vehicle_set`` around ``preset`` (drawn once per process)."""
+    key = _fleet_key(vehicle_set, preset)
+    if key not in _MEMBERS:
+        _MEMBERS[key] = vehicle_set_members(vehicle_set, load_preset(preset))
+    return _MEMBERS[key]
+
+
+class Fleet:
+    """The vehicles of ``config.vehicles`` around ``config.preset`` and their cores (one vehicle each, N = 1)."""
+
+    def __init__(self, config: EnvConfig, continuous: bool, version: int) -> None:
+        if config.vehicles is None:
+            raise ConfigError("env.vehicles is None: a fleet needs a vehicle set")
+        self.config = config
+        self.continuous = continuous
+        self.version = version
+        self.vehicle_set = load_vehicle_set(config.vehicles)
+        self.members = fleet_members(self.vehicle_set, config.preset)
+        self._key = _fleet_key(self.vehicle_set, config.preset)
+        self._cores: dict[int, AccelerationCore] = {}
+
+    def __len__(self) -> int:
+        return len(self.members)
+
+    def core(self, k: int) -> AccelerationCore:
+        """The core of member ``k`` (built on first use)."""
+        if not 0 <= k < len(self.members):
+            raise ConfigError(f"vehicle {k!r} is out of range: allowed 0 <= vehicle < {len(self.members)} "
+                              f"(vehicle set {self.vehicle_set.key})")
+        if k not in self._cores:
+            vehicle = self.members[k].config
+            key = (*self._key, k)
+            if key not in _CURVES:
+                _CURVES[key] = tractive_curves(vehicle.build(), n=TRACTIVE_CURVE_POINTS)
+            self._cores[k] = AccelerationCore(self.config, 1, self.continuous, self.version, vehicle=vehicle,
+                                              curves=_CURVES[key])
+        return self._cores[k]
