@@ -34,7 +34,7 @@ from tcenv.physics.converter import (
     read_csv_table,
 )
 from tcenv.physics.driveline import Driveline, Soil, VehicleBody
-from tcenv.physics.engine import LEIDERMAN_COEFFICIENTS, DieselEngine
+from tcenv.physics.engine import LEIDERMAN_COEFFICIENTS, DieselEngine, friction_torque_at
 from tcenv.physics.gearbox import N_GEARS, Gearbox
 
 
@@ -66,6 +66,9 @@ class EngineConfig(Config):
                                                                doc="(a, b, c) when coefficients = custom")
     table: str | None = text(None, doc="CSV with engine_speed_rpm, torque_nm (fuelled map), loss_nm")
     table_interpolation: str = choice("linear", ("linear", "pchip"))
+    table_torque: str = choice("fuelled", ("fuelled", "net"),
+                               doc="what the table's torque_nm is: the fuelled map before friction (Chrono's), "
+                                   "or the net torque at the crankshaft, friction already off (a catalogue's)")
     idle_rpm: float = number(700.0, lo=200.0, hi=2000.0, unit="rpm")
     idle_governor_band_rpm: float = number(100.0, lo=1.0, hi=1000.0, unit="rpm")
     stall_speed_rpm: float = number(450.0, lo=50.0, hi=1500.0, unit="rpm", doc="the engine dies below")
@@ -92,6 +95,8 @@ class EngineConfig(Config):
             if self.friction_speed_rpm is None or self.friction_torque_nm is None:
                 raise ConfigError(f"{self.key('friction_speed_rpm')} and friction_torque_nm are required "
                                   "for engine.model = 'leiderman'")
+            if self.table_torque != "fuelled":
+                raise ConfigError(f"{self.key('table_torque')} is only allowed with engine.model = 'table'")
         else:
             if self.table is None:
                 raise ConfigError(f"{self.key('table')} is required for engine.model = 'table'")
@@ -146,6 +151,9 @@ class EngineConfig(Config):
             fr_rpm, fr_nm = loss
         else:
             raise ConfigError(f"{self.key('friction_speed_rpm')} is required: the table has no loss_nm column")
+        if self.table_torque == "net":  # the fuelled map is the net torque with the friction added back
+            torque = torque + friction_torque_at(units.rpm_to_rad_s(np.asarray(fr_rpm, dtype=float)),
+                                                 np.asarray(fr_nm, dtype=float), units.rpm_to_rad_s(speed_rpm))
         try:
             return DieselEngine.from_table(
                 units.rpm_to_rad_s(speed_rpm), torque, self.table_interpolation,

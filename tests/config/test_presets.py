@@ -29,7 +29,7 @@ def test_paper_values_are_marked_as_the_papers():
     assert prov["converter.c_cpl"].startswith("paper:")
     assert prov["gearbox.ratios"].startswith("assumption:")
     # every field that the models use is set explicitly in the preset, so nothing hides in a default
-    table_only = {"engine.table_interpolation", "converter.torque_ratio_interpolation",
+    table_only = {"engine.table_interpolation", "engine.table_torque", "converter.torque_ratio_interpolation",
                   "converter.absorption_interpolation", "converter.k_scale"}
     for section in ("engine", "converter", "gearbox", "vehicle"):
         sub = getattr(cfg, section)

@@ -41,7 +41,7 @@ def test_the_worked_example_drives_in_the_simulator_the_env_and_the_benchmark(tm
                  "--protections", "--out", str(tmp_path / "out"), "--no-progress"]) == 0
     text = capsys.readouterr().out
     assert "preset " + str(EXAMPLE) in text and "| paper |" in text
-    assert "ppo-v1: the model was trained on preset 'paper-14t', the run uses 'my-truck'" in text
+    assert "| ppo-v1 |" in text  # the paper-14t model drives this vehicle zero-shot
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
