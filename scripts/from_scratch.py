@@ -39,8 +39,17 @@ from typing import Any
 import numpy as np
 
 from agents.gaps import gaps, mean_scenario_gap_pct, scenario_gaps_pct
+from agents.rl.evaluation import policy_times, set_oracle_times
 from agents.rl.selection import SELECT_ON, selection_key
-from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, fresh_test_scenarios, validation_scenarios
+from agents.rl.validation import (
+    VALIDATION_SEED,
+    VALIDATION_SIZE,
+    EvaluationSet,
+    evaluation_set,
+    fresh_test_set,
+    validation_scenarios,
+)
+from tcenv.config.presets import load_preset
 from tcenv.units import kmh_to_m_s
 
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "agents" / "rl" / "hyperparams" / "from_scratch.yml"
@@ -69,17 +78,19 @@ def _sb3_policy(model: Any, obs_rms: Any, env_config: Any, continuous: bool) -> 
 def suite_figures(policy: Any, env_config: Any) -> dict[str, Any]:
     """Both gap figures, the failures and the oracle's mean of ``policy`` on the suites and the test set.
 
-    The default and held-out suites, and the test set of the training distribution (``TEST_SIZE``
-    scenarios from ``TEST_SEED``, which chooses nothing). Under the env's rules, beside the oracle's times
-    (``agents.rl.training.oracle_times``, cached on disk); a failure counts as the scenario's time limit.
+    The default and held-out suites on the env's preset, and the test set of the training distribution
+    (``fresh_test_set``: seed ``TEST_SEED``, which chooses nothing; with its vehicles where the env has many).
+    Under the env's rules, beside the oracle's times (cached on disk); a failure counts as the scenario's
+    time limit.
     """
-    from agents.rl.training import oracle_times
     from tcenv.config.suites import load_suite
 
     out: dict[str, Any] = {}
+    preset = load_preset(env_config.preset)
     for name in ("default", "heldout", "test"):
-        scenarios = fresh_test_scenarios(env_config) if name == "test" else list(load_suite(name).scenarios)
-        out[name] = figures(scenarios, _run_times(policy, scenarios, env_config), oracle_times(scenarios, env_config))
+        es = fresh_test_set(env_config) if name == "test" else EvaluationSet.on_vehicle(
+            name, preset, load_suite(name).scenarios)
+        out[name] = figures(list(es.scenarios), policy_times(policy, es, env_config), set_oracle_times(es, env_config))
     return out
 
 
@@ -92,7 +103,8 @@ ALGOS: dict[str, tuple[str, str, str]] = {
 
 
 #: (algorithm, env id) -> its RL Zoo file where the id is not the algorithm's own (``ALGOS``)
-RECIPE_FILES: dict[tuple[str, str], str] = {("ppo", "tcenv/Acceleration-v3"): "from_scratch_v3.yml"}
+RECIPE_FILES: dict[tuple[str, str], str] = {("ppo", "tcenv/Acceleration-v3"): "from_scratch_v3.yml",
+                                            ("ppo", "tcenv/Acceleration-v4"): "from_scratch_v4.yml"}
 
 
 def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = None) -> dict[str, Any]:
@@ -153,15 +165,13 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     made = gym.make(env_id, config=config or {}).unwrapped
     env_config = made.config
     continuous = bool(made.continuous)
-    validation = validation_scenarios(env_config)
-    from agents.rl.training import oracle_times
-
+    validation = evaluation_set(env_config)
     # the oracle's times on the validation set are the choice's reference, not the run's work (searched once
     # per training distribution, then cached): the clock does not count them
     t_oracle = time.perf_counter()
-    val_oracle = oracle_times(validation, env_config)
+    val_oracle = set_oracle_times(validation, env_config)
     t_start += time.perf_counter() - t_oracle
-    val_limits = np.array([s.time_limit_s for s in validation])
+    val_limits = validation.limits
     n_envs = int(hp.pop("n_envs", 1))
     if native:
         from stable_baselines3.common.vec_env import VecMonitor
@@ -194,7 +204,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
             if self.num_timesteps >= self.next_eval or time.perf_counter() > deadline:
                 self.next_eval += eval_every
                 obs_rms = venv.obs_rms if isinstance(venv, VecNormalize) else None
-                t = _run_times(_sb3_policy(self.model, obs_rms, env_config, continuous), validation, env_config)
+                t = policy_times(_sb3_policy(self.model, obs_rms, env_config, continuous), validation, env_config)
                 row = {"timesteps": self.num_timesteps, "wall_s": time.perf_counter() - t_start,
                        "validation_mean_time_s": float(t.mean()),
                        "validation_reached": int(np.sum(t < val_limits)),
@@ -291,7 +301,10 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     module, _, cls_name = cls_path.partition(":")
     model = getattr(importlib.import_module(module), cls_name).load(run / "best_model.zip", device="cpu")
     norm = run / "vecnormalize.pkl"
-    obs_rms = VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id)])).obs_rms if norm.is_file() else None
+    # the run's own overrides shape its observation (a hidden context, say): its envs are the ones to load onto
+    overrides = record.get("config_overrides") or {}
+    obs_rms = (VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id, config=overrides)])).obs_rms
+               if norm.is_file() else None)
     made = gym.make(env_id, config=config or {}).unwrapped
     scenarios = validation_scenarios(made.config) if on == "validation" else list(load_suite(on).scenarios)
     # the model acts as it was trained to (its action modes), whatever set it runs

@@ -2,6 +2,7 @@
 
     python scripts/train_ppo.py [--seeds 0,1] [--ray] [--out runs/ppo_v1_shipped] [--config JSON]
     python scripts/train_ppo.py --from-scratch RUN [RUN ...]
+    python scripts/train_ppo.py --from-scratch RUN [RUN ...] --dest general   # a v4 run: the general model
 
 With a warm start (the first form): trains ``tcenv train`` with agents/rl/hyperparams/ppo_v1.yml once
 per seed (as Ray Tune trials with ``--ray``): the warm start (behaviour clone of envelope-search with
@@ -14,7 +15,8 @@ From scratch (``--from-scratch``): installs the best on validation (``--select-o
 targets reached, then the lowest mean per-scenario gap) of finished runs of ``scripts/from_scratch.py``
 whose saved model is the best by that criterion (SB3 PPO with the RL Zoo file
 agents/rl/hyperparams/from_scratch.yml: no teacher, no demonstrations, no warm start), with a
-``metadata.json`` written from the run's record and learning curve.
+``metadata.json`` written from the run's record and learning curve. ``--dest general`` installs a run of
+``tcenv/Acceleration-v4`` (many vehicles) as the general model, ``agents/rl/models/ppo_general_v4``.
 
 Then the installed weights (and a warm start's, where there is one) run the validation set, the default
 suite and the held-out suite once, under the protections, beside the oracle; both gap figures go to
@@ -36,7 +38,8 @@ from typing import Any
 import numpy as np
 
 from agents.gaps import gap_of_mean_time_pct, gaps
-from agents.rl.ppo import SHIPPED_V1
+from agents.rl.evaluation import policy_times, set_oracle_times
+from agents.rl.ppo import SHIPPED_GENERAL, SHIPPED_V1, PPOPolicy
 from agents.rl.sb3_vec_env import NativeVecEnv
 from agents.rl.selection import selection_key
 from agents.rl.training import (
@@ -48,12 +51,20 @@ from agents.rl.training import (
     oracle_times,
     reference_times,
 )
-from agents.rl.validation import VALIDATION_SIZE
+from agents.rl.validation import (
+    FLEET_VALIDATION_SIZE,
+    SCENARIOS_PER_VEHICLE,
+    VALIDATION_SIZE,
+    EvaluationSet,
+    evaluation_set,
+)
 from tcenv import __version__
 from tcenv.cli import main as tcenv_main
 from tcenv.commands.bench import DEFAULT_POLICIES
+from tcenv.config.presets import load_preset
+from tcenv.config.suites import load_suite
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.observation import OBSERVATIONS
+from tcenv.envs.observation import observation_entries
 from tcenv.plots.learning import plot_learning_curve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,6 +88,8 @@ def compare(run: Path) -> dict[str, Any]:
 
     meta = json.loads((run / "metadata.json").read_text())
     cfg = EnvConfig.from_mapping(meta["env_config"])
+    if cfg.vehicles is not None:
+        return compare_fleet(run, cfg)
     models = {name: (PPO.load(run / zip_name, device="cpu"),
                      VecNormalize.load(str(run / pkl), NativeVecEnv(1, config=cfg, version=1)).obs_rms)
               for name, zip_name, pkl in WEIGHTS if (run / zip_name).is_file()}
@@ -89,6 +102,21 @@ def compare(run: Path) -> dict[str, Any]:
         for name, (model, rms) in models.items():
             _, t, reached = evaluate_on_suite(model, rms, cfg, scenarios, float(meta["clip_obs"]), True)
             out[suite][name] = {**gaps(np.where(reached, t, limits), oracle), "failed": int(np.sum(~reached))}
+    return out
+
+
+def compare_fleet(run: Path, cfg: EnvConfig) -> dict[str, Any]:
+    """``compare`` for a model of many vehicles: the validation set across its vehicles, the suites on its preset."""
+    policy = PPOPolicy(run)
+    preset = load_preset(cfg.preset)
+    out: dict[str, Any] = {}
+    for name in ("validation", "default", "heldout"):
+        es = (evaluation_set(cfg) if name == "validation"
+              else EvaluationSet.on_vehicle(name, preset, load_suite(name).scenarios))
+        oracle = set_oracle_times(es, cfg)
+        t = policy_times(policy, es, cfg)
+        out[name] = {"scenarios": len(es), "oracle_mean_time_s": float(oracle.mean()),
+                     "ppo": {**gaps(t, oracle), "failed": int(np.sum(t >= es.limits))}}
     return out
 
 
@@ -132,27 +160,36 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
     with (run / "vecnormalize.pkl").open("rb") as fh:
         clip_obs = float(pickle.load(fh).clip_obs)
     hyperparams = Path(str(record["hyperparams"]))
+    size = VALIDATION_SIZE if cfg.vehicles is None else FLEET_VALIDATION_SIZE
     hp = load_hyperparams(hyperparams if hyperparams.is_absolute() else HYPERPARAMS_DIR / hyperparams, record["env_id"])
     return {
         "tcenv_version": __version__, "env_id": record["env_id"], "env_config": cfg.to_mapping(),
-        "observation_size": len(OBSERVATIONS[cfg.observation_features]),
+        "observation_size": len(observation_entries(cfg.observation_features, cfg.observation_context)),
         "training": "from scratch (no teacher, no demonstrations, no warm start): domain randomisation over "
-                    "env_config's random_* ranges", "evaluation_suite": "validation",
+                    "env_config's random_* ranges" + ("" if cfg.vehicles is None else
+                                                      f" and the vehicles of the set {cfg.vehicles!r}"),
+        "evaluation_suite": "validation",
         "timesteps": int(record["timesteps"]), "seed": int(record["seed"]), "n_envs": int(hp["n_envs"]),
         "hyperparameters": Path(str(record["hyperparams"])).name, "trained_by": "scripts/from_scratch.py",
         "libraries": library_versions(), "wall_time_s": float(record["total_wall_s"]),
         "learn_wall_time_s": float(record["train_wall_s"]), "clip_obs": clip_obs, "relative_gear": False,
         "selected_on": select_on, "best_eval_mean_time_s": mean_s[best],
         "best_eval_timesteps": evaluations["timesteps"][best], "evaluations": evaluations,
-        "evaluation_set": {"name": "validation", "scenarios": VALIDATION_SIZE, "seed": int(record["validation_seed"]),
-                           "size": VALIDATION_SIZE, "oracle_mean_time_s": oracle_mean_s},
+        "evaluation_set": {"name": "validation", "scenarios": size, "seed": int(record["validation_seed"]),
+                           "size": size, "oracle_mean_time_s": oracle_mean_s,
+                           **({} if cfg.vehicles is None else {"vehicles": cfg.vehicles,
+                                                               "scenarios_per_vehicle": SCENARIOS_PER_VEHICLE})},
     }
 
 
-def _clear_installed() -> None:
-    """Remove an installed model's files of either kind, so that no earlier warm start is left beside a new model."""
+def _clear_installed(dest: Path | None = None) -> None:
+    """Remove an installed model's files of either kind, so that no earlier warm start is left beside a new model.
+
+    ``dest``: the model's directory (default ``SHIPPED_V1``, read when called).
+    """
+    dest = SHIPPED_V1 if dest is None else dest
     for name in {*ARTIFACTS, *FROM_SCRATCH_ARTIFACTS, "comparison.json"}:
-        (SHIPPED_V1 / name).unlink(missing_ok=True)
+        (dest / name).unlink(missing_ok=True)
 
 
 def _index(meta: dict[str, Any]) -> int:
@@ -160,11 +197,13 @@ def _index(meta: dict[str, Any]) -> int:
     return meta["evaluations"]["timesteps"].index(meta["best_eval_timesteps"])
 
 
-def install_from_scratch(runs: list[Path], select_on: str = "reached_then_gap") -> tuple[Path, dict[str, Any]]:
-    """Install the from-scratch run whose saved model is the best on validation by ``select_on``.
+def install_from_scratch(runs: list[Path], select_on: str = "reached_then_gap",
+                         dest: Path | None = None) -> tuple[Path, dict[str, Any]]:
+    """Install the from-scratch run whose saved model is the best on validation by ``select_on`` in ``dest``.
 
-    Returns the run and its metadata.
+    ``dest``: default ``SHIPPED_V1`` (read when called). Returns the run and its metadata.
     """
+    dest = SHIPPED_V1 if dest is None else dest
     metas = {run: from_scratch_metadata(run, select_on) for run in runs}
 
     def best(r: Path) -> tuple[float, float]:
@@ -177,16 +216,19 @@ def install_from_scratch(runs: list[Path], select_on: str = "reached_then_gap") 
         f"mean per-scenario gap {metas[r]['evaluations']['mean_scenario_gap_pct'][_index(metas[r])]:+.3f} %"
         for r in runs) + f"; installing {run}")
     meta = metas[run]
-    SHIPPED_V1.mkdir(parents=True, exist_ok=True)
-    _clear_installed()
-    shutil.copy2(run / "best_model.zip", SHIPPED_V1 / "model.zip")
-    shutil.copy2(run / "vecnormalize.pkl", SHIPPED_V1 / "vecnormalize.pkl")
-    shutil.copy2(run / "learning_curve.csv", SHIPPED_V1 / "learning_curve.csv")
-    (SHIPPED_V1 / "metadata.json").write_text(json.dumps(meta, indent=2))
+    dest.mkdir(parents=True, exist_ok=True)
+    _clear_installed(dest)
+    shutil.copy2(run / "best_model.zip", dest / "model.zip")
+    shutil.copy2(run / "vecnormalize.pkl", dest / "vecnormalize.pkl")
+    shutil.copy2(run / "learning_curve.csv", dest / "learning_curve.csv")
+    (dest / "metadata.json").write_text(json.dumps(meta, indent=2))
     ev = meta["evaluations"]
-    plot_learning_curve(np.array(ev["timesteps"]), np.array(ev["mean_time_s"]),
-                        reference_times("validation", EnvConfig.from_mapping(meta["env_config"])),
-                        SHIPPED_V1 / "learning_curve.png", f"PPO from scratch on {meta['env_id']}, validation set")
+    cfg = EnvConfig.from_mapping(meta["env_config"])
+    # many vehicles: the oracle's mean on the validation set (a benchmark of the set runs one vehicle)
+    lines = (reference_times("validation", cfg) if cfg.vehicles is None
+             else {"oracle": meta["evaluation_set"]["oracle_mean_time_s"]})
+    plot_learning_curve(np.array(ev["timesteps"]), np.array(ev["mean_time_s"]), lines,
+                        dest / "learning_curve.png", f"PPO from scratch on {meta['env_id']}, validation set")
     return run, meta
 
 
@@ -205,11 +247,14 @@ def main() -> int:
                          "with the warm start")
     ap.add_argument("--select-on", choices=SHIPPED_SELECT_ON, default=SHIPPED_SELECT_ON[0],
                     help="with --from-scratch: the validation criterion, within each run and between the runs")
+    ap.add_argument("--dest", choices=("v1", "general"), default="v1",
+                    help="with --from-scratch: install as ppo-v1 (a v1 run) or as ppo-general (a v4 run)")
     args = ap.parse_args()
+    dest = SHIPPED_GENERAL if args.dest == "general" else SHIPPED_V1
     if args.from_scratch is not None:
         if args.ray or args.config:
             ap.error("--from-scratch installs finished runs: --ray and --config are for training")
-        run, meta = install_from_scratch(args.from_scratch, args.select_on)
+        run, meta = install_from_scratch(args.from_scratch, args.select_on, dest)
         seeds, start = [json.loads((r / "record.json").read_text())["seed"] for r in args.from_scratch], "from scratch"
     else:
         seeds, start = [int(s) for s in args.seeds.split(",")], "warm start"
@@ -236,9 +281,9 @@ def main() -> int:
             shutil.copy2(run / name, SHIPPED_V1 / name)
     comparison = {"start": start, "seeds": seeds, "chosen_seed": meta["seed"],
                   "run": str(run.resolve().relative_to(ROOT) if run.resolve().is_relative_to(ROOT) else run),
-                  **compare(SHIPPED_V1)}
-    (SHIPPED_V1 / "comparison.json").write_text(json.dumps(comparison, indent=2))
-    print(f"installed {run} in {SHIPPED_V1}")
+                  **compare(dest)}
+    (dest / "comparison.json").write_text(json.dumps(comparison, indent=2))
+    print(f"installed {run} in {dest}")
     print("| set | weights | gap of the mean time | mean per-scenario gap | failed |")
     print("|---|---|---|---|---|")
     for suite in ("validation", "default", "heldout"):

@@ -20,17 +20,16 @@ import numpy as np
 from agents.base import Policy
 from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
-from tcenv.config.fields import ConfigError
-from tcenv.config.presets import load_preset
 from tcenv.envs.actions import decode_actions, decode_for_readout, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
-from tcenv.envs.observation import OBSERVATIONS, ObservationBuilder
+from tcenv.envs.observation import ObservationBuilder, observation_entries
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 SHIPPED = MODELS_DIR / "ppo_acceleration"  # the v0 model (tcenv/Acceleration-v0, no protections)
 SHIPPED_V1 = MODELS_DIR / "ppo_acceleration_v1"  # the v1 model (tcenv/Acceleration-v1, the TCU protections)
+SHIPPED_GENERAL = MODELS_DIR / "ppo_general_v4"  # the general model (tcenv/Acceleration-v4, many vehicles)
 ENV_ID = "tcenv/Acceleration-v0"
 
 
@@ -60,7 +59,7 @@ def check_metadata(meta: dict[str, Any], env_id: str = ENV_ID, config: EnvConfig
             if getattr(trained, key) != getattr(config, key):
                 raise ModelMismatchError(f"the model was trained with {key} = {getattr(trained, key)!r}, the env has "
                                          f"{getattr(config, key)!r}")
-    size = len(OBSERVATIONS[trained.observation_features])
+    size = len(observation_entries(trained.observation_features, trained.observation_context))
     if meta.get("observation_size") != size:
         raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, its env config "
                                  f"gives {size}")
@@ -115,14 +114,8 @@ class PPOPolicy(Policy):
         return pol
 
     def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
-        # the env config names a shipped preset or a preset file: the vehicle's own name is what compares
-        trained = self.env_config.preset
-        try:
-            trained_name = load_preset(trained).name if trained.endswith(".toml") else trained
-        except (ConfigError, OSError) as exc:
-            return f"the model was trained on preset file {trained!r}, which cannot be read here ({exc})"
-        if config.name != trained_name:
-            return f"the model was trained on preset {trained!r}, the run uses {config.name!r}"
+        # any vehicle: its observation is normalised by the vehicle's own rated speed and mass, and a model
+        # of one preset driving another is that model's zero-shot result (docs/results.md, 0.16.0)
         if self.env_config.protections and not protections:
             # it never learnt to keep the engine above its minimum speed: the TCU did that for it
             return "the model was trained with the TCU protections, the run has none (tcenv bench --protections)"
@@ -152,7 +145,8 @@ class PPOPolicy(Policy):
         self._sim = sim
         # the env's observation of these vehicles, from their conditions (set by sim.reset before this)
         self._observer = ObservationBuilder(sim.driveline, self.env_config.time_budget_s,
-                                            self.env_config.observation_features, sim.n)
+                                            self.env_config.observation_features, sim.n,
+                                            context=self.env_config.observation_context)
         self._observer.reset_rows(sim, np.arange(sim.n))
         # a model decides once per its env's control period and its command holds in between, as in the env,
         # whatever the period the simulator is driven at (the benchmark's 0.1 s; v3 trains at 0.5 s)
@@ -209,5 +203,10 @@ def load_ppo_v1_policy() -> PPOPolicy:
     return PPOPolicy(SHIPPED_V1)
 
 
-__all__ = ["ENV_ID", "SHIPPED", "SHIPPED_V1", "ModelMismatchError", "PPOPolicy", "__version__", "check_metadata",
-           "load_ppo", "load_ppo_policy", "load_ppo_v1_policy"]
+def load_ppo_general_policy() -> PPOPolicy:
+    """The shipped general PPO model (v4, trained on the vehicle set ``train``): ``--policies ppo-general``."""
+    return PPOPolicy(SHIPPED_GENERAL)
+
+
+__all__ = ["ENV_ID", "SHIPPED", "SHIPPED_GENERAL", "SHIPPED_V1", "ModelMismatchError", "PPOPolicy", "__version__",
+           "check_metadata", "load_ppo", "load_ppo_general_policy", "load_ppo_policy", "load_ppo_v1_policy"]

@@ -31,6 +31,7 @@ from agents.rl.ppo import normalise_observation
 from agents.rl.sb3_vec_env import NativeVecEnv
 from agents.rl.validation import VALIDATION_SEED, VALIDATION_SIZE, validation_scenarios
 from tcenv import __version__
+from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import Suite, load_suite
 from tcenv.envs import config as env_configs
@@ -158,15 +159,20 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, scenarios
 ORACLE_CHUNK = 16
 
 
-def oracle_times(scenarios: list[Scenario], env_config: EnvConfig) -> np.ndarray:
-    """The oracle's time per scenario under the env's rules (the time limit where it fails); cached on disk."""
+def oracle_times(scenarios: list[Scenario], env_config: EnvConfig,
+                 vehicle: DrivelineConfig | None = None) -> np.ndarray:
+    """The oracle's time per scenario under the env's rules (the time limit where it fails); cached on disk.
+
+    ``vehicle``: the vehicle that drives them (default the env's preset).
+    """
     from agents.search.oracle import OraclePolicy
     from tcenv.sim.run import accelerate
 
     times = []
     for i in range(0, len(scenarios), ORACLE_CHUNK):
         chunk = scenarios[i:i + ORACLE_CHUNK]
-        res = accelerate(OraclePolicy(progress=False), chunk, preset=env_config.preset,
+        res = accelerate(OraclePolicy(progress=False), chunk,
+                         preset=vehicle if vehicle is not None else env_config.preset,
                          substep_s=env_config.substep_s, protections=env_config.protections,
                          integrator=env_config.integrator)
         times.append(np.where(res.reached, res.target_time, np.array([s.time_limit_s for s in chunk])))

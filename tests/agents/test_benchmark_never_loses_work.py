@@ -64,17 +64,16 @@ def tiny(tmp_path, monkeypatch):
     return tmp_path / "tiny.toml"
 
 
-def test_ppo_on_another_preset_is_skipped_and_the_rest_runs(tiny):
+def test_ppo_of_one_preset_drives_another_zero_shot(tiny):
     pytest.importorskip("stable_baselines3")
+    # a model reads the vehicle it drives (its observation is normalised by that vehicle's rated speed and
+    # mass): on another preset it runs, its times being its zero-shot result
     res = run_benchmark(load_suite(tiny), ["paper", "ppo", "tractive-optimal"], preset="fmtv")
-    assert res.policies == ["paper", "tractive-optimal"]
-    assert [s["policy"] for s in res.skipped] == ["ppo"]
-    assert "preset 'paper-14t'" in res.skipped[0]["reason"] and "'fmtv'" in res.skipped[0]["reason"]
-    assert len(res.records) == 2 * 2
+    assert res.policies == ["paper", "ppo", "tractive-optimal"] and res.skipped == []
+    assert len(res.records) == 3 * 2
     doc = res.to_json()
     jsonschema.validate(doc, RESULTS_SCHEMA)
-    assert doc["skipped"] == res.skipped
-    assert "Skipped" in res.leaderboard() and "ppo" in res.leaderboard()
+    assert doc["skipped"] == [] and "| ppo |" in res.leaderboard()
 
 
 def test_the_v1_model_needs_the_protections_and_the_v0_model_runs_under_them(tiny):

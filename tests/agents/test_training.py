@@ -220,8 +220,8 @@ def test_metadata_mismatch_is_refused(trained, tmp_path):
     with pytest.raises(ModelMismatchError, match="observations"):
         PPOPolicy(bad)
     pol = PPOPolicy(run)
-    with pytest.raises(ModelMismatchError, match="preset"):
-        pol.reset(Simulator("fmtv"))
+    pol.reset(Simulator("fmtv", protections=True))  # another vehicle: the model drives it zero-shot
+    assert pol.observe(pol._sim).shape == (1, meta["observation_size"])
     with pytest.raises(FileNotFoundError, match=r"metadata\.json"):
         load_ppo(tmp_path / "nothing")
 

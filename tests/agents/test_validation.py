@@ -27,3 +27,31 @@ def test_the_validation_set_lies_in_v1s_training_ranges_and_is_fixed():
 def test_a_fixed_scenario_config_has_no_validation_set():
     with pytest.raises(ValueError, match="randomize"):
         validation_scenarios(env_config({"randomize": False}, 1))
+
+
+def test_with_many_vehicles_the_sets_draw_a_vehicle_then_its_scenarios():
+    from agents.rl.validation import (
+        FLEET_TEST_SIZE,
+        FLEET_VALIDATION_SIZE,
+        SCENARIOS_PER_VEHICLE,
+        evaluation_set,
+        fresh_test_set,
+    )
+    from tcenv.analysis.vehicle_draw import vehicle_set_members
+    from tcenv.config.presets import load_preset
+    from tcenv.config.vehicle_sets import load_vehicle_set
+
+    cfg = env_config({}, 4)
+    a, b = evaluation_set(cfg), evaluation_set(cfg)
+    assert a == b and len(a) == FLEET_VALIDATION_SIZE and a.name == "validation"
+    groups = a.groups()
+    assert all(len(idx) == SCENARIOS_PER_VEHICLE for _, idx in groups)
+    members = {m.config.name: m.config for m in vehicle_set_members(load_vehicle_set("train"), load_preset(cfg.preset))}
+    for vehicle, idx in groups:  # training vehicles, and each scenario reachable on its own vehicle's draw
+        assert members[vehicle.name] == vehicle
+        assert all(a.scenarios[i].target_speed_kmh <= 80.0 for i in idx)
+    test = fresh_test_set(cfg)
+    assert len(test) == FLEET_TEST_SIZE and {s.name for s in test.scenarios}.isdisjoint(s.name for s in a.scenarios)
+    assert [s.grade_pct for s in test.scenarios[:8]] != [s.grade_pct for s in a.scenarios[:8]]
+    with pytest.raises(ValueError, match="from evaluation_set"):
+        validation_scenarios(cfg)

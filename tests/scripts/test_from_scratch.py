@@ -105,7 +105,6 @@ def test_validate_runs_a_best_model_on_the_validation_set_of_the_given_overrides
 
 @pytest.mark.parametrize(("select_on", "chosen"), [("mean_scenario_gap", 3), ("mean_time", 2)])
 def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, monkeypatch, select_on, chosen):
-    from agents.rl import training
     from tcenv.config.scenario import Scenario
 
     fs = _script()
@@ -116,9 +115,13 @@ def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, mo
     oracle = np.array([2.0, 20.0])
     # by evaluation: mean times 16.0, 12.0 and 13.1 s; mean per-scenario gaps 25 %, 27.5 % and 15 %
     scripted = iter([np.array([2.0, 30.0]), np.array([3.0, 21.0]), np.array([2.2, 24.0])])
-    monkeypatch.setattr(fs, "validation_scenarios", lambda config: scenarios)
-    monkeypatch.setattr(training, "oracle_times", lambda sc, config: oracle)
-    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: next(scripted))
+    from agents.rl.validation import EvaluationSet
+    from tcenv.config.presets import load_preset
+
+    monkeypatch.setattr(fs, "evaluation_set", lambda config: EvaluationSet.on_vehicle(
+        "validation", load_preset("paper-14t"), scenarios))
+    monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: oracle)
+    monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config: {})
     rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on=select_on)
     assert rec["selected_on"] == select_on and rec["best_timesteps"] == 64 * chosen

@@ -19,17 +19,18 @@ def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on
 
     Two validation scenarios with the default 60 s limit, the oracle's times ``oracle_s``.
     """
-    from agents.rl import training
+    from agents.rl.validation import EvaluationSet
+    from tcenv.config.presets import load_preset
     from tcenv.config.scenario import Scenario
 
     fs = load_script("from_scratch")
     hp = tmp_path / "tiny.yml"
     hp.write_text(TINY)
     scripted = iter(per_scenario_times)
-    monkeypatch.setattr(fs, "validation_scenarios", lambda config: [Scenario(target_speed_kmh=10.0),
-                                                                     Scenario(target_speed_kmh=60.0)])
-    monkeypatch.setattr(training, "oracle_times", lambda sc, config: np.array(oracle_s))
-    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: next(scripted))
+    monkeypatch.setattr(fs, "evaluation_set", lambda config: EvaluationSet.on_vehicle(
+        "validation", load_preset("paper-14t"), [Scenario(target_speed_kmh=10.0), Scenario(target_speed_kmh=60.0)]))
+    monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array(oracle_s))
+    monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config: {})
     fs.train("ppo", 0, 10.0, 64, tmp_path / name, hyperparams=hp, select_on=select_on)
     return tmp_path / name

@@ -1,0 +1,32 @@
+"""scripts/zero_shot.py: its vehicle groups, and both gap figures with the oracle's unreachable scenarios apart."""
+
+import numpy as np
+import pytest
+from script_module import load_script
+
+from agents.baselines.paper import PaperPolicy
+
+
+def test_groups_are_a_sets_members_or_a_preset():
+    zs = load_script("zero_shot")
+    inter = zs.group_vehicles("interpolation", "paper-14t")
+    assert [v.name for v in inter] == [f"interpolation-{k:03d}" for k in range(8)]
+    assert [v.name for v in zs.group_vehicles("fmtv", "paper-14t")] == ["fmtv"]
+
+
+def test_rows_count_failures_apart_from_what_the_oracle_cannot_reach(monkeypatch):
+    zs = load_script("zero_shot")
+    # per vehicle group: the default suite's 10 and the held-out suite's 6 scenarios on one vehicle (fmtv)
+    oracle = {10: np.array([10.0] * 9 + [60.0]), 6: np.array([20.0] * 6)}
+    policy = {10: np.array([11.0] * 8 + [60.0, 60.0]), 6: np.array([20.0] * 5 + [22.0])}
+    monkeypatch.setattr(zs, "set_oracle_times", lambda es, cfg: oracle[len(es)])
+    monkeypatch.setattr(zs, "policy_times", lambda pol, es, cfg: policy[len(es)])
+    rows = zs.evaluate({"p": PaperPolicy()}, ["fmtv"], "paper-14t")
+    default, heldout = rows
+    assert (default["suite"], default["scenarios"], default["unreachable"], default["failed"]) == ("default", 10, 1, 1)
+    # per-scenario gaps: eight of +10 %, one failure at the limit (+500 %), the unreachable one 0
+    assert default["mean_scenario_gap_pct"] == pytest.approx((8 * 10.0 + 500.0) / 10)
+    assert default["gap_mean_time_pct"] == pytest.approx(100 * (np.mean(policy[10]) / np.mean(oracle[10]) - 1))
+    assert heldout["mean_scenario_gap_pct"] == pytest.approx(10.0 / 6) and heldout["failed"] == 0
+    text = zs.table(rows)
+    assert "| p | fmtv (1) | default | " in text and "| 1 of 10 |" in text
