@@ -30,10 +30,11 @@ POLICIES: dict[str, str] = {
     "random": "agents.baselines.random_policy:RandomPolicy",
     "ppo": "agents.rl.ppo:load_ppo_policy",
     "ppo-v1": "agents.rl.ppo:load_ppo_v1_policy",
+    "ppo-general": "agents.rl.ppo:load_ppo_general_policy",
 }
 
 #: registered policies that need the training extra (stable-baselines3, torch)
-TRAINING_EXTRA = frozenset({"ppo", "ppo-v1"})
+TRAINING_EXTRA = frozenset({"ppo", "ppo-v1", "ppo-general"})
 
 #: the rule-based policies (no search, no learning); the best of them is the bar a learnt policy must clear
 RULE_BASED = ("paper", "rpm-threshold", "shift-map", "tractive-optimal", "tractive-envelope")

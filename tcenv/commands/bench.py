@@ -13,7 +13,8 @@ if TYPE_CHECKING:
     from agents.benchmark import Distributor
 
 DEFAULT_POLICIES = (
-    "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1,reference")
+    "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1,ppo-general,"
+    "reference")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

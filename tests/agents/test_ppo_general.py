@@ -1,0 +1,47 @@
+"""The shipped general model (v4): its metadata, its choice on validation, and any vehicle driven zero-shot."""
+
+import json
+
+import numpy as np
+import pytest
+from extras import require
+
+from tcenv.analysis.vehicle_draw import vehicle_set_members
+from tcenv.config.presets import load_preset
+from tcenv.config.scenario import Scenario
+from tcenv.config.vehicle_sets import load_vehicle_set
+from tcenv.envs.observation import observation_entries
+from tcenv.sim.run import accelerate
+
+require("stable_baselines3")
+
+
+def test_the_general_model_is_v4s_chosen_on_validation_across_vehicles():
+    from agents.rl.ppo import SHIPPED_GENERAL, PPOPolicy
+
+    meta = json.loads((SHIPPED_GENERAL / "metadata.json").read_text())
+    assert meta["env_id"] == "tcenv/Acceleration-v4" and meta["env_config"]["vehicles"] == "train"
+    assert meta["observation_size"] == len(observation_entries("tractive", context=True)) == 32
+    assert "heldout" not in json.dumps(meta["env_config"])  # never trained on the held-out suite
+    ev = meta["evaluations"]
+    i = ev["timesteps"].index(meta["best_eval_timesteps"])
+    # kept by the mean per-scenario gap on the validation set of many vehicles, the best evaluation of the run
+    assert meta["selected_on"] == "mean_scenario_gap" and ev["mean_scenario_gap_pct"][i] == min(
+        ev["mean_scenario_gap_pct"])
+    assert meta["evaluation_set"]["vehicles"] == "train" and meta["evaluation_set"]["size"] == 64
+    cmp = json.loads((SHIPPED_GENERAL / "comparison.json").read_text())
+    assert cmp["validation"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(ev["mean_scenario_gap_pct"][i])
+    assert PPOPolicy(SHIPPED_GENERAL).env_config.observation_context
+
+
+@pytest.mark.parametrize("vehicle", ["fmtv", "interpolation-003"])
+def test_the_general_model_drives_a_vehicle_it_never_saw(vehicle):
+    from agents.registry import make_policy
+
+    cfg = (load_preset(vehicle) if vehicle == "fmtv" else
+           vehicle_set_members(load_vehicle_set("interpolation"), load_preset("paper-14t"))[3].config)
+    res = accelerate(make_policy("ppo-general"), [Scenario(target_speed_kmh=40.0), Scenario(grade_pct=8.0,
+                     target_speed_kmh=20.0)], preset=cfg, protections=True, integrator="adaptive")
+    assert np.all(res.reached)
+    with pytest.raises(ValueError, match="protections"):
+        accelerate(make_policy("ppo-general"), Scenario(target_speed_kmh=40.0), preset=cfg)
