@@ -306,12 +306,15 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     obs_rms = (VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id, config=overrides)])).obs_rms
                if norm.is_file() else None)
     made = gym.make(env_id, config=config or {}).unwrapped
-    scenarios = validation_scenarios(made.config) if on == "validation" else list(load_suite(on).scenarios)
     # the model acts as it was trained to (its action modes), whatever set it runs
     trained = gym.make(env_id, config=record.get("config_overrides") or {}).unwrapped
     policy = _sb3_policy(model, obs_rms, trained.config, bool(made.continuous))
     if lockup_within_kmh is not None:
         policy = LockupNearTarget(policy, lockup_within_kmh)
+    if on == "validation" and made.config.vehicles is not None:  # many vehicles: each scenario with its own
+        es = evaluation_set(made.config)
+        return list(es.scenarios), policy_times(policy, es, made.config), set_oracle_times(es, made.config)
+    scenarios = validation_scenarios(made.config) if on == "validation" else list(load_suite(on).scenarios)
     t = _run_times(policy, scenarios, made.config)
     return scenarios, t, oracle_times(scenarios, made.config)
 

@@ -205,6 +205,11 @@ def install_from_scratch(runs: list[Path], select_on: str = "reached_then_gap",
     """
     dest = SHIPPED_V1 if dest is None else dest
     metas = {run: from_scratch_metadata(run, select_on) for run in runs}
+    for run, m in metas.items():  # the general model is one of many vehicles, ppo-v1 one of one
+        many = m["env_config"].get("vehicles") is not None
+        if many != (dest == SHIPPED_GENERAL):
+            raise ValueError(f"{run}: a run of {m['env_id']} ({'many vehicles' if many else 'one vehicle'}) cannot be "
+                             f"installed in {dest.name} (--dest {'v1' if many else 'general'} is its place)")
 
     def best(r: Path) -> tuple[float, float]:
         return _key(select_on, metas[r]["evaluations"], _index(metas[r]))
@@ -251,6 +256,8 @@ def main() -> int:
                     help="with --from-scratch: install as ppo-v1 (a v1 run) or as ppo-general (a v4 run)")
     args = ap.parse_args()
     dest = SHIPPED_GENERAL if args.dest == "general" else SHIPPED_V1
+    if args.dest == "general" and args.from_scratch is None:
+        ap.error("--dest general installs finished v4 runs: give them with --from-scratch")
     if args.from_scratch is not None:
         if args.ray or args.config:
             ap.error("--from-scratch installs finished runs: --ray and --config are for training")

@@ -17,13 +17,14 @@ from tcenv.envs.config import EnvConfig
 from tcenv.envs.core import AccelerationCore
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS
 
-#: per process: (vehicle set, its version, the centre preset's file) -> the members, and their curves
-_MEMBERS: dict[tuple[str, str, str], list[VehicleDraw]] = {}
-_CURVES: dict[tuple[str, str, str, int], list[TractiveCurve]] = {}
+#: per process: (the vehicle set, all of it, and the centre preset's file) -> the members, and their curves
+_MEMBERS: dict[tuple[str, str], list[VehicleDraw]] = {}
+_CURVES: dict[tuple[str, str, int], list[TractiveCurve]] = {}
 
 
-def _fleet_key(vehicle_set: VehicleSet, preset: str) -> tuple[str, str, str]:
-    return vehicle_set.name, vehicle_set.version, str(preset_path(preset).resolve())
+def _fleet_key(vehicle_set: VehicleSet, preset: str) -> tuple[str, str]:
+    # the whole set (seed, count, ranges), not its name: two files of one name draw different vehicles
+    return repr(vehicle_set), str(preset_path(preset).resolve())
 
 
 def fleet_members(vehicle_set: VehicleSet, preset: str) -> list[VehicleDraw]:

@@ -45,7 +45,8 @@ def test_with_many_vehicles_the_sets_draw_a_vehicle_then_its_scenarios():
     a, b = evaluation_set(cfg), evaluation_set(cfg)
     assert a == b and len(a) == FLEET_VALIDATION_SIZE and a.name == "validation"
     groups = a.groups()
-    assert all(len(idx) == SCENARIOS_PER_VEHICLE for _, idx in groups)
+    # a vehicle drawn again (with replacement) brings its next SCENARIOS_PER_VEHICLE scenarios
+    assert all(len(idx) % SCENARIOS_PER_VEHICLE == 0 for _, idx in groups)
     members = {m.config.name: m.config for m in vehicle_set_members(load_vehicle_set("train"), load_preset(cfg.preset))}
     for vehicle, idx in groups:  # training vehicles, and each scenario reachable on its own vehicle's draw
         assert members[vehicle.name] == vehicle

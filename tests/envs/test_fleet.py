@@ -137,3 +137,15 @@ def test_every_training_vehicle_starts_every_kind_of_drawn_episode():
             core.reset_rows([0], [core.pick_scenario(rng, None)])
             w_e = core.sim.S[0, L.S_WE]
             assert core.sim.driveline.engine.omega_stall < w_e <= core.sim.P[L.P_W_MAX], k
+
+
+def test_two_sets_of_one_name_draw_their_own_vehicles(tmp_path):
+    a, b = tmp_path / "a.toml", tmp_path / "b.toml"
+    a.write_text('name = "f"\nversion = "1"\ncount = 2\nseed = 0\n[ranges]\nmass_scale = [0.7, 0.8]\n')
+    b.write_text('name = "f"\nversion = "1"\ncount = 5\nseed = 0\n[ranges]\nmass_scale = [1.3, 1.4]\n')
+    fa = gym.make(V4, config={"vehicles": str(a)}).unwrapped.fleet
+    fb = gym.make(V4, config={"vehicles": str(b)}).unwrapped.fleet
+    assert (len(fa), len(fb)) == (2, 5)
+    assert all(m.config.vehicle.mass_kg < 0.8 * 14000.0 + 1e-6 for m in fa.members)
+    assert all(m.config.vehicle.mass_kg >= 1.3 * 14000.0 for m in fb.members)
+    assert fb.core(1).sim.config.vehicle.mass_kg == fb.members[1].config.vehicle.mass_kg

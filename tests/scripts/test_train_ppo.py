@@ -91,3 +91,13 @@ def test_install_from_scratch_takes_the_run_best_on_validation_and_leaves_no_war
     assert run == better and meta["best_eval_timesteps"] == 128.0
     assert sorted(p.name for p in shipped.iterdir()) == sorted(tp.FROM_SCRATCH_ARTIFACTS)
     assert json.loads((shipped / "metadata.json").read_text()) == meta
+
+
+def test_a_run_of_one_vehicle_is_not_installed_as_the_general_model(tmp_path, monkeypatch):
+    tp = load_script("train_ppo")
+    run = _from_scratch_run(tmp_path, monkeypatch, "v1run", [np.array([2.4, 24.0])] * 3)
+    general = tmp_path / "general"
+    monkeypatch.setattr(tp, "SHIPPED_GENERAL", general)
+    with pytest.raises(ValueError, match=r"one vehicle\) cannot be installed in general"):
+        tp.install_from_scratch([run], dest=general)
+    assert not general.exists()
