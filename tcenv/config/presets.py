@@ -27,18 +27,32 @@ PROVENANCE_KINDS = ("paper", "data", "derived", "assumption")
 
 def available_presets() -> list[str]:
     """Names of the shipped presets."""
-    return sorted(p.stem for p in PRESETS_DIR.glob("*.toml"))
+    return shipped_names(PRESETS_DIR)
+
+
+def shipped_names(directory: Path) -> list[str]:
+    """The names of the TOML files shipped in ``directory`` (presets, suites, vehicle sets), sorted."""
+    return sorted(p.stem for p in directory.glob("*.toml"))
+
+
+def shipped_toml(name_or_path: str | Path, directory: Path, what: str) -> Path:
+    """The TOML file of a name shipped in ``directory``, or the given path to a TOML file.
+
+    ``what`` names the kind in the error (``"preset"``, ``"suite"``, ``"vehicle set"``).
+    """
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.is_file():
+        return p
+    shipped = directory / f"{name_or_path}.toml"
+    if shipped.is_file():
+        return shipped
+    raise ConfigError(f"{what} {str(name_or_path)!r} not found: allowed one of {shipped_names(directory)} "
+                      "or a .toml path")
 
 
 def preset_path(name_or_path: str | Path) -> Path:
     """The file of a shipped preset name, or the given path to a TOML file."""
-    p = Path(name_or_path)
-    if p.suffix == ".toml" and p.is_file():
-        return p
-    shipped = PRESETS_DIR / f"{name_or_path}.toml"
-    if shipped.is_file():
-        return shipped
-    raise ConfigError(f"preset {str(name_or_path)!r} not found: allowed one of {available_presets()} or a .toml path")
+    return shipped_toml(name_or_path, PRESETS_DIR, "preset")
 
 
 def read_toml(path: Path) -> dict[str, Any]:

@@ -6,7 +6,7 @@ import dataclasses
 from pathlib import Path
 
 from tcenv.config.fields import ConfigError, reject_unknown
-from tcenv.config.presets import read_toml
+from tcenv.config.presets import read_toml, shipped_names, shipped_toml
 from tcenv.config.scenario import Scenario
 from tcenv.paths import PACKAGE_DIR
 
@@ -33,17 +33,12 @@ class Suite:
 
 def available_suites() -> list[str]:
     """Names of the shipped suites, sorted."""
-    return sorted(p.stem for p in SUITES_DIR.glob("*.toml"))
+    return shipped_names(SUITES_DIR)
 
 
 def load_suite(name_or_path: str | Path) -> Suite:
     """A shipped suite by name (``default``, ``hills``, ``soft-soil``, ``laden``, ``heldout``) or a TOML path."""
-    p = Path(name_or_path)
-    if not (p.suffix == ".toml" and p.is_file()):
-        p = SUITES_DIR / f"{name_or_path}.toml"
-        if not p.is_file():
-            raise ConfigError(f"suite {str(name_or_path)!r} not found: allowed one of {available_suites()} "
-                              "or a .toml path")
+    p = shipped_toml(name_or_path, SUITES_DIR, "suite")
     data = read_toml(p)
     reject_unknown(data, ["name", "version", "description", "preset", "scenario"], "suite")
     for key in ("name", "version", "scenario"):

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from tcenv.config.fields import Config, ConfigError, integer, numbers, reject_unknown, text
-from tcenv.config.presets import read_toml
+from tcenv.config.presets import read_toml, shipped_names, shipped_toml
 from tcenv.paths import PACKAGE_DIR
 from tcenv.physics.engine import LEIDERMAN_COEFFICIENTS
 
@@ -133,18 +133,11 @@ class _SetFile(Config):
 
 def available_vehicle_sets() -> list[str]:
     """Names of the shipped vehicle sets, sorted."""
-    return sorted(p.stem for p in VEHICLE_SETS_DIR.glob("*.toml"))
+    return shipped_names(VEHICLE_SETS_DIR)
 
 
 def _set_path(name_or_path: str | Path) -> Path:
-    p = Path(name_or_path)
-    if p.suffix == ".toml" and p.is_file():
-        return p
-    shipped = VEHICLE_SETS_DIR / f"{name_or_path}.toml"
-    if shipped.is_file():
-        return shipped
-    raise ConfigError(f"vehicle set {str(name_or_path)!r} not found: allowed one of {available_vehicle_sets()} "
-                      "or a .toml path")
+    return shipped_toml(name_or_path, VEHICLE_SETS_DIR, "vehicle set")
 
 
 def _ranges_of(name: str, where: str) -> VehicleRanges:
