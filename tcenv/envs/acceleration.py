@@ -1,4 +1,4 @@
-"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` to ``-v4`` and their ``Continuous`` twins."""
+"""The single-vehicle acceleration environments ``tcenv/Acceleration-v0`` to ``-v5`` and their ``Continuous`` twins."""
 
 from __future__ import annotations
 
@@ -62,8 +62,9 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``Box(low, high, (18,), float32)`` (v0-v2), ``(26,)`` in v3 (``observation_features = "tractive"``:
     entries 18-25, ``tcenv.envs.tractive_features``), ``(32,)`` in v4 (``observation_context = True``:
-    entries 26-31, the vehicle context, ``tcenv.envs.vehicle_context``; ``(26,)`` with it hidden), all
-    entries normalised and clipped to finite bounds.
+    entries 26-31, the vehicle context, ``tcenv.envs.vehicle_context``; ``(26,)`` with it hidden), ``(33,)``
+    in v5 (``observation_lockup_reach = True``: entry 32, the lock-up reach, ``tcenv.envs.lockup_reach``;
+    last in any case, so ``(27,)`` with the context hidden), all entries normalised and clipped to finite bounds.
     The steady accelerations are at full throttle at the current speed, on the episode's grade and soil
     with its mass and the tyres' adhesion; "target gear" is the gear the vehicle heads for (the relative
     gear action steps from it); a gear and mode with no force at that speed counts with zero wheel force:
@@ -102,9 +103,13 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     | 29 | ratio spread, 1st / 6th gear | spread / 10 | 0 | 2 |
     | 30 | speed at rated engine speed, target gear, locked | v / 30 m/s | 0 | 3 |
     | 31 | speed at rated engine speed, next gear up, locked | v / 30 m/s | 0 | 3 |
+    | 32 | share of the speed gap a lock-up would leave | (v_target - v - dv) / (v_target - v) | -1 | 2 |
 
     "preset mass" (entry 16) is the kerb mass of the vehicle driven; the mass of entries 16 and 26
-    includes the scenario's payload.
+    includes the scenario's payload. Entry 32's ``dv`` is the vehicle speed the engine's momentum would
+    add if the lock-up closed now (angular momentum conserved across the clutch, in the engaged gear,
+    with the episode's mass; ``tcenv.physics.vehicle.lockup_speed_gain``): 1 with the clutch closed, 0 where
+    the engine's inertia alone would just carry the vehicle to the target, below 0 past it.
 
     ## Rewards
 
@@ -132,13 +137,13 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Vehicles
 
-    One vehicle, ``preset``, up to v3. From v4 (``vehicles = "train"``) each episode drives one of the
+    One vehicle, ``preset``, up to v3. In v4 and v5 (``vehicles = "train"``) each episode drives one of the
     256 vehicles of the vehicle set ``train`` (``tcenv/vehicle_sets/train.toml``: 10-20 t, 145-265 kW,
     converters, ratio spreads, final drives, tyres and clutch times drawn around ``preset``;
     ``tcenv.analysis.vehicle_draw``), picked uniformly by the env's generator before the scenario, or
     ``reset(options={"vehicle": k})``; ``env.unwrapped.vehicle`` is its ``DrivelineConfig``. The sets
     ``interpolation`` and ``extrapolation`` are test vehicles inside and outside the training ranges.
-    Gymnasium's ``gym.make_vec(..., vectorization_mode="sync")`` (the default for v4) is its vector env.
+    Gymnasium's ``gym.make_vec(..., vectorization_mode="sync")`` (the default for v4 and v5) is their vector env.
 
     ## Starting State
 
@@ -154,7 +159,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Episode End
 
     Terminated when the vehicle reaches the target speed or the engine stalls; truncated by
-    ``TimeLimit`` after ``max_episode_steps = 600`` steps (120 in v3 and v4: the default 60 s budget); the env also
+    ``TimeLimit`` after ``max_episode_steps = 600`` steps (120 from v3: the default 60 s budget); the env also
     truncates itself when a configured ``time_budget_s`` runs out.
 
     ## Arguments
@@ -166,6 +171,9 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
+    * v5 (tcenv 0.17): v4 with the lock-up reach in the observation (entry 32,
+      ``observation_lockup_reach``), the cue of the finish-line lock-up on short climbs. Same dynamics,
+      numerics, actions, reward, shaping, vehicles and scenario draws as v4.
     * v4 (tcenv 0.16): v3 on many vehicles: each episode's vehicle drawn from the set ``train``
       (``vehicles``), and the vehicle context in the observation (entries 26-31, ``observation_context``).
       Same dynamics, numerics, actions, reward, shaping and scenario draws (on the episode's vehicle) as v3.
@@ -207,7 +215,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.core = self.fleet.core(0) if self.fleet is not None else AccelerationCore(cfg, 1, self.continuous,
                                                                                          version)
         self.action_space = self.core.action_space()
-        self.observation_space = observation_space(cfg.observation_features, cfg.observation_context)
+        self.observation_space = observation_space(cfg.observation_features, cfg.observation_context,
+                                                   cfg.observation_lockup_reach)
         self.scenario = cfg.scenario
 
     @property

@@ -79,6 +79,9 @@ class EnvConfig(Config):
             ``reset(options={"vehicle": k})``); None (v0-v3): ``preset`` itself.
         observation_context: append the vehicle context (``tcenv.envs.vehicle_context``, 6 entries of
             ``CONTEXT_OBSERVATION``) to the observation (v4's default; False hides it, CARL's hidden context).
+        observation_lockup_reach: append the lock-up reach (``tcenv.envs.lockup_reach``, 1 entry of
+            ``LOCKUP_REACH_OBSERVATION``): the share of the speed gap to the target that closing the
+            lock-up would leave, from the engine's momentum (the cue of the finish-line lock-up).
         info: ``"full"`` (every readout and the energy residual, recomputed each step) or ``"thin"``
             (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``).
     """
@@ -113,6 +116,7 @@ class EnvConfig(Config):
     observation_features: str = choice("basic", ("basic", "tractive"))
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
+    observation_lockup_reach: bool = flag(False)
     info: str = choice("full", ("full", "thin"))
 
     def check(self) -> None:
@@ -201,8 +205,12 @@ V3_DEFAULTS: dict[str, Any] = {**V2_DEFAULTS, "control_period_s": 0.5, "command_
 #: ``tcenv/Acceleration-v4``: v3 on many vehicles (docs/results.md, 0.16.0): each episode drives one of the
 #: ``train`` set's 256 vehicles drawn around the preset, and the observation carries the vehicle context
 V4_DEFAULTS: dict[str, Any] = {**V3_DEFAULTS, "vehicles": "train", "observation_context": True}
+#: ``tcenv/Acceleration-v5``: v4 with the lock-up reach in the observation (docs/results.md, 0.17.0): the
+#: share of the speed gap that the engine's momentum would cover if the lock-up closed now, the cue of the
+#: finish-line lock-up on short climbs that the learners of v1-v4 rarely found
+V5_DEFAULTS: dict[str, Any] = {**V4_DEFAULTS, "observation_lockup_reach": True}
 DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS, 3: V3_DEFAULTS,
-                                                  4: V4_DEFAULTS}
+                                                  4: V4_DEFAULTS, 5: V5_DEFAULTS}
 
 
 def env_config(config: EnvConfig | Mapping[str, Any] | None, version: int = 0) -> EnvConfig:

@@ -107,7 +107,8 @@ class AccelerationCore:
         self.observer = ObservationBuilder(d, self.budget, config.observation_features, n,
                                            curves=self._tractive_curves()
                                            if config.observation_features == "tractive" else None,
-                                           context=config.observation_context)
+                                           context=config.observation_context,
+                                           lockup_reach=config.observation_lockup_reach)
         # the envelope potential's time-to-go table of each vehicle's episode (built at its reset): the
         # tractive features' own tables where the observation has them (the same curves and grid)
         envelope = config.shaping and config.shaping_potential == "envelope"

@@ -4,7 +4,8 @@ Each entry is a physical quantity ``q`` in its unit, normalised as ``(q - offset
 clipped to ``[low, high]``. A scale is a number or the name of a reference of the env
 (``omega_rated``, ``time_budget``). ``OBSERVATION`` is v0-v2's 18 entries; v3 appends the 8 tractive
 features of ``TRACTIVE_OBSERVATION`` (``EnvConfig.observation_features = "tractive"``), v4 the 6 of the
-vehicle context, ``CONTEXT_OBSERVATION`` (``EnvConfig.observation_context``). One compiled loop
+vehicle context, ``CONTEXT_OBSERVATION`` (``EnvConfig.observation_context``), v5 the lock-up reach,
+``LOCKUP_REACH_OBSERVATION`` (``EnvConfig.observation_lockup_reach``). One compiled loop
 (``_observe``) builds the 18 for every vehicle of a simulator (the vector env) or for vehicle 0 (the
 single env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit
 for bit by construction; the env docstring's table is tested against the tables.
@@ -21,6 +22,7 @@ from gymnasium import spaces
 from numba import njit
 
 from tcenv.analysis.tractive import TractiveCurve, tractive_curves
+from tcenv.envs.lockup_reach import LockupReach
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS, TractiveFeatures
 from tcenv.envs.vehicle_context import VehicleContext
 from tcenv.physics.driveline import Driveline
@@ -99,16 +101,23 @@ CONTEXT_OBSERVATION: tuple[ObservationEntry, ...] = (
     _E("gear_speed", "speed at rated engine speed, target gear, locked", "v / 30 m/s", V_REF_M_S, 0.0, 3.0),
     _E("gear_speed_up", "speed at rated engine speed, next gear up, locked", "v / 30 m/s", V_REF_M_S, 0.0, 3.0),
 )
+#: v5's lock-up reach (``tcenv.envs.lockup_reach``), last (``EnvConfig.observation_lockup_reach``)
+LOCKUP_REACH_OBSERVATION: tuple[ObservationEntry, ...] = (
+    _E("lockup_reach", "share of the speed gap a lock-up would leave", "(v_target - v - dv) / (v_target - v)", 1.0,
+       -1.0, 2.0),
+)
 #: the observation of each ``EnvConfig.observation_features`` setting (without the context)
 OBSERVATIONS: dict[str, tuple[ObservationEntry, ...]] = {
     "basic": OBSERVATION, "tractive": OBSERVATION + TRACTIVE_OBSERVATION}
 
 
-def observation_entries(features: str = "basic", context: bool = False) -> tuple[ObservationEntry, ...]:
-    """The entries of an observation: ``OBSERVATIONS[features]``, then the context's where ``context``."""
+def observation_entries(features: str = "basic", context: bool = False,
+                        lockup_reach: bool = False) -> tuple[ObservationEntry, ...]:
+    """The entries of an observation: ``OBSERVATIONS[features]``, the context's where ``context``, then the reach."""
     if features not in OBSERVATIONS:
         raise ValueError(f"observation features {features!r}: allowed one of {sorted(OBSERVATIONS)}")
-    return OBSERVATIONS[features] + (CONTEXT_OBSERVATION if context else ())
+    return (OBSERVATIONS[features] + (CONTEXT_OBSERVATION if context else ())
+            + (LOCKUP_REACH_OBSERVATION if lockup_reach else ()))
 N_OBS = len(OBSERVATION)
 OBS_LOW = np.array([o.low for o in OBSERVATION], dtype=np.float32)
 OBS_HIGH = np.array([o.high for o in OBSERVATION], dtype=np.float32)
@@ -119,12 +128,12 @@ _NAMES = [o.name for o in OBSERVATION]
 _I_SPEED, _I_TARGET, _I_RATIO = (_NAMES.index(n) for n in ("speed", "target_speed", "speed_to_target"))
 
 
-def observation_space(features: str = "basic", context: bool = False) -> spaces.Box:
-    """``Box(low, high, (n,), float32)`` of ``observation_entries(features, context)``.
+def observation_space(features: str = "basic", context: bool = False, lockup_reach: bool = False) -> spaces.Box:
+    """``Box(low, high, (n,), float32)`` of ``observation_entries(features, context, lockup_reach)``.
 
-    18 entries basic, 26 tractive, 6 more with the context.
+    18 entries basic, 26 tractive, 6 more with the context, 1 more with the lock-up reach.
     """
-    table = observation_entries(features, context)
+    table = observation_entries(features, context, lockup_reach)
     return spaces.Box(np.array([o.low for o in table], dtype=np.float32),
                       np.array([o.high for o in table], dtype=np.float32), dtype=np.float32)
 
@@ -213,6 +222,7 @@ _TR_HIGH = np.array([o.high for o in TRACTIVE_OBSERVATION])
 _CX_SCALE = np.array([float(o.scale) for o in CONTEXT_OBSERVATION])
 _CX_LOW = np.array([o.low for o in CONTEXT_OBSERVATION])
 _CX_HIGH = np.array([o.high for o in CONTEXT_OBSERVATION])
+_LR_LOW, _LR_HIGH = LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high
 
 
 class ObservationBuilder:
@@ -220,16 +230,19 @@ class ObservationBuilder:
 
     ``"basic"``: the 18 entries of ``OBSERVATION`` (``build_observation``); ``"tractive"``: those and the
     8 of ``TRACTIVE_OBSERVATION``, which need each vehicle's time-to-go table: ``reset_rows`` builds it
-    when a vehicle's episode starts; ``context``: then the 6 of ``CONTEXT_OBSERVATION``. The env and a
-    trained policy build theirs with one of these.
+    when a vehicle's episode starts; ``context``: then the 6 of ``CONTEXT_OBSERVATION``;
+    ``lockup_reach``: then the entry of ``LOCKUP_REACH_OBSERVATION``. The env and a trained policy build
+    theirs with one of these.
     """
 
     def __init__(self, driveline: Driveline, time_budget_s: float, features: str, n: int,
-                 curves: list[TractiveCurve] | None = None, context: bool = False) -> None:
+                 curves: list[TractiveCurve] | None = None, context: bool = False,
+                 lockup_reach: bool = False) -> None:
         self.features = features
-        self.table = observation_entries(features, context)
+        self.table = observation_entries(features, context, lockup_reach)
         self.size = len(self.table)
         self.context = VehicleContext(driveline) if context else None
+        self.reach = LockupReach(driveline) if lockup_reach else None
         self.scales = observation_scales(driveline.engine.omega_rated, time_budget_s)
         self.constants = observation_constants(self.scales, driveline.body.mass)
         self.tractive = None
@@ -257,8 +270,11 @@ class ObservationBuilder:
             q = self.tractive.values(sim.S, sim.I, sim.X, sim.P, start, stop)
             out[:, N_OBS:N_OBS + len(TRACTIVE_OBSERVATION)] = np.clip(q / _TR_SCALE, _TR_LOW, _TR_HIGH)
         if self.context is not None:
+            at = N_OBS + (len(TRACTIVE_OBSERVATION) if self.tractive is not None else 0)
             q = self.context.values(sim.I, sim.X, start, stop)
-            out[:, self.size - len(CONTEXT_OBSERVATION):] = np.clip(q / _CX_SCALE, _CX_LOW, _CX_HIGH)
+            out[:, at:at + len(CONTEXT_OBSERVATION)] = np.clip(q / _CX_SCALE, _CX_LOW, _CX_HIGH)
+        if self.reach is not None:
+            out[:, -1] = np.clip(self.reach.values(sim.S, sim.I, sim.X, start, stop), _LR_LOW, _LR_HIGH)
         return out
 
 

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-VERSIONS = (0, 1, 2, 3, 4)
+VERSIONS = (0, 1, 2, 3, 4, 5)
 ENV_IDS = tuple(f"tcenv/{name}-v{v}" for v in VERSIONS for name in ("Acceleration", "AccelerationContinuous"))
 NEWEST_ENV_ID = f"tcenv/Acceleration-v{VERSIONS[-1]}"
 MAX_EPISODE_STEPS = 600  # v0-v2's default time budget (60 s) in control periods (0.1 s)
 #: each version's ``max_episode_steps``: its default time budget in its default control periods
-MAX_EPISODE_STEPS_BY_VERSION = {0: MAX_EPISODE_STEPS, 1: MAX_EPISODE_STEPS, 2: MAX_EPISODE_STEPS, 3: 120, 4: 120}
+MAX_EPISODE_STEPS_BY_VERSION = {0: MAX_EPISODE_STEPS, 1: MAX_EPISODE_STEPS, 2: MAX_EPISODE_STEPS, 3: 120, 4: 120,
+                                5: 120}
 #: the versions whose default config drives many vehicles: Gymnasium's sync vector env is their vector env
 #: (the native one batches one vehicle), so they register no vector entry point
-FLEET_VERSIONS = (4,)
+FLEET_VERSIONS = (4, 5)
 
 
 def register_envs() -> None:

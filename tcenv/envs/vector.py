@@ -62,7 +62,8 @@ class AccelerationVectorEnv(VectorEnv):
         self.core = AccelerationCore(cfg, self.num_envs, self.continuous, version)
         self.single_action_space = self.core.action_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.single_observation_space = observation_space(cfg.observation_features, cfg.observation_context)
+        self.single_observation_space = observation_space(cfg.observation_features, cfg.observation_context,
+                                                          cfg.observation_lockup_reach)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(self.num_envs)]
         self.scenarios = [cfg.scenario] * self.num_envs

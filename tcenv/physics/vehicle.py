@@ -53,3 +53,20 @@ def equivalent_mass(mass, wheel_radius, j_wheels, j_input, j_engine, overall_rat
     if locked:
         j += j_engine * overall_ratio * overall_ratio
     return mass + j / (wheel_radius * wheel_radius)
+
+
+@jitable
+def lockup_speed_gain(j_engine, w_e, w_t, overall_ratio, wheel_radius, mass_eq_locked):
+    """Vehicle speed gained (m/s) when the lock-up clutch closes on its own angular momentum.
+
+    The clutch joins the engine node (``j_engine``, kg*m^2, at ``w_e``) to the turbine side at ``w_t``
+    (rad/s); with no other torque acting while it closes, the angular momentum across it is conserved,
+    so both meet at ``(J_e w_e + J_out w_t) / (J_e + J_out)``, where ``J_out = m_eq,conv r^2 / i^2`` is the
+    vehicle with its rotating parts referred to the turbine. At the wheel that is
+    ``dv = J_e i (w_e - w_t) / (r m_eq,locked)``, ``m_eq,locked`` the equivalent mass with the engine
+    (``equivalent_mass(..., locked=True)``, kg) and ``i`` the overall ratio. Not from the paper: a
+    consequence of its node model (engine node, turbine node, wheel). The engine's torque and the road
+    load during the engagement (0.3 s) are left out, so it is an estimate of what the engine's inertia
+    gives; negative where the turbine turns faster than the engine.
+    """
+    return j_engine * overall_ratio * (w_e - w_t) / (wheel_radius * mass_eq_locked)

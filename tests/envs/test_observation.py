@@ -9,6 +9,7 @@ import pytest
 from tcenv.envs.acceleration import AccelerationEnv
 from tcenv.envs.observation import (
     CONTEXT_OBSERVATION,
+    LOCKUP_REACH_OBSERVATION,
     OBSERVATION,
     OBSERVATIONS,
     build_observation,
@@ -27,18 +28,22 @@ def _docstring_rows():
 
 
 def test_env_docstring_table_equals_the_observation_table():
-    # the docstring's table is v4's: v0-v2's 18 entries, then v3's 8 tractive features, then the 6 of the context
-    table = observation_entries("tractive", context=True)
+    # the docstring's table is v5's: v0-v2's 18 entries, v3's 8 tractive features, v4's 6 of the context, then
+    # v5's lock-up reach
+    table = observation_entries("tractive", context=True, lockup_reach=True)
     assert table[:len(OBSERVATION)] == OBSERVATION and OBSERVATIONS["basic"] == OBSERVATION
     assert table[:len(OBSERVATIONS["tractive"])] == OBSERVATIONS["tractive"]
-    assert table[len(OBSERVATIONS["tractive"]):] == CONTEXT_OBSERVATION
+    assert table[len(OBSERVATIONS["tractive"]):-1] == CONTEXT_OBSERVATION
+    assert table[-1:] == LOCKUP_REACH_OBSERVATION
+    assert observation_entries("tractive", lockup_reach=True)[-1:] == LOCKUP_REACH_OBSERVATION
     rows = _docstring_rows()
     assert [r[0] for r in rows] == list(range(len(table)))
     for (_, desc, norm, low, high), entry in zip(rows, table, strict=True):
         assert (desc, norm) == (entry.description, entry.normalisation)
         assert (float(low), float(high)) == (entry.low, entry.high)
     for env_id, entries in (("tcenv/Acceleration-v0", OBSERVATION), ("tcenv/Acceleration-v2", OBSERVATION),
-                            ("tcenv/Acceleration-v3", OBSERVATIONS["tractive"]), ("tcenv/Acceleration-v4", table)):
+                            ("tcenv/Acceleration-v3", OBSERVATIONS["tractive"]),
+                            ("tcenv/Acceleration-v4", table[:-1]), ("tcenv/Acceleration-v5", table)):
         env = gym.make(env_id)
         assert env.observation_space.shape == (len(entries),)
         np.testing.assert_array_equal(env.observation_space.low, np.float32([o.low for o in entries]))

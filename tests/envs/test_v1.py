@@ -24,7 +24,7 @@ FLAT = {"randomize": False, "scenario": {"name": "flat-0-60", "target_speed_kmh"
 
 
 def test_ids_and_defaults():
-    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v4"
+    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v5"
     v1 = gym.make(V1).unwrapped
     for key, value in V1_DEFAULTS.items():
         assert getattr(v1.config, key) == (tuple(value) if isinstance(value, tuple) else value), key
@@ -185,7 +185,7 @@ def test_bad_actions_are_refused_clearly(env_id, action, words):
 
 
 def test_env_version_reads_the_registration():
-    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4]
+    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
     with pytest.raises(ValueError, match="not a tcenv id"):
         env_version("CartPole-v1")
 
