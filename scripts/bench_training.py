@@ -1,6 +1,7 @@
 """Training throughput: SB3 PPO with the recipe's hyperparameters, steps/s and where the time goes.
 
     python scripts/bench_training.py [--env-id tcenv/Acceleration-v3] [--seconds 60] [--variants dummy,native]
+    python scripts/bench_training.py --variants native --torch-threads default,1   # torch's threads (0.17.0)
 
 Each variant trains for ``--seconds`` of wall time from a fresh model (numba warm, compiled before the
 clock starts) and reports its steps/s and the share of the time spent in PPO's update (``PPO.train``) and
@@ -10,6 +11,8 @@ in collecting the rollouts (the rest: env steps, policy forward passes, the buff
 simulator for all envs) behind ``VecMonitor``. Both with the RL Zoo file's ``n_envs``, ``n_steps``,
 ``batch_size``, the rest of its entry, and ``VecNormalize`` as the file says. The variants run one after the
 other in this process: a ratio between them is measured in the same run, on the same machine.
+``--torch-threads`` runs each variant with each of torch's intra-op thread counts (``default``: torch's own,
+one per core), set with ``torch.set_num_threads`` before the variant starts.
 """
 
 from __future__ import annotations
@@ -19,8 +22,9 @@ import time
 from typing import Any
 
 
-def measure(env_id: str, variant: str, seconds: float, seed: int = 0) -> dict[str, Any]:
-    """Train one variant for ``seconds``; its steps/s and time shares."""
+def measure(env_id: str, variant: str, seconds: float, seed: int = 0, threads: int | None = None) -> dict[str, Any]:
+    """Train one variant for ``seconds`` (with ``threads`` torch threads, where given); steps/s and time shares."""
+    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
@@ -30,6 +34,8 @@ def measure(env_id: str, variant: str, seconds: float, seed: int = 0) -> dict[st
     from agents.rl.sb3_vec_env import NativeVecEnv
     from tcenv.envs.registration import env_version
 
+    if threads is not None:
+        torch.set_num_threads(threads)
     from_scratch = _load_from_scratch()
     hp = from_scratch.hyperparameters("ppo", env_id=env_id)
     n_envs = int(hp.pop("n_envs"))
@@ -67,7 +73,8 @@ def measure(env_id: str, variant: str, seconds: float, seed: int = 0) -> dict[st
     model.learn(10**9, callback=Clock(), reset_num_timesteps=False)
     wall = time.perf_counter() - t0
     steps = model.num_timesteps - steps0
-    return {"variant": variant, "n_envs": n_envs, "steps": steps, "wall_s": wall, "steps_per_s": steps / wall,
+    return {"variant": variant, "torch_threads": torch.get_num_threads(), "n_envs": n_envs, "steps": steps,
+            "wall_s": wall, "steps_per_s": steps / wall,
             "update_share": update_s[0] / wall, "rollout_share": 1.0 - update_s[0] / wall}
 
 
@@ -87,14 +94,20 @@ def main() -> None:  # noqa: D103
     ap.add_argument("--env-id", default="tcenv/Acceleration-v3")
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--variants", default="dummy,native")
+    ap.add_argument("--torch-threads", default="default",
+                    help="comma-separated torch thread counts to run each variant with (default: torch's own)")
     args = ap.parse_args()
-    rows = [measure(args.env_id, v, args.seconds) for v in args.variants.split(",")]
+    import torch
+
+    own = torch.get_num_threads()  # torch's own count, read before any variant changes it
+    threads = [own if t.strip() == "default" else int(t) for t in args.torch_threads.split(",")]
+    rows = [measure(args.env_id, v, args.seconds, threads=t) for v in args.variants.split(",") for t in threads]
     ref = rows[0]["steps_per_s"]
-    print(f"{args.env_id}, {args.seconds:g} s each\n\n| variant | n_envs | steps/s | ratio to {rows[0]['variant']} | "
-          "update share | rollout share |\n|---|---|---|---|---|---|")
+    print(f"{args.env_id}, {args.seconds:g} s each\n\n| variant | torch threads | n_envs | steps/s | "
+          "ratio to the first | update share | rollout share |\n|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['variant']} | {r['n_envs']} | {r['steps_per_s']:.0f} | {r['steps_per_s'] / ref:.2f} | "
-              f"{r['update_share']:.0%} | {r['rollout_share']:.0%} |")
+        print(f"| {r['variant']} | {r['torch_threads']} | {r['n_envs']} | {r['steps_per_s']:.0f} | "
+              f"{r['steps_per_s'] / ref:.2f} | {r['update_share']:.0%} | {r['rollout_share']:.0%} |")
 
 
 if __name__ == "__main__":

@@ -75,19 +75,23 @@ def _sb3_policy(model: Any, obs_rms: Any, env_config: Any, continuous: bool) -> 
     return PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": 10.0, "continuous": continuous})
 
 
-def suite_figures(policy: Any, env_config: Any) -> dict[str, Any]:
+#: the sets a finished run is evaluated on (``--final-sets`` picks some of them)
+FINAL_SETS = ("default", "heldout", "test")
+
+
+def suite_figures(policy: Any, env_config: Any, sets: tuple[str, ...] = FINAL_SETS) -> dict[str, Any]:
     """Both gap figures, the failures and the oracle's mean of ``policy`` on the suites and the test set.
 
     The default and held-out suites on the env's preset, and the test set of the training distribution
-    (``fresh_test_set``: seed ``TEST_SEED``, which chooses nothing; with its vehicles where the env has many).
-    Under the env's rules, beside the oracle's times (cached on disk); a failure counts as the scenario's
-    time limit.
+    (``fresh_test_set``: seed ``TEST_SEED``, which chooses nothing; with its vehicles where the env has many);
+    ``sets``: which of them. Under the env's rules, beside the oracle's times (cached on disk); a failure
+    counts as the scenario's time limit.
     """
     from tcenv.config.suites import load_suite
 
     out: dict[str, Any] = {}
     preset = load_preset(env_config.preset)
-    for name in ("default", "heldout", "test"):
+    for name in sets:
         es = fresh_test_set(env_config) if name == "test" else EvaluationSet.on_vehicle(
             name, preset, load_suite(name).scenarios)
         out[name] = figures(list(es.scenarios), policy_times(policy, es, env_config), set_oracle_times(es, env_config))
@@ -104,7 +108,8 @@ ALGOS: dict[str, tuple[str, str, str]] = {
 
 #: (algorithm, env id) -> its RL Zoo file where the id is not the algorithm's own (``ALGOS``)
 RECIPE_FILES: dict[tuple[str, str], str] = {("ppo", "tcenv/Acceleration-v3"): "from_scratch_v3.yml",
-                                            ("ppo", "tcenv/Acceleration-v4"): "from_scratch_v4.yml"}
+                                            ("ppo", "tcenv/Acceleration-v4"): "from_scratch_v4.yml",
+                                            ("ppo", "tcenv/Acceleration-v5"): "from_scratch_v5.yml"}
 
 
 def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = None) -> dict[str, Any]:
@@ -134,7 +139,8 @@ def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = No
 
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
           hyperparams: Path | None = None, select_on: str = "mean_time",
-          timesteps: int | None = None, env_id: str | None = None, native: bool = False) -> dict[str, Any]:
+          timesteps: int | None = None, env_id: str | None = None, native: bool = False,
+          final_sets: tuple[str, ...] = FINAL_SETS) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
@@ -143,7 +149,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     ``-n``); it stops at whichever comes first, ``timesteps`` or ``minutes`` (``inf``: no wall budget).
     ``env_id``: train on this id (its entry in the file; default the algorithm's id). ``native``: the env's
     native vector env (``agents.rl.sb3_vec_env.NativeVecEnv``: one batched simulator for the file's
-    ``n_envs``) in place of ``make_vec_env``'s ``DummyVecEnv`` of single envs; the same MDP.
+    ``n_envs``) in place of ``make_vec_env``'s ``DummyVecEnv`` of single envs; the same MDP. ``final_sets``:
+    the sets of ``FINAL_SETS`` the kept model runs at the end.
     """
     if select_on not in SELECT_ON:
         raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
@@ -225,7 +232,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     trained_s = time.perf_counter() - t_start
     best_model = algo_cls.load(out / "best_model.zip", device="cpu")
     obs_rms = VecNormalize.load(str(out / "vecnormalize.pkl"), venv).obs_rms if norm else None
-    suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config)
+    suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config, final_sets)
     # the run ends here; the oracle's times are the benchmark's reference (cached on disk), not the run's work
     total_s = time.perf_counter() - t_start
     record = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
@@ -468,6 +475,14 @@ def table(root: Path) -> str:
     return "\n".join(lines)
 
 
+def _final_sets(text: str) -> tuple[str, ...]:
+    sets = tuple(s.strip() for s in text.split(",") if s.strip())
+    unknown = [s for s in sets if s not in FINAL_SETS]
+    if unknown or not sets:
+        raise SystemExit(f"--final-sets {text!r}: allowed a comma-separated choice of {', '.join(FINAL_SETS)}")
+    return sets
+
+
 def main() -> None:
     """Parse the arguments; train a seed or print the table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -492,6 +507,9 @@ def main() -> None:
                     help="train on this id, with its entry of the hyperparameter file (default: the algorithm's id)")
     ap.add_argument("--native", action="store_true",
                     help="the native vector env (one batched simulator) in place of make_vec_env's DummyVecEnv")
+    ap.add_argument("--final-sets", default=",".join(FINAL_SETS),
+                    help="the sets the kept model runs at the end, comma-separated (default: all of "
+                         f"{','.join(FINAL_SETS)}; the test set's oracle takes about 40 minutes to search once)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -531,7 +549,8 @@ def main() -> None:
         return
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
-                args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native)
+                args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native,
+                _final_sets(args.final_sets))
     print(json.dumps(rec, indent=2))
 
 

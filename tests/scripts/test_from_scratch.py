@@ -23,6 +23,17 @@ def test_v3s_recipe_file_has_v1s_settings():
     fs = _script()
     v1, v3 = fs.hyperparameters("ppo"), fs.hyperparameters("ppo", env_id="tcenv/Acceleration-v3")
     assert v3 == v1 and fs.RECIPE_FILES[("ppo", "tcenv/Acceleration-v3")] == "from_scratch_v3.yml"
+    # v4's and v5's recipes are v3's settings on their ids (the recipe is not what v4 and v5 change)
+    for env_id in ("tcenv/Acceleration-v4", "tcenv/Acceleration-v5"):
+        assert fs.hyperparameters("ppo", env_id=env_id) == v3
+
+
+def test_final_sets_are_checked():
+    fs = _script()
+    assert fs._final_sets("default, heldout") == ("default", "heldout")
+    for bad in ("default,validation", ""):
+        with pytest.raises(SystemExit, match="allowed a comma-separated choice of default, heldout, test"):
+            fs._final_sets(bad)
 
 
 def test_hyperparams_file_replaces_the_algorithms_own():
@@ -122,7 +133,7 @@ def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, mo
         "validation", load_preset("paper-14t"), scenarios))
     monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: oracle)
     monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
-    monkeypatch.setattr(fs, "suite_figures", lambda policy, config: {})
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
     rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on=select_on)
     assert rec["selected_on"] == select_on and rec["best_timesteps"] == 64 * chosen
     assert rec["validation_best_mean_time_s"] == pytest.approx([16.0, 12.0, 13.1][chosen - 1])

@@ -31,7 +31,7 @@ def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on
         "validation", load_preset("paper-14t"), [Scenario(target_speed_kmh=10.0), Scenario(target_speed_kmh=60.0)]))
     monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array(oracle_s))
     monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
-    monkeypatch.setattr(fs, "suite_figures", lambda policy, config: {})
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
     fs.train("ppo", 0, 10.0, 64, tmp_path / name, hyperparams=hp, select_on=select_on)
     return tmp_path / name
 

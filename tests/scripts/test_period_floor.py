@@ -1,0 +1,42 @@
+"""scripts/period_floor.py: blocked command sequences and the search over them."""
+
+import numpy as np
+from script_module import load_script
+
+from tcenv.config.scenario import Scenario
+from tcenv.sim.run import replay
+from tcenv.sim.simulator import Simulator
+
+
+def _sequence():
+    # 1st gear on the converter for 1.3 s, lock-up at 1.3 s, 2nd gear from 2.6 s: changes off the 0.5 s grid
+    c = np.zeros((40, 3))
+    c[:, 0], c[:, 2] = 1, 1.0
+    c[13:, 1] = 1
+    c[26:, 0] = 2
+    return c
+
+
+def test_blocks_hold_each_command_for_the_block():
+    pf = load_script("period_floor")
+    c = _sequence()
+    first, last = pf.blocked_starts(c, 5)
+    assert first.shape == last.shape == (10, 3)
+    # a block takes its first period's command, or its last one's; both are constant over the block
+    np.testing.assert_array_equal(first[:8], c[::5])
+    np.testing.assert_array_equal(last[:8], c[4::5])
+    e = pf.expand(first, 5)
+    assert e.shape == (50, 3) and all((e[5 * k:5 * k + 5] == first[k]).all() for k in range(10))
+    # block 1 is the sequence itself
+    np.testing.assert_array_equal(pf.expand(pf.blocked_starts(c, 1)[0], 1)[:40], c)
+
+
+def test_search_is_never_slower_than_its_starts():
+    pf = load_script("period_floor")
+    sc = Scenario(target_speed_kmh=15.0)
+    sim = Simulator("paper-14t", n=pf.BATCH, substep_s=0.005, protections=True)
+    starts = pf.blocked_starts(_sequence(), 5)
+    cmds = np.stack([pf.expand(s, 5) for s in starts], axis=1)
+    t_starts, _ = replay(Simulator("paper-14t", n=2, substep_s=0.005, protections=True), [sc] * 2, cmds, 0.1)
+    best = pf.block_search(sim, sc, starts, 5, max_rounds=3)
+    assert np.isfinite(best) and best <= np.nanmin(t_starts) + 1e-12
