@@ -29,7 +29,7 @@ from tcenv.sim.simulator import Readout, Simulator
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 SHIPPED = MODELS_DIR / "ppo_acceleration"  # the v0 model (tcenv/Acceleration-v0, no protections)
 SHIPPED_V1 = MODELS_DIR / "ppo_acceleration_v1"  # the v1 model (tcenv/Acceleration-v1, the TCU protections)
-SHIPPED_GENERAL = MODELS_DIR / "ppo_general_v4"  # the general model (tcenv/Acceleration-v4, many vehicles)
+SHIPPED_GENERAL = MODELS_DIR / "ppo_general_v5"  # the general model (tcenv/Acceleration-v5, many vehicles)
 ENV_ID = "tcenv/Acceleration-v0"
 
 
@@ -59,7 +59,8 @@ def check_metadata(meta: dict[str, Any], env_id: str = ENV_ID, config: EnvConfig
             if getattr(trained, key) != getattr(config, key):
                 raise ModelMismatchError(f"the model was trained with {key} = {getattr(trained, key)!r}, the env has "
                                          f"{getattr(config, key)!r}")
-    size = len(observation_entries(trained.observation_features, trained.observation_context))
+    size = len(observation_entries(trained.observation_features, trained.observation_context,
+                                   trained.observation_lockup_reach))
     if meta.get("observation_size") != size:
         raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, its env config "
                                  f"gives {size}")
@@ -146,7 +147,8 @@ class PPOPolicy(Policy):
         # the env's observation of these vehicles, from their conditions (set by sim.reset before this)
         self._observer = ObservationBuilder(sim.driveline, self.env_config.time_budget_s,
                                             self.env_config.observation_features, sim.n,
-                                            context=self.env_config.observation_context)
+                                            context=self.env_config.observation_context,
+                                            lockup_reach=self.env_config.observation_lockup_reach)
         self._observer.reset_rows(sim, np.arange(sim.n))
         # a model decides once per its env's control period and its command holds in between, as in the env,
         # whatever the period the simulator is driven at (the benchmark's 0.1 s; v3 trains at 0.5 s)
@@ -204,7 +206,7 @@ def load_ppo_v1_policy() -> PPOPolicy:
 
 
 def load_ppo_general_policy() -> PPOPolicy:
-    """The shipped general PPO model (v4, trained on the vehicle set ``train``): ``--policies ppo-general``."""
+    """The shipped general PPO model (v5, trained on the vehicle set ``train``): ``--policies ppo-general``."""
     return PPOPolicy(SHIPPED_GENERAL)
 
 

@@ -1,4 +1,4 @@
-"""The shipped general model (v4): its metadata, its choice on validation, and any vehicle driven zero-shot."""
+"""The shipped general model (v5): its metadata, its choice on validation, and any vehicle driven zero-shot."""
 
 import json
 
@@ -16,12 +16,12 @@ from tcenv.sim.run import accelerate
 require("stable_baselines3")
 
 
-def test_the_general_model_is_v4s_chosen_on_validation_across_vehicles():
+def test_the_general_model_is_v5s_chosen_on_validation_across_vehicles():
     from agents.rl.ppo import SHIPPED_GENERAL, PPOPolicy
 
     meta = json.loads((SHIPPED_GENERAL / "metadata.json").read_text())
-    assert meta["env_id"] == "tcenv/Acceleration-v4" and meta["env_config"]["vehicles"] == "train"
-    assert meta["observation_size"] == len(observation_entries("tractive", context=True)) == 32
+    assert meta["env_id"] == "tcenv/Acceleration-v5" and meta["env_config"]["vehicles"] == "train"
+    assert meta["observation_size"] == len(observation_entries("tractive", context=True, lockup_reach=True)) == 33
     ev = meta["evaluations"]
     i = ev["timesteps"].index(meta["best_eval_timesteps"])
     # kept by the mean per-scenario gap on the validation set of many vehicles, the best evaluation of the run
@@ -30,7 +30,8 @@ def test_the_general_model_is_v4s_chosen_on_validation_across_vehicles():
     assert meta["evaluation_set"]["vehicles"] == "train" and meta["evaluation_set"]["size"] == 64
     cmp = json.loads((SHIPPED_GENERAL / "comparison.json").read_text())
     assert cmp["validation"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(ev["mean_scenario_gap_pct"][i])
-    assert PPOPolicy(SHIPPED_GENERAL).env_config.observation_context
+    config = PPOPolicy(SHIPPED_GENERAL).env_config
+    assert config.observation_context and config.observation_lockup_reach
 
 
 @pytest.mark.parametrize("vehicle", ["fmtv", "interpolation-003"])
