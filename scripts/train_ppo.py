@@ -2,7 +2,7 @@
 
     python scripts/train_ppo.py [--seeds 0,1] [--ray] [--out runs/ppo_v1_shipped] [--config JSON]
     python scripts/train_ppo.py --from-scratch RUN [RUN ...]
-    python scripts/train_ppo.py --from-scratch RUN [RUN ...] --dest general   # a v4 run: the general model
+    python scripts/train_ppo.py --from-scratch RUN [RUN ...] --dest general   # a v5 run: the general model
 
 With a warm start (the first form): trains ``tcenv train`` with agents/rl/hyperparams/ppo_v1.yml once
 per seed (as Ray Tune trials with ``--ray``): the warm start (behaviour clone of envelope-search with
@@ -16,7 +16,7 @@ targets reached, then the lowest mean per-scenario gap) of finished runs of ``sc
 whose saved model is the best by that criterion (SB3 PPO with the RL Zoo file
 agents/rl/hyperparams/from_scratch.yml: no teacher, no demonstrations, no warm start), with a
 ``metadata.json`` written from the run's record and learning curve. ``--dest general`` installs a run of
-``tcenv/Acceleration-v4`` (many vehicles) as the general model, ``agents/rl/models/ppo_general_v4``.
+many vehicles (``tcenv/Acceleration-v5``, or v4) as the general model, ``agents/rl/models/ppo_general_v5``.
 
 Then the installed weights (and a warm start's, where there is one) run the validation set, the default
 suite and the held-out suite once, under the protections, beside the oracle; both gap figures go to
@@ -164,7 +164,8 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
     hp = load_hyperparams(hyperparams if hyperparams.is_absolute() else HYPERPARAMS_DIR / hyperparams, record["env_id"])
     return {
         "tcenv_version": __version__, "env_id": record["env_id"], "env_config": cfg.to_mapping(),
-        "observation_size": len(observation_entries(cfg.observation_features, cfg.observation_context)),
+        "observation_size": len(observation_entries(cfg.observation_features, cfg.observation_context,
+                                                    cfg.observation_lockup_reach)),
         "training": "from scratch (no teacher, no demonstrations, no warm start): domain randomisation over "
                     "env_config's random_* ranges" + ("" if cfg.vehicles is None else
                                                       f" and the vehicles of the set {cfg.vehicles!r}"),
@@ -253,11 +254,12 @@ def main() -> int:
     ap.add_argument("--select-on", choices=SHIPPED_SELECT_ON, default=SHIPPED_SELECT_ON[0],
                     help="with --from-scratch: the validation criterion, within each run and between the runs")
     ap.add_argument("--dest", choices=("v1", "general"), default="v1",
-                    help="with --from-scratch: install as ppo-v1 (a v1 run) or as ppo-general (a v4 run)")
+                    help="with --from-scratch: install as ppo-v1 (a v1 run) or as ppo-general (a run of many "
+                         "vehicles)")
     args = ap.parse_args()
     dest = SHIPPED_GENERAL if args.dest == "general" else SHIPPED_V1
     if args.dest == "general" and args.from_scratch is None:
-        ap.error("--dest general installs finished v4 runs: give them with --from-scratch")
+        ap.error("--dest general installs finished runs of many vehicles: give them with --from-scratch")
     if args.from_scratch is not None:
         if args.ray or args.config:
             ap.error("--from-scratch installs finished runs: --ray and --config are for training")

@@ -8,7 +8,7 @@ function of the state: the speed the engine's momentum would add, ``dv``
 the gap to the target. The entry is the share of the gap that would be left,
 ``(v_target - v - dv) / (v_target - v)``: 1 with the clutch closed (no slip left to give), 0 where
 the engine's momentum alone would just reach the target, negative where it would carry past it. The
-oracle's last lock-up on the suites' climbs closes where it is 0.0-0.1 (paper-14t, 0.17.0).
+oracle's last lock-up on the suites' short climbs closes where it is 0.0-0.3 (paper-14t, 0.17.0).
 
 All SI: speeds m/s and rad/s, inertias kg*m^2, mass kg.
 """

@@ -14,7 +14,7 @@ TINY = ("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 192\n  policy: 'Mlp
 
 
 def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on="mean_scenario_gap",
-                      oracle_s=(2.0, 20.0)):
+                      oracle_s=(2.0, 20.0), config=None):
     """A real (tiny) scripts/from_scratch.py run whose three validation runs take the scripted times.
 
     Two validation scenarios with the default 60 s limit, the oracle's times ``oracle_s``.
@@ -32,7 +32,7 @@ def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on
     monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array(oracle_s))
     monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
-    fs.train("ppo", 0, 10.0, 64, tmp_path / name, hyperparams=hp, select_on=select_on)
+    fs.train("ppo", 0, 10.0, 64, tmp_path / name, config=config, hyperparams=hp, select_on=select_on)
     return tmp_path / name
 
 
@@ -56,6 +56,20 @@ def test_from_scratch_metadata_is_the_shipped_format_and_names_the_chosen_evalua
     (run / "best_model.zip").rename(run / "model.zip")
     (run / "metadata.json").write_text(json.dumps(meta))
     assert PPOPolicy(run).env_config.protections
+
+
+def test_from_scratch_metadata_counts_the_observation_of_the_runs_config(tmp_path, monkeypatch):
+    # a run with the lock-up reach (v5's entry) observes 19 entries; the policy's check of the metadata agrees
+    from agents.rl.ppo import PPOPolicy
+
+    tp = load_script("train_ppo")
+    run = _from_scratch_run(tmp_path, monkeypatch, "run", [np.array([2.0, 30.0])] * 3,
+                            config={"observation_lockup_reach": True})
+    meta = tp.from_scratch_metadata(run)
+    assert meta["env_config"]["observation_lockup_reach"] and meta["observation_size"] == 19
+    (run / "best_model.zip").rename(run / "model.zip")
+    (run / "metadata.json").write_text(json.dumps(meta))
+    assert PPOPolicy(run).env_config.observation_lockup_reach
 
 
 @pytest.mark.parametrize(("select_on", "chosen"), [("reached_then_gap", 3), ("mean_scenario_gap", 2)])
