@@ -278,7 +278,7 @@ class LockupNearTarget:
 
 
 #: the scenario sets ``best_model_times`` runs on: the validation set, or a named suite
-SETS = ("validation", "default", "heldout")
+SETS = ("validation", "default", "heldout", "test")
 
 
 def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = "validation",
@@ -288,7 +288,8 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     ``on="validation"``: the set drawn from the training distribution of v1 with ``config``'s overrides
     (seed ``VALIDATION_SEED``), whatever the run trained on, so that runs of different distributions are
     compared on one set; models are chosen on it. ``"default"`` / ``"heldout"``: that suite, to diagnose a
-    chosen model. The model acts in the action modes of its own run's overrides.
+    chosen model; ``"test"``: the test set (``fresh_test_set``, which chooses nothing). The model acts in the
+    action modes of its own run's overrides.
     ``lockup_within_kmh``: the model with ``LockupNearTarget``'s rule on top.
     """
     if on not in SETS:
@@ -318,8 +319,8 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     policy = _sb3_policy(model, obs_rms, trained.config, bool(made.continuous))
     if lockup_within_kmh is not None:
         policy = LockupNearTarget(policy, lockup_within_kmh)
-    if on == "validation" and made.config.vehicles is not None:  # many vehicles: each scenario with its own
-        es = evaluation_set(made.config)
+    if on == "test" or (on == "validation" and made.config.vehicles is not None):  # each scenario with its vehicle
+        es = fresh_test_set(made.config) if on == "test" else evaluation_set(made.config)
         return list(es.scenarios), policy_times(policy, es, made.config), set_oracle_times(es, made.config)
     scenarios = validation_scenarios(made.config) if on == "validation" else list(load_suite(on).scenarios)
     t = _run_times(policy, scenarios, made.config)
@@ -518,7 +519,8 @@ def main() -> None:
     ap.add_argument("--validate", type=Path, nargs="+", default=None,
                     help="run directories whose best models run the validation set of v1 with --config's overrides")
     ap.add_argument("--on", choices=SETS, default="validation",
-                    help="with --validate: the scenarios (models are chosen on validation; the suites diagnose)")
+                    help="with --validate: the scenarios (models are chosen on validation; the suites and the test set "
+                         "diagnose)")
     ap.add_argument("--lockup-within", type=float, default=None, metavar="KMH",
                     help="with --validate: also the models with the lock-up commanded within KMH of the target")
     ap.add_argument("--worst", type=int, default=None,

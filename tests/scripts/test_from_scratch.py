@@ -202,8 +202,17 @@ def test_best_model_times_runs_a_named_suite_and_wraps_the_model_on_request(tmp_
     assert isinstance(seen[0], fs.LockupNearTarget) and seen[0].within_m_s == pytest.approx(0.5 / 3.6)
     fs.best_model_times(tmp_path, None, "heldout")
     assert not isinstance(seen[1], fs.LockupNearTarget)
-    with pytest.raises(ValueError, match="allowed validation, default, heldout"):
+    with pytest.raises(ValueError, match="allowed validation, default, heldout, test"):
         fs.best_model_times(tmp_path, None, "hills")
+    # the test set: the fresh scenarios of the training distribution (they choose nothing), beside their oracle
+    from agents.rl.validation import fresh_test_scenarios
+    from tcenv.envs.config import V1_DEFAULTS, env_config
+
+    monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: np.ones(len(es.scenarios)))
+    monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.full(len(es.scenarios), 2.0))
+    scenarios, times, oracle = fs.best_model_times(tmp_path, None, "test")
+    assert scenarios == fresh_test_scenarios(env_config(V1_DEFAULTS, 1)) and len(scenarios) == 200
+    assert (times == 1.0).all() and (oracle == 2.0).all()
 
 
 def test_best_model_times_acts_in_the_runs_own_action_modes(tmp_path, monkeypatch):
