@@ -278,7 +278,7 @@ class LockupNearTarget:
 
 
 #: the scenario sets ``best_model_times`` runs on: the validation set, or a named suite
-SETS = ("validation", "default", "heldout", "test")
+SETS = ("validation", *FINAL_SETS)  # the sets --validate can run (models are chosen on the first)
 
 
 def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = "validation",
@@ -510,7 +510,7 @@ def main() -> None:
                     help="the native vector env (one batched simulator) in place of make_vec_env's DummyVecEnv")
     ap.add_argument("--final-sets", default=",".join(FINAL_SETS),
                     help="the sets the kept model runs at the end, comma-separated (default: all of "
-                         f"{','.join(FINAL_SETS)}; the test set's oracle takes about 40 minutes to search once)")
+                         f"{','.join(FINAL_SETS)}; the test set's oracle took 475 s to search once here)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
