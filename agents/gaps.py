@@ -29,3 +29,15 @@ def gaps(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.n
     """Mean time and both gap figures, as the benchmark's summary names them."""
     return {"mean_time_s": float(np.mean(times_s)), "gap_mean_time_pct": gap_of_mean_time_pct(times_s, oracle_s),
             "mean_scenario_gap_pct": mean_scenario_gap_pct(times_s, oracle_s)}
+
+
+#: the thresholds of a learning curve's steps-to-within figures: a validation set's mean per-scenario gap (%)
+WITHIN_PCT = (5.0, 2.0, 1.0)
+
+
+def first_within(curve: Sequence[tuple[float, float, float]], pct: float) -> tuple[float, float] | None:
+    """``(timesteps, wall s)`` of a learning curve's first evaluation within ``pct`` per scenario, None if none.
+
+    ``curve``: ``(timesteps, wall s, mean per-scenario gap %)`` per evaluation, in order.
+    """
+    return next(((steps, wall) for steps, wall, gap in curve if gap <= pct), None)

@@ -31,6 +31,7 @@ import argparse
 import csv
 import itertools
 import json
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -38,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import gaps, mean_scenario_gap_pct, scenario_gaps_pct
+from agents.gaps import WITHIN_PCT, first_within, gaps, mean_scenario_gap_pct, scenario_gaps_pct
 from agents.rl.evaluation import policy_times, set_oracle_times
 from agents.rl.selection import SELECT_ON, selection_key
 from agents.rl.validation import (
@@ -98,6 +99,10 @@ def suite_figures(policy: Any, env_config: Any, sets: tuple[str, ...] = FINAL_SE
     return out
 
 
+#: step budgets whose kept models a run also evaluates at its end (issue 27's figures at 1 M steps)
+CHECKPOINTS = (1_000_000,)
+
+
 #: algorithm -> (SB3 class path, env id, hyperparameter file; RL Zoo's algorithm name)
 ALGOS: dict[str, tuple[str, str, str]] = {
     "ppo": ("stable_baselines3:PPO", "tcenv/Acceleration-v1", "from_scratch.yml"),
@@ -109,7 +114,8 @@ ALGOS: dict[str, tuple[str, str, str]] = {
 #: (algorithm, env id) -> its RL Zoo file where the id is not the algorithm's own (``ALGOS``)
 RECIPE_FILES: dict[tuple[str, str], str] = {("ppo", "tcenv/Acceleration-v3"): "from_scratch_v3.yml",
                                             ("ppo", "tcenv/Acceleration-v4"): "from_scratch_v4.yml",
-                                            ("ppo", "tcenv/Acceleration-v5"): "from_scratch_v5.yml"}
+                                            ("ppo", "tcenv/Acceleration-v5"): "from_scratch_v5.yml",
+                                            ("ppo", "tcenv/Acceleration-v6"): "from_scratch_v6.yml"}
 
 
 def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = None) -> dict[str, Any]:
@@ -140,7 +146,8 @@ def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = No
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
           hyperparams: Path | None = None, select_on: str = "mean_time",
           timesteps: int | None = None, env_id: str | None = None, native: bool = False,
-          final_sets: tuple[str, ...] = FINAL_SETS) -> dict[str, Any]:
+          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS
+          ) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
@@ -150,7 +157,9 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     ``env_id``: train on this id (its entry in the file; default the algorithm's id). ``native``: the env's
     native vector env (``agents.rl.sb3_vec_env.NativeVecEnv``: one batched simulator for the file's
     ``n_envs``) in place of ``make_vec_env``'s ``DummyVecEnv`` of single envs; the same MDP. ``final_sets``:
-    the sets of ``FINAL_SETS`` the kept model runs at the end.
+    the sets of ``FINAL_SETS`` the kept model runs at the end. ``checkpoints``: step budgets (timesteps) at
+    which the model kept so far (the best on validation up to then: what a run of that budget would have
+    kept) is copied aside; at the end it runs the final sets too (``record["checkpoints"]``).
     """
     if select_on not in SELECT_ON:
         raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
@@ -201,6 +210,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     curve: list[dict[str, float]] = []
     best: dict[str, Any] = {"score": (np.inf, np.inf)}
     deadline = t_start + 60.0 * minutes
+    pending = sorted(int(c) for c in checkpoints)
+    kept: list[dict[str, Any]] = []  # the checkpoints reached: what was kept by then
 
     class Validate(BaseCallback):
         def __init__(self) -> None:
@@ -226,13 +237,28 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
                     self.model.save(out / "best_model.zip")
                     if isinstance(venv, VecNormalize):
                         venv.save(str(out / "vecnormalize.pkl"))
+                while pending and self.num_timesteps >= pending[0]:
+                    budget = pending.pop(0)
+                    for name in ("best_model.zip", "vecnormalize.pkl"):
+                        if (out / name).is_file():
+                            shutil.copyfile(out / name, out / f"checkpoint_{budget}_{name}")
+                    kept.append({"budget_timesteps": budget, "timesteps": self.num_timesteps,
+                                 "wall_s": row["wall_s"], "best_timesteps": best["timesteps"],
+                                 "validation_best_mean_time_s": best["time"],
+                                 "validation_best_mean_scenario_gap_pct": best["gap"]})
             return time.perf_counter() < deadline
 
     model.learn(total_timesteps=total, callback=Validate())
     trained_s = time.perf_counter() - t_start
-    best_model = algo_cls.load(out / "best_model.zip", device="cpu")
-    obs_rms = VecNormalize.load(str(out / "vecnormalize.pkl"), venv).obs_rms if norm else None
-    suites = suite_figures(_sb3_policy(best_model, obs_rms, env_config, continuous), env_config, final_sets)
+
+    def kept_figures(prefix: str) -> dict[str, Any]:
+        kept_model = algo_cls.load(out / f"{prefix}best_model.zip", device="cpu")
+        obs_rms = VecNormalize.load(str(out / f"{prefix}vecnormalize.pkl"), venv).obs_rms if norm else None
+        return suite_figures(_sb3_policy(kept_model, obs_rms, env_config, continuous), env_config, final_sets)
+
+    suites = kept_figures("")
+    for ck in kept:
+        ck["suites"] = kept_figures(f"checkpoint_{ck['budget_timesteps']}_")
     # the run ends here; the oracle's times are the benchmark's reference (cached on disk), not the run's work
     total_s = time.perf_counter() - t_start
     record = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
@@ -245,7 +271,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
               "selected_on": select_on, "validation_best_mean_time_s": best["time"],
               "validation_best_mean_scenario_gap_pct": best["gap"], "validation_best_reached": best["reached"],
               "validation_oracle_mean_time_s": float(val_oracle.mean()),
-              "suites": suites}
+              "suites": suites, "checkpoints": kept}
     (out / "record.json").write_text(json.dumps(record, indent=2))
     with (out / "learning_curve.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(curve[0]))
@@ -461,19 +487,91 @@ def table(root: Path) -> str:
     for p in sorted(root.glob("*/record.json")):
         r = json.loads(p.read_text())
         # the test set's figures from 0.15.0 on (earlier records have the two suites only)
-        cells = [f"{r['suites'][s]['gap_mean_time_pct']:+.2f} % / {r['suites'][s]['mean_scenario_gap_pct']:+.2f} % / "
-                 f"{r['suites'][s]['failed']}" if s in r["suites"] else "-" for s in ("default", "heldout", "test")]
-        # the env id's version and the config overrides of an ablation
-        overrides = r.get("config_overrides", {})
-        env = " ".join([r["env_id"].rsplit("-", 1)[-1], *(f"{k}={v}" for k, v in overrides.items())])
-        # an ablation's hyperparameter file (a path where --hyperparams gave one; the algorithm's own by name)
-        algo = r["algo"]
-        hp = r.get("hyperparams")
-        if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values()):
-            algo = f"{algo} ({Path(hp).stem})"
-        lines.append(f"| {algo} | {env} | {r['seed']} | {r['timesteps']:,} | {r['total_wall_s'] / 60:.1f} min | "
-                     f"{cells[0]} | {cells[1]} | {cells[2]} |")
+        lines.append(f"| {_algo_label(r)} | {_env_label(r)} | {r['seed']} | {r['timesteps']:,} | "
+                     f"{r['total_wall_s'] / 60:.1f} min | {' | '.join(_suite_cells(r['suites']))} |")
     return "\n".join(lines)
+
+
+def summary(root: Path) -> str:
+    """Markdown: per recipe (algorithm, env and overrides) the medians over its seeds under ``root``.
+
+    Issue 27's columns: steps/s, the steps and minutes to within ``WITHIN_PCT`` on validation (the median
+    where every seed got there, else how many did), and both gap figures on the suites for the models kept
+    by 1 M steps (``--checkpoints``) and at the end.
+    """
+    groups: dict[str, list[tuple[dict[str, Any], list[tuple[float, float, float]]]]] = {}
+    for p in sorted(root.glob("*/record.json")):
+        r = json.loads(p.read_text())
+        rows = list(csv.DictReader((p.parent / "learning_curve.csv").open()))
+        curve = [(float(x["timesteps"]), float(x["wall_s"]), float(x["validation_mean_scenario_gap_pct"]))
+                 for x in rows if "validation_mean_scenario_gap_pct" in x]
+        groups.setdefault(f"{_algo_label(r)} | {_env_label(r)}", []).append((r, curve))
+
+    def med(values: list[float]) -> float:
+        return float(np.median(values))
+
+    def suite_cell(suites: list[dict[str, Any]], name: str) -> str:
+        got = [s[name] for s in suites if name in s]
+        if len(got) < len(suites):
+            return "-"
+        return (f"{med([g['gap_mean_time_pct'] for g in got]):+.2f} % / "
+                f"{med([g['mean_scenario_gap_pct'] for g in got]):+.2f} %")
+
+    lines = ["| recipe | env | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation) | "
+             "validation, kept | at 1 M steps: default | held-out | at the end: default | held-out | test |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for label, runs in groups.items():
+        within = []
+        for pct in WITHIN_PCT:
+            hits = [first_within(curve, pct) for _, curve in runs]
+            ok = [h for h in hits if h is not None]
+            within.append(f"{med([h[0] for h in ok]) / 1e6:.1f} M, {med([h[1] for h in ok]) / 60:.1f} min"
+                          if len(ok) == len(hits) else f"{len(ok)} of {len(hits)} seeds")
+        records = [r for r, _ in runs]
+        at_1m = [next((c["suites"] for c in r.get("checkpoints", []) if c["budget_timesteps"] == 1_000_000), {})
+                 for r in records]
+        lines.append(f"| {label} | {len(runs)} | {med([r['timesteps'] / r['train_wall_s'] for r in records]):.0f} | "
+                     f"{' / '.join(within)} | "
+                     f"{med([r['validation_best_mean_scenario_gap_pct'] for r in records]):+.2f} % | "
+                     + " | ".join([suite_cell(at_1m, n) for n in ("default", "heldout")]
+                                  + [suite_cell([r["suites"] for r in records], n)
+                                     for n in ("default", "heldout", "test")]) + " |")
+    return "\n".join(lines)
+
+
+def _suite_cells(suites: dict[str, Any]) -> list[str]:
+    """The table's cells of the default and held-out suites and the test set ('-' where a record has none)."""
+    return [f"{suites[s]['gap_mean_time_pct']:+.2f} % / {suites[s]['mean_scenario_gap_pct']:+.2f} % / "
+            f"{suites[s]['failed']}" if s in suites else "-" for s in ("default", "heldout", "test")]
+
+
+def _algo_label(record: dict[str, Any]) -> str:
+    """The algorithm, with an ablation's hyperparameter file (a path where --hyperparams gave one)."""
+    hp = record.get("hyperparams")
+    if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values()):
+        return f"{record['algo']} ({Path(hp).stem})"
+    return str(record["algo"])
+
+
+def _env_label(record: dict[str, Any]) -> str:
+    """The env id's version and the config overrides of an ablation."""
+    overrides = record.get("config_overrides", {})
+    return " ".join([record["env_id"].rsplit("-", 1)[-1], *(f"{k}={v}" for k, v in overrides.items())])
+
+
+def checkpoint_table(root: Path) -> str:
+    """The markdown table of the models kept at each run's step budgets (``--checkpoints``), '' if none."""
+    lines = ["| algorithm | env | seed | budget | kept at | wall | validation | "
+             "default: gap of mean / mean per-scenario gap / failed | held-out: same | test: same |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for p in sorted(root.glob("*/record.json")):
+        r = json.loads(p.read_text())
+        for ck in r.get("checkpoints", []):
+            cells = _suite_cells(ck["suites"])
+            lines.append(f"| {_algo_label(r)} | {_env_label(r)} | {r['seed']} | {ck['budget_timesteps']:,} | "
+                         f"{ck['best_timesteps']:,} | {ck['wall_s'] / 60:.1f} min | "
+                         f"{ck['validation_best_mean_scenario_gap_pct']:+.2f} % | {' | '.join(cells)} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
 
 
 def _final_sets(text: str) -> tuple[str, ...]:
@@ -482,6 +580,16 @@ def _final_sets(text: str) -> tuple[str, ...]:
     if unknown or not sets:
         raise SystemExit(f"--final-sets {text!r}: allowed a comma-separated choice of {', '.join(FINAL_SETS)}")
     return sets
+
+
+def _checkpoints(text: str) -> tuple[int, ...]:
+    try:
+        budgets = tuple(int(float(c)) for c in text.split(",") if c.strip())
+    except ValueError:
+        raise SystemExit(f"--checkpoints {text!r}: allowed comma-separated step budgets (e.g. 1e6,2e6)") from None
+    if any(b <= 0 for b in budgets):
+        raise SystemExit(f"--checkpoints {text!r}: allowed step budgets > 0")
+    return budgets
 
 
 def main() -> None:
@@ -511,6 +619,9 @@ def main() -> None:
     ap.add_argument("--final-sets", default=",".join(FINAL_SETS),
                     help="the sets the kept model runs at the end, comma-separated (default: all of "
                          f"{','.join(FINAL_SETS)}; the test set's oracle took 475 s to search once here)")
+    ap.add_argument("--checkpoints", default=",".join(f"{c:g}" for c in CHECKPOINTS),
+                    help="step budgets, comma-separated (default 1e6; '' for none): the model kept by each runs the "
+                         "final sets at the end too, as a run of that budget would have kept it")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -543,6 +654,9 @@ def main() -> None:
         return
     if args.table is not None:
         print(table(args.table))
+        if at_budgets := checkpoint_table(args.table):
+            print(f"\nThe models kept by each step budget:\n\n{at_budgets}")
+        print(f"\nMedians over the seeds:\n\n{summary(args.table)}")
         if args.plot is not None:
             plot(args.table, args.plot)
         return
@@ -552,7 +666,7 @@ def main() -> None:
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
                 args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native,
-                _final_sets(args.final_sets))
+                _final_sets(args.final_sets), _checkpoints(args.checkpoints))
     print(json.dumps(rec, indent=2))
 
 

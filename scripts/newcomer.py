@@ -5,13 +5,14 @@ defaults and ``PPO("MlpPolicy", env, seed=seed)``; no YAML, no observation norma
 A checkpoint is saved every ``--checkpoint-every`` steps (SB3's ``CheckpointCallback``, which changes no
 training step) with its wall time, and evaluated afterwards, so that evaluation costs the run no time:
 
-    python scripts/newcomer.py --env-id tcenv/Acceleration-v3 --seed 0 --out out/newcomer
+    python scripts/newcomer.py --seed 0 --out out/newcomer          # the newest id; --env-id for another
     python scripts/newcomer.py --evaluate out/newcomer/tcenv-Acceleration-v3-seed0   # curve + final figures
     python scripts/newcomer.py --table out/newcomer                                  # the runs' table
 
 The evaluation drives the simulator with each checkpoint's deterministic policy (``PPOPolicy.from_model``)
 under the id's rules: every checkpoint on the validation set (128 scenarios of the id's training
-distribution), the last one also on the default and held-out suites and the 200-scenario test set. The gap
+distribution; 64 on their vehicles where the id drives many), the last one also on the default and held-out
+suites (on the id's preset) and the test set (200 scenarios; 96 on their vehicles). The gap
 to the oracle is given both ways; a failure counts as the scenario's time limit.
 """
 
@@ -27,14 +28,12 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import gaps, scenario_gaps_pct
-from agents.rl.validation import fresh_test_scenarios, validation_scenarios
+from agents.gaps import WITHIN_PCT, first_within, gaps, scenario_gaps_pct
+from agents.rl.validation import EvaluationSet, evaluation_set, fresh_test_set
+from tcenv.config.presets import load_preset
 from tcenv.config.suites import load_suite
-from tcenv.envs.config import env_config
-from tcenv.envs.registration import env_version
-
-#: the thresholds of the steps-to-within columns: the validation set's mean per-scenario gap (failures at the limit)
-WITHIN_PCT = (5.0, 2.0, 1.0)
+from tcenv.envs.config import EnvConfig, env_config
+from tcenv.envs.registration import NEWEST_ENV_ID, env_version
 
 
 def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: Path,
@@ -76,21 +75,17 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
     return run
 
 
-def _figures(model: Any, env_id: str, scenarios: list[Any], config: dict[str, Any] | None = None) -> dict[str, Any]:
+def _figures(model: Any, eval_set: EvaluationSet, cfg: EnvConfig) -> dict[str, Any]:
+    """Both gap figures, the failures and the worst per-scenario gap of ``model`` on ``eval_set`` (its vehicles)."""
+    from agents.rl.evaluation import policy_times, set_oracle_times
     from agents.rl.ppo import PPOPolicy
-    from agents.rl.training import oracle_times
-    from tcenv.sim.run import accelerate
 
-    cfg = env_config(config, env_version(env_id))
-    res = accelerate(PPOPolicy.from_model(model, None, cfg), scenarios, preset=cfg.preset, substep_s=cfg.substep_s,
-                     protections=cfg.protections, integrator=cfg.integrator)
-    limits = np.array([s.time_limit_s for s in scenarios])
-    times = np.where(res.reached, res.target_time, limits)
-    oracle = oracle_times(scenarios, cfg)
+    times = policy_times(PPOPolicy.from_model(model, None, cfg), eval_set, cfg)
+    oracle = set_oracle_times(eval_set, cfg)
     g = gaps(times, oracle)
     per = scenario_gaps_pct(times, oracle)
     return {"gap_of_mean_pct": g["gap_mean_time_pct"], "mean_scenario_gap_pct": g["mean_scenario_gap_pct"],
-            "failed": int((~res.reached).sum()), "worst_scenario_gap_pct": float(np.max(per))}
+            "failed": int(np.sum(times >= eval_set.limits)), "worst_scenario_gap_pct": float(np.max(per))}
 
 
 def evaluate(run: Path) -> dict[str, Any]:
@@ -100,16 +95,19 @@ def evaluate(run: Path) -> dict[str, Any]:
     record = json.loads((run / "record.json").read_text())
     env_id, overrides = record["env_id"], record.get("config_overrides") or None
     cfg = env_config(overrides, env_version(env_id))
-    validation = validation_scenarios(cfg)
+    validation = evaluation_set(cfg)  # with its vehicles where the id drives many
     curve = []
     for point in record["checkpoints"]:
         model = PPO.load(run / "checkpoints" / f"model_{point['timesteps']}", device="cpu")
-        curve.append({**point, **_figures(model, env_id, validation, overrides)})
+        curve.append({**point, **_figures(model, validation, cfg)})
         print(f"{point['timesteps']:>9} {point['wall_s']:7.0f} s  validation {curve[-1]['gap_of_mean_pct']:+.2f} % / "
               f"{curve[-1]['mean_scenario_gap_pct']:+.2f} %  failed {curve[-1]['failed']}", flush=True)
-    final = {"default": list(load_suite("default").scenarios), "heldout": list(load_suite("heldout").scenarios),
-             "test": fresh_test_scenarios(cfg)}
-    figures = {name: _figures(model, env_id, sc, overrides) for name, sc in final.items()}
+    # the suites on the id's preset (the centre of its vehicles where it drives many); the test set of its own
+    preset = load_preset(cfg.preset)
+    final = {name: EvaluationSet.on_vehicle(name, preset, load_suite(name).scenarios)
+             for name in ("default", "heldout")}
+    final["test"] = fresh_test_set(cfg)
+    figures = {name: _figures(model, es, cfg) for name, es in final.items()}
     for name, f in figures.items():
         print(f"final {name}: {f['gap_of_mean_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} %, failed "
               f"{f['failed']}, worst scenario {f['worst_scenario_gap_pct']:+.2f} %")
@@ -137,8 +135,8 @@ def table(root: Path) -> str:
         within = []
         for pct in WITHIN_PCT:
             # the mean per-scenario gap with failures at the time limit, as every gap here
-            hits = [next(((p["timesteps"], p["wall_s"]) for p in r["curve"] if p["mean_scenario_gap_pct"] <= pct),
-                         None) for r in rs]
+            hits = [first_within([(p["timesteps"], p["wall_s"], p["mean_scenario_gap_pct"]) for p in r["curve"]], pct)
+                    for r in rs]
             ok = [h for h in hits if h is not None]
             # the median over the seeds, where every seed got there; else how many did
             within.append(f"{statistics.median(h[0] for h in ok) / 1e6:.2f} M, "
@@ -154,7 +152,7 @@ def table(root: Path) -> str:
 
 def main() -> None:  # noqa: D103
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--env-id", default="tcenv/Acceleration-v3")
+    ap.add_argument("--env-id", default=NEWEST_ENV_ID, help=f"the id (default the newest, {NEWEST_ENV_ID})")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n-envs", type=int, default=8)
     ap.add_argument("--timesteps", type=float, default=1e6)

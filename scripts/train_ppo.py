@@ -2,7 +2,7 @@
 
     python scripts/train_ppo.py [--seeds 0,1] [--ray] [--out runs/ppo_v1_shipped] [--config JSON]
     python scripts/train_ppo.py --from-scratch RUN [RUN ...]
-    python scripts/train_ppo.py --from-scratch RUN [RUN ...] --dest general   # a v5 run: the general model
+    python scripts/train_ppo.py --from-scratch RUN [RUN ...] --dest general   # a v6 run: the general model
 
 With a warm start (the first form): trains ``tcenv train`` with agents/rl/hyperparams/ppo_v1.yml once
 per seed (as Ray Tune trials with ``--ray``): the warm start (behaviour clone of envelope-search with
@@ -16,7 +16,7 @@ targets reached, then the lowest mean per-scenario gap) of finished runs of ``sc
 whose saved model is the best by that criterion (SB3 PPO with the RL Zoo file
 agents/rl/hyperparams/from_scratch.yml: no teacher, no demonstrations, no warm start), with a
 ``metadata.json`` written from the run's record and learning curve. ``--dest general`` installs a run of
-many vehicles (``tcenv/Acceleration-v5``, or v4) as the general model, ``agents/rl/models/ppo_general_v5``.
+many vehicles (``tcenv/Acceleration-v6``, or v4, v5) as the general model, ``agents/rl/models/ppo_general_v6``.
 
 Then the installed weights (and a warm start's, where there is one) run the validation set, the default
 suite and the held-out suite once, under the protections, beside the oracle; both gap figures go to

@@ -29,7 +29,7 @@ from tcenv.sim.simulator import Readout, Simulator
 MODELS_DIR = Path(__file__).resolve().parent / "models"
 SHIPPED = MODELS_DIR / "ppo_acceleration"  # the v0 model (tcenv/Acceleration-v0, no protections)
 SHIPPED_V1 = MODELS_DIR / "ppo_acceleration_v1"  # the v1 model (tcenv/Acceleration-v1, the TCU protections)
-SHIPPED_GENERAL = MODELS_DIR / "ppo_general_v5"  # the general model (tcenv/Acceleration-v5, many vehicles)
+SHIPPED_GENERAL = MODELS_DIR / "ppo_general_v6"  # the general model (tcenv/Acceleration-v6, many vehicles)
 ENV_ID = "tcenv/Acceleration-v0"
 
 
@@ -184,9 +184,12 @@ class PPOPolicy(Policy):
             # a MaskablePPO model chose among the env's valid actions in training: unmasked, its argmax can
             # fall on a masked action (its logit was never trained), which the simulator refuses, a hold
             kwargs["action_masks"] = action_masks(self._sim, self.env_config.throttle_levels,
-                                                  self.env_config.gear_action, self.env_config.lockup_action)
+                                                  self.env_config.gear_action, self.env_config.lockup_action,
+                                                  self.env_config.action_shape)
         action, _ = self.model.predict(self.observe(self._sim), deterministic=True, **kwargs)
-        a = np.asarray(action).reshape(-1, 3)
+        # one joint index per vehicle, or its three components
+        a = np.asarray(action).reshape(-1) if self.env_config.action_shape == "joint" else \
+            np.asarray(action).reshape(-1, 3)
         if self.meta.get("relative_gear", False) and self.env_config.gear_action == "absolute":
             # a 0.3 model: the SB3 adapter turned its relative gears into absolute ones from the target gear
             return decode_actions(relative_to_absolute(a, readout.target_gear), False, self.env_config.throttle_levels)
@@ -206,7 +209,7 @@ def load_ppo_v1_policy() -> PPOPolicy:
 
 
 def load_ppo_general_policy() -> PPOPolicy:
-    """The shipped general PPO model (v5, trained on the vehicle set ``train``): ``--policies ppo-general``."""
+    """The shipped general PPO model (v6, trained on the vehicle set ``train``): ``--policies ppo-general``."""
     return PPOPolicy(SHIPPED_GENERAL)
 
 

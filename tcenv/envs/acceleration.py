@@ -43,7 +43,10 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     (``action_masks()`` marks both invalid). The ``Continuous`` ids have ``Box(-1, 1, (3,), float32)``:
     gear from ``a0`` (absolute: six equal bins; relative: down below -1/3, up above +1/3, else hold),
     lock-up engaged when ``a1 > 0`` (relative: release below -1/3, engage above +1/3, else hold),
-    throttle ``(a2 + 1)/2``. NaN, infinity, a wrong shape or (discrete)
+    throttle ``(a2 + 1)/2``. ``action_shape="joint"`` (opt-in, discrete ids) gives ``Discrete(G * C * K)``
+    instead, one index per combination, ``index = (gear * C + lock-up) * K + throttle level`` in the
+    components above (``tcenv.envs.actions.joint_to_factored``; ``action_masks()`` then has G * C * K
+    entries). NaN, infinity, a wrong shape or (discrete)
     a value that is not an integer of the space raise ``ValueError`` naming the action and the space.
 
     ## Transmission controller protections
@@ -171,6 +174,11 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
+    * v6 (tcenv 0.18): v5 with the joint action (``action_shape = "joint"``): ``Discrete(12)``, one index
+      per combination of v5's relative gear, lock-up and two throttle levels, ``(gear * 2 + lock-up) * 2 +
+      throttle``; ``action_masks()`` has 12 entries. Same dynamics, numerics, commands, observation, reward,
+      shaping, vehicles and scenario draws as v5 (a joint index steps as its components do in v5, tested).
+      No ``AccelerationContinuous-v6``: the Box of the continuous ids is v5's.
     * v5 (tcenv 0.17): v4 with the lock-up reach in the observation (entry 32,
       ``observation_lockup_reach``), the cue of the finish-line lock-up on short climbs. Same dynamics,
       numerics, actions, reward, shaping, vehicles and scenario draws as v4.

@@ -1,8 +1,9 @@
 """Action spaces and their decoding into simulator commands ``[gear 1..6, lock-up 0/1, throttle 0..1]``.
 
-Also the one home of the relative gear action (down / hold / up from the current target gear), which
-the Stable-Baselines3 adapter and the imitation warm start use, and of the relative lock-up action
-(release / hold / engage from the current lock-up command).
+Also the one home of the joint action (one index per combination of the components,
+``EnvConfig.action_shape = "joint"``), of the relative gear action (down / hold / up from the current
+target gear), which the Stable-Baselines3 adapter and the imitation warm start use, and of the relative
+lock-up action (release / hold / engage from the current lock-up command).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from tcenv.config.fields import ConfigError
 from tcenv.envs.config import EnvConfig
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim.simulator import Readout
@@ -37,12 +39,56 @@ def lockup_choices(lockup_action: str) -> int:
     return N_RELATIVE if lockup_action == "relative" else N_LOCKUP_ABSOLUTE
 
 
+def action_nvec(throttle_levels: int, gear_action: str = "absolute", lockup_action: str = "absolute"
+                ) -> tuple[int, int, int]:
+    """The sizes of the discrete components: (gear, lock-up, throttle level)."""
+    return gear_choices(gear_action), lockup_choices(lockup_action), int(throttle_levels)
+
+
 def action_space(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
-                 lockup_action: str = "absolute") -> spaces.Space:
-    """``MultiDiscrete([6 or 3, 2 or 3, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``."""
+                 lockup_action: str = "absolute", action_shape: str = "factored") -> spaces.Space:
+    """``MultiDiscrete([6 or 3, 2 or 3, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``.
+
+    ``action_shape="joint"``: ``Discrete(G * C * K)``, one index per combination (``joint_to_factored``).
+    """
     if continuous:
+        if action_shape == "joint":
+            raise ConfigError("env.action_shape = 'joint' needs a discrete id: the Continuous ids act in a Box "
+                              "(allowed: 'factored')")
         return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
-    return spaces.MultiDiscrete([gear_choices(gear_action), lockup_choices(lockup_action), throttle_levels])
+    nvec = action_nvec(throttle_levels, gear_action, lockup_action)
+    if action_shape == "joint":
+        return spaces.Discrete(math.prod(nvec))
+    return spaces.MultiDiscrete(list(nvec))
+
+
+def joint_to_factored(index: Any, nvec: tuple[int, int, int]) -> np.ndarray:
+    """Joint indices (N,) -> factored actions (N, 3): ``index = (gear * C + lock-up) * K + throttle level``.
+
+    Raises ``ValueError`` naming the action and ``Discrete(G * C * K)`` for a value that is not an index.
+    """
+    a = np.asarray(index)
+    n = math.prod(nvec)
+    if a.ndim == 2 and a.shape[1] == 1:
+        a = a[:, 0]
+    if a.ndim > 1 or not np.issubdtype(a.dtype, np.number):
+        raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one integer per env in Discrete({n})")
+    a = a.reshape(-1)
+    if not np.issubdtype(a.dtype, np.integer):
+        with np.errstate(invalid="ignore"):
+            whole = bool(np.isfinite(a).all()) and bool(np.all(a == np.floor(a)))
+        if not whole:
+            raise ValueError(f"action {a.tolist()} is not integer: allowed Discrete({n})")
+    ai = a.astype(np.int64)
+    if np.any(ai < 0) or np.any(ai >= n):
+        raise ValueError(f"action {a.tolist()} is outside Discrete({n})")
+    return np.column_stack(np.unravel_index(ai, nvec)).astype(np.int64)
+
+
+def factored_to_joint(actions: np.ndarray, nvec: tuple[int, int, int]) -> np.ndarray:
+    """Factored actions (N, 3) -> joint indices (N,), the inverse of ``joint_to_factored``."""
+    a = np.asarray(actions, dtype=np.int64).reshape(-1, 3)
+    return np.ravel_multi_index((a[:, 0], a[:, 1], a[:, 2]), nvec).astype(np.int64)
 
 
 def relative_to_absolute_gear(relative: np.ndarray, current_gear: np.ndarray) -> np.ndarray:
@@ -85,8 +131,10 @@ def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "abso
 
 def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str = "absolute",
                    target_gear: np.ndarray | None = None, lockup_action: str = "absolute",
-                   lockup_command: np.ndarray | None = None) -> np.ndarray:
+                   lockup_command: np.ndarray | None = None, action_shape: str = "factored") -> np.ndarray:
     """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3).
+
+    ``action_shape="joint"``: actions (N,) of ``Discrete(G * C * K)``, decoded as their factored triples.
 
     ``gear_action="relative"``: the gear component is down / hold / up from ``target_gear`` (N,), in
     the continuous space ``a0 < -1/3`` / between / ``a0 > 1/3``. ``lockup_action="relative"``: the
@@ -95,6 +143,8 @@ def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, 
     a wrong shape, NaN, or (discrete) a value that is not an integer of the space. Continuous actions
     outside [-1, 1] are clipped to the box.
     """
+    if action_shape == "joint":
+        actions = joint_to_factored(actions, action_nvec(throttle_levels, gear_action, lockup_action))
     commands = _decode_absolute(actions, continuous, throttle_levels, gear_action, lockup_action)
     if gear_action == "relative":
         commands[:, 0] = relative_to_absolute_gear(commands[:, 0], np.asarray(target_gear))
@@ -110,7 +160,7 @@ def decode_for_readout(actions: np.ndarray, continuous: bool, config: EnvConfig,
     simulator's: the gear it heads for (``pending_gear``) and the lock-up command.
     """
     return decode_actions(actions, continuous, config.throttle_levels, config.gear_action, readout.pending_gear,
-                          config.lockup_action, readout.lockup_command)
+                          config.lockup_action, readout.lockup_command, config.action_shape)
 
 
 def _relative_from_box(a0: np.ndarray) -> np.ndarray:
@@ -160,14 +210,37 @@ def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int
 
 def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray,
                       gear_action: str = "absolute", target_gear: int = 1, lockup_action: str = "absolute",
-                      lockup_command: int = 0) -> None:
+                      lockup_command: int = 0, action_shape: str = "factored") -> None:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
+    if action_shape == "joint":
+        action = _joint_one(action, action_nvec(throttle_levels, gear_action, lockup_action))
     gear, lockup, throttle = _decode_one(action, continuous, throttle_levels, gear_action, lockup_action)
     if gear_action == "relative":
         gear = float(min(max(target_gear + int(gear) - 1, 1), N_GEARS))
     if lockup_action == "relative":
         lockup = float(min(max(lockup_command + int(lockup) - 1, 0), 1))
     out[:] = (gear, lockup, throttle)  # one numpy call: at N = 1 each costs more than the arithmetic
+
+
+def _joint_one(action: Any, nvec: tuple[int, int, int]) -> list[int]:
+    """One joint index (an int, a 0-d or 1-element array) -> its factored triple, in Python ints.
+
+    ``joint_to_factored``'s order, by hand: at N = 1 numpy's ``unravel_index`` costs more than the arithmetic.
+    """
+    n = math.prod(nvec)
+    value = action.tolist() if isinstance(action, (np.ndarray, np.generic)) else action
+    if isinstance(value, list):
+        if len(value) != 1:
+            raise ValueError(f"action {value!r}: allowed one integer in Discrete({n})")
+        value = value[0]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+            isinstance(value, int) or (math.isfinite(value) and value == int(value))):
+        raise ValueError(f"action {value!r} is not integer: allowed Discrete({n})")
+    i = int(value)
+    if not 0 <= i < n:
+        raise ValueError(f"action {i} is outside Discrete({n})")
+    per_gear = nvec[1] * nvec[2]
+    return [i // per_gear, (i % per_gear) // nvec[2], i % nvec[2]]
 
 
 def _decode_one(action: Any, continuous: bool, throttle_levels: int, gear_action: str, lockup_action: str

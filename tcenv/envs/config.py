@@ -70,6 +70,10 @@ class EnvConfig(Config):
         lockup_action: ``"absolute"`` (v0's and v1's: the lock-up component is the command, released /
             engaged) or ``"relative"`` (opt-in: release / hold / engage from the latest lock-up command,
             so that one action closes the clutch for good and holding it needs no action at all).
+        action_shape: ``"factored"`` (every version's: ``MultiDiscrete([G, C, K])``, one component each for
+            gear, lock-up and throttle) or ``"joint"`` (opt-in, discrete ids only: ``Discrete(G * C * K)``,
+            one index per combination, so that a policy's distribution can favour a combination, such as an
+            upshift with the lock-up released, over its parts; ``tcenv.envs.actions.joint_to_factored``).
         observation_features: ``"basic"`` (v0-v2: the 18 entries of ``tcenv.envs.observation.OBSERVATION``)
             or ``"tractive"`` (v3's: those and 8 tractive features, ``TRACTIVE_OBSERVATION``: the steady
             full-throttle accelerations of the target gear and its neighbours with the converter and
@@ -113,6 +117,7 @@ class EnvConfig(Config):
     protections: bool = flag(False)
     gear_action: str = choice("absolute", ("absolute", "relative"))
     lockup_action: str = choice("absolute", ("absolute", "relative"))
+    action_shape: str = choice("factored", ("factored", "joint"))
     observation_features: str = choice("basic", ("basic", "tractive"))
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
@@ -209,8 +214,12 @@ V4_DEFAULTS: dict[str, Any] = {**V3_DEFAULTS, "vehicles": "train", "observation_
 #: share of the speed gap that the engine's momentum would cover if the lock-up closed now, the cue of the
 #: finish-line lock-up on short climbs that the learners of v1-v4 rarely found
 V5_DEFAULTS: dict[str, Any] = {**V4_DEFAULTS, "observation_lockup_reach": True}
+#: ``tcenv/Acceleration-v6``: v5 with the joint action (docs/results.md, 0.18.0): one index per combination of
+#: gear, lock-up and throttle (``Discrete(12)``), so that an upshift with the lock-up released is one choice
+#: of the policy's distribution, not two independent ones that the learners of v3-v5 never combined
+V6_DEFAULTS: dict[str, Any] = {**V5_DEFAULTS, "action_shape": "joint"}
 DEFAULTS_BY_VERSION: dict[int, dict[str, Any]] = {0: {}, 1: V1_DEFAULTS, 2: V2_DEFAULTS, 3: V3_DEFAULTS,
-                                                  4: V4_DEFAULTS, 5: V5_DEFAULTS}
+                                                  4: V4_DEFAULTS, 5: V5_DEFAULTS, 6: V6_DEFAULTS}
 
 
 def env_config(config: EnvConfig | Mapping[str, Any] | None, version: int = 0) -> EnvConfig:

@@ -122,7 +122,8 @@ class AccelerationCore:
     # --- spaces ---------------------------------------------------------------------------------
 
     def action_space(self) -> spaces.Space:
-        return action_space(self.continuous, self.k, self.config.gear_action, self.config.lockup_action)
+        return action_space(self.continuous, self.k, self.config.gear_action, self.config.lockup_action,
+                            self.config.action_shape)
 
     # --- scenarios ------------------------------------------------------------------------------
 
@@ -265,7 +266,7 @@ class AccelerationCore:
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
         return decode_actions(actions, self.continuous, self.k, self.config.gear_action, self.target_gear(),
-                              self.config.lockup_action, self.sim.I[:, L.I_LU_CMD])
+                              self.config.lockup_action, self.sim.I[:, L.I_LU_CMD], self.config.action_shape)
 
     def target_gear(self) -> np.ndarray:
         """The gear each vehicle is heading for: the latest gear command not refused (relative actions step from it)."""
@@ -330,7 +331,8 @@ class AccelerationCore:
         before = sim.I[0].tolist() if self.last_irow is None else self.last_irow
         lockup_action = self.config.lockup_action
         decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action, before[L.I_PENDING],
-                          lockup_action, before[L.I_LU_CMD] if lockup_action == "relative" else 0)
+                          lockup_action, before[L.I_LU_CMD] if lockup_action == "relative" else 0,
+                          self.config.action_shape)
         self.commands[0] = U[0]
         t0 = float(sim.S[0, L.S_T]) if self.last_row is None else self.last_row[L.S_T]
         for _ in range(self.submissions):
@@ -375,5 +377,6 @@ class AccelerationCore:
         return self.info.one(self.commands, row, self.last_irow if row is not None else None)
 
     def action_masks(self) -> np.ndarray:
-        """(N, G + C + K) booleans for MaskablePPO (``tcenv.envs.masks.action_masks``)."""
-        return action_masks(self.sim, self.k, self.config.gear_action, self.config.lockup_action)
+        """(N, G + C + K) booleans for MaskablePPO, (N, G * C * K) joint (``tcenv.envs.masks.action_masks``)."""
+        return action_masks(self.sim, self.k, self.config.gear_action, self.config.lockup_action,
+                            self.config.action_shape)

@@ -15,10 +15,12 @@ from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
 
-def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_action: str = "absolute") -> np.ndarray:
-    """(N, G + C + K) booleans, a row per vehicle of ``sim``.
+def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_action: str = "absolute",
+                 action_shape: str = "factored") -> np.ndarray:
+    """(N, G + C + K) booleans, a row per vehicle of ``sim``; (N, G * C * K) with ``action_shape="joint"``.
 
-    G = 6 gears, or 3 relative gear actions; C = 2 lock-up commands, or 3 relative lock-up actions.
+    G = 6 gears, or 3 relative gear actions; C = 2 lock-up commands, or 3 relative lock-up actions. A
+    joint index is valid where each of its components is (``tcenv.envs.actions.joint_to_factored``'s order).
 
     Invalid: a gear that would over-speed the engine (downshifts) or, with the simulator's protections on,
     put the gearbox input below the minimum speed (upshifts), as the simulator would refuse them; holding
@@ -44,5 +46,8 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_
         down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
         up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
         gear_ok = np.column_stack([down_ok, np.ones(n, dtype=bool), up_ok])
+    n_other = lockup_choices(lockup_action) * throttle_levels
+    if action_shape == "joint":  # the lock-up and throttle components are always valid: a gear's block of C * K
+        return np.repeat(gear_ok, n_other, axis=1)
     return np.concatenate([gear_ok, np.ones((n, lockup_choices(lockup_action) + throttle_levels), dtype=bool)],
                           axis=1)

@@ -94,10 +94,16 @@ class AccelerationVectorEnv(VectorEnv):
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         a = np.asarray(actions)
-        if a.shape == (self.num_envs * 3,):
-            a = a.reshape(self.num_envs, 3)
-        if a.shape != (self.num_envs, 3):
-            raise ValueError(f"actions of shape {a.shape}: allowed ({self.num_envs}, 3), one action per env")
+        if self.config.action_shape == "joint":  # one index per env
+            if a.shape == (self.num_envs, 1):
+                a = a.reshape(self.num_envs)
+            if a.shape != (self.num_envs,):
+                raise ValueError(f"actions of shape {a.shape}: allowed ({self.num_envs},), one joint action per env")
+        else:
+            if a.shape == (self.num_envs * 3,):
+                a = a.reshape(self.num_envs, 3)
+            if a.shape != (self.num_envs, 3):
+                raise ValueError(f"actions of shape {a.shape}: allowed ({self.num_envs}, 3), one action per env")
         commands = self.core.decode(a)
         sim = self.core.sim
         just_reset = np.nonzero(self.prev_done)[0] if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
@@ -149,7 +155,7 @@ class AccelerationVectorEnv(VectorEnv):
         return infos
 
     def action_masks(self) -> np.ndarray:
-        """(num_envs, 6 + 2 + K) valid actions (over-speeding downshifts invalid)."""
+        """(num_envs, G + C + K) valid actions (over-speeding downshifts invalid); (num_envs, G * C * K) joint."""
         return self.core.action_masks()
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]

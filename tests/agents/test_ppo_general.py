@@ -1,4 +1,4 @@
-"""The shipped general model (v5): its metadata, its choice on validation, and any vehicle driven zero-shot."""
+"""The shipped general model (v6): its metadata, its choice on validation, and any vehicle driven zero-shot."""
 
 import json
 
@@ -16,11 +16,12 @@ from tcenv.sim.run import accelerate
 require("stable_baselines3")
 
 
-def test_the_general_model_is_v5s_chosen_on_validation_across_vehicles():
+def test_the_general_model_is_v6s_chosen_on_validation_across_vehicles():
     from agents.rl.ppo import SHIPPED_GENERAL, PPOPolicy
 
     meta = json.loads((SHIPPED_GENERAL / "metadata.json").read_text())
-    assert meta["env_id"] == "tcenv/Acceleration-v5" and meta["env_config"]["vehicles"] == "train"
+    assert meta["env_id"] == "tcenv/Acceleration-v6" and meta["env_config"]["vehicles"] == "train"
+    assert meta["env_config"]["action_shape"] == "joint"
     assert meta["observation_size"] == len(observation_entries("tractive", context=True, lockup_reach=True)) == 33
     ev = meta["evaluations"]
     i = ev["timesteps"].index(meta["best_eval_timesteps"])
@@ -30,8 +31,10 @@ def test_the_general_model_is_v5s_chosen_on_validation_across_vehicles():
     assert meta["evaluation_set"]["vehicles"] == "train" and meta["evaluation_set"]["size"] == 64
     cmp = json.loads((SHIPPED_GENERAL / "comparison.json").read_text())
     assert cmp["validation"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(ev["mean_scenario_gap_pct"][i])
-    config = PPOPolicy(SHIPPED_GENERAL).env_config
-    assert config.observation_context and config.observation_lockup_reach
+    policy = PPOPolicy(SHIPPED_GENERAL)
+    config = policy.env_config
+    assert config.observation_context and config.observation_lockup_reach and config.action_shape == "joint"
+    assert policy.model.action_space.n == 12
 
 
 @pytest.mark.parametrize("vehicle", ["fmtv", "interpolation-003"])

@@ -65,3 +65,24 @@ def test_plain_ppo_model_gets_no_masks():
     policy = PPOPolicy.from_model(model, None, env_config, {"clip_obs": 10.0, "continuous": False})
     assert not policy._masked
     accelerate(policy, Scenario(target_speed_kmh=20.0), preset=env_config.preset, protections=True)
+
+
+def test_a_maskable_model_of_joint_actions_acts_within_the_joint_masks():
+    # v3 with the joint action: index (gear * 2 + lock-up) * 2 + throttle; "down, open, full" (1) beats
+    # "up, open, full" (9), which beats "hold, open, full" (5); from 1st gear down is invalid, and up until
+    # the protections allow it, so the masks make the vehicle drive off in 1st and then shift up
+    env = gym.make("tcenv/Acceleration-v3", config={"action_shape": "joint"})
+    env_config = env.unwrapped.config
+    model = Recording("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu")
+    model.log = []
+    with torch.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.zero_()
+        model.policy.action_net.bias[[1, 9, 5]] = torch.tensor([5.0, 3.0, 1.0])
+    policy = PPOPolicy.from_model(model, None, env_config, {"clip_obs": 10.0, "continuous": False})
+    res = accelerate(policy, Scenario(target_speed_kmh=30.0), preset=env_config.preset, protections=True,
+                     integrator=env_config.integrator)
+    assert model.log and all(masks.shape == (1, 12) for masks, _, _ in model.log)
+    assert all(masks[0, action[0]] for masks, action, _ in model.log)
+    assert all(unmasked[0] == 1 for _, _, unmasked in model.log)  # unmasked, "down" always
+    assert res.shifts[0] >= 1

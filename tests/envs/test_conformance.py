@@ -14,7 +14,7 @@ from tcenv.envs import ENV_IDS
 from tcenv.envs.registration import FLEET_VERSIONS, env_version
 
 #: the observation size of each version: v3 adds the 8 tractive features, v4 the 6 context entries
-OBS_SIZE = {0: 18, 1: 18, 2: 18, 3: 26, 4: 32, 5: 33}
+OBS_SIZE = {0: 18, 1: 18, 2: 18, 3: 26, 4: 32, 5: 33, 6: 33}
 RANDOM = {"randomize": True, "random_grade_pct": [0.0, 15.0], "random_target_speed_kmh": [15.0, 40.0]}
 
 

@@ -24,7 +24,9 @@ FLAT = {"randomize": False, "scenario": {"name": "flat-0-60", "target_speed_kmh"
 
 
 def test_ids_and_defaults():
-    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v5"
+    assert set(ENV_IDS) <= set(gym.registry) and NEWEST_ENV_ID == "tcenv/Acceleration-v6"
+    # v6 changes the discrete action's shape only: no continuous twin
+    assert "tcenv/AccelerationContinuous-v6" not in gym.registry and "tcenv/AccelerationContinuous-v5" in ENV_IDS
     v1 = gym.make(V1).unwrapped
     for key, value in V1_DEFAULTS.items():
         assert getattr(v1.config, key) == (tuple(value) if isinstance(value, tuple) else value), key

@@ -23,9 +23,17 @@ def test_v3s_recipe_file_has_v1s_settings():
     fs = _script()
     v1, v3 = fs.hyperparameters("ppo"), fs.hyperparameters("ppo", env_id="tcenv/Acceleration-v3")
     assert v3 == v1 and fs.RECIPE_FILES[("ppo", "tcenv/Acceleration-v3")] == "from_scratch_v3.yml"
-    # v4's and v5's recipes are v3's settings on their ids (the recipe is not what v4 and v5 change)
-    for env_id in ("tcenv/Acceleration-v4", "tcenv/Acceleration-v5"):
+    # v4's, v5's and v6's recipes are v3's settings on their ids (the recipe is not what v4-v6 change)
+    for env_id in ("tcenv/Acceleration-v4", "tcenv/Acceleration-v5", "tcenv/Acceleration-v6"):
         assert fs.hyperparameters("ppo", env_id=env_id) == v3
+
+
+def test_checkpoints_are_checked():
+    fs = _script()
+    assert fs._checkpoints("1e6, 2e6") == (1_000_000, 2_000_000) and fs._checkpoints("") == ()
+    for bad in ("1M", "0"):
+        with pytest.raises(SystemExit, match="--checkpoints"):
+            fs._checkpoints(bad)
 
 
 def test_final_sets_are_checked():
@@ -48,11 +56,17 @@ def test_hyperparams_file_replaces_the_algorithms_own():
 
 
 @pytest.mark.parametrize("path", sorted(ABLATION.parent.glob("*.yml")), ids=lambda p: p.stem)
-def test_every_ablation_file_is_an_rl_zoo_entry_of_v1_that_sb3_accepts(path):
+def test_every_ablation_file_is_an_rl_zoo_entry_of_a_registered_id_that_sb3_accepts(path):
+    import gymnasium as gym
+    import yaml
     from stable_baselines3 import PPO
 
+    import tcenv  # noqa: F401
+
     fs = _script()
-    hp = fs.hyperparameters("ppo", path)
+    (env_id,) = yaml.safe_load(path.read_text())  # one entry, under an id the env registers
+    assert env_id in gym.registry
+    hp = fs.hyperparameters("ppo", path, env_id)
     # what train() takes out before the rest goes to the algorithm's constructor
     assert int(hp.pop("n_envs")) >= 1 and float(hp.pop("n_timesteps")) > 0 and hp.pop("policy") == "MlpPolicy"
     hp.pop("normalize")
@@ -85,6 +99,17 @@ def test_table_names_the_env_version_and_an_ablations_overrides(tmp_path):
          "hyperparams": "from_scratch_v3.yml"}))
     assert fs.table(tmp_path).splitlines()[5] == ("| sb3-ppo | v3 | 0 | 10 | 1.0 min | +1.23 % / -0.50 % / 1 | "
                                                   "+1.23 % / -0.50 % / 1 | +1.23 % / -0.50 % / 9 |")
+    # no record kept a step budget's model: no second table; one that did gets a row per budget
+    assert fs.checkpoint_table(tmp_path) == ""
+    (tmp_path / "e").mkdir()
+    (tmp_path / "e" / "record.json").write_text(json.dumps(
+        {"algo": "sb3-ppo", "env_id": "tcenv/Acceleration-v3", "config_overrides": {"action_shape": "joint"},
+         "seed": 1, "timesteps": 10, "total_wall_s": 60.0, "suites": suites, "hyperparams": str(ABLATION),
+         "checkpoints": [{"budget_timesteps": 1000000, "timesteps": 1000064, "wall_s": 150.0,
+                          "best_timesteps": 800000, "validation_best_mean_scenario_gap_pct": 2.5, "suites": suites}]}))
+    assert fs.checkpoint_table(tmp_path).splitlines()[2] == (
+        "| sb3-ppo (sb3_cleanrl_vf) | v3 action_shape=joint | 1 | 1,000,000 | 800,000 | 2.5 min | +2.50 % | "
+        "+1.23 % / -0.50 % / 1 | +1.23 % / -0.50 % / 1 | - |")
 
 
 def test_validate_runs_a_best_model_on_the_validation_set_of_the_given_overrides(tmp_path, monkeypatch):
@@ -134,8 +159,16 @@ def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, mo
     monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: oracle)
     monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
-    rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on=select_on)
+    rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on=select_on, checkpoints=(100,))
     assert rec["selected_on"] == select_on and rec["best_timesteps"] == 64 * chosen
+    # a 100-step budget ends at the second evaluation (128 steps): the better of the first two by the figure
+    (ck,) = rec["checkpoints"]
+    by_then = {"mean_scenario_gap": 1, "mean_time": 2}[select_on]
+    assert (ck["budget_timesteps"], ck["timesteps"], ck["best_timesteps"]) == (100, 128, 64 * by_then)
+    assert ck["validation_best_mean_scenario_gap_pct"] == pytest.approx([25.0, 27.5][by_then - 1])
+    assert ck["suites"] == {}
+    assert (tmp_path / "run" / "checkpoint_100_best_model.zip").is_file()
+    assert (tmp_path / "run" / "checkpoint_100_vecnormalize.pkl").is_file()
     assert rec["validation_best_mean_time_s"] == pytest.approx([16.0, 12.0, 13.1][chosen - 1])
     assert rec["validation_best_mean_scenario_gap_pct"] == pytest.approx([25.0, 27.5, 15.0][chosen - 1])
     curve = (tmp_path / "run" / "learning_curve.csv").read_text().splitlines()
@@ -233,3 +266,30 @@ def test_best_model_times_acts_in_the_runs_own_action_modes(tmp_path, monkeypatc
     fs.best_model_times(tmp_path, None, "validation")
     policy, set_config = seen[0]
     assert policy.env_config.lockup_action == "relative" and set_config.lockup_action == "absolute"
+
+
+def test_summary_gives_each_recipes_medians_over_its_seeds(tmp_path):
+    fs = _script()
+
+    def figures(gap):
+        return {"gap_mean_time_pct": gap, "mean_scenario_gap_pct": 2.0 * gap, "failed": 0}
+
+    # three seeds of one recipe: validation curves (timesteps, wall s, per-scenario gap %) and final figures
+    curves = {0: [(2e5, 60, 9.0), (4e5, 120, 4.0), (6e5, 180, 1.5)], 1: [(2e5, 30, 4.5), (4e5, 60, 1.9)],
+              2: [(2e5, 90, 6.0), (4e5, 180, 3.0), (6e5, 270, 0.9)]}
+    for seed, curve in curves.items():
+        run = tmp_path / f"s{seed}"
+        run.mkdir()
+        (run / "learning_curve.csv").write_text("timesteps,wall_s,validation_mean_scenario_gap_pct\n" + "".join(
+            f"{int(t)},{w},{g}\n" for t, w, g in curve))
+        suites = {"default": figures(1.0 + seed), "heldout": figures(3.0 - seed)}
+        (run / "record.json").write_text(json.dumps(
+            {"algo": "sb3-ppo", "env_id": "tcenv/Acceleration-v3", "config_overrides": {"action_shape": "joint"},
+             "seed": seed, "timesteps": 600_000 * (seed + 1), "train_wall_s": 600.0, "suites": suites,
+             "validation_best_mean_scenario_gap_pct": curve[-1][2], "hyperparams": "from_scratch_v3.yml",
+             "checkpoints": [{"budget_timesteps": 1_000_000, "suites": {"default": figures(5.0 + seed)}}]}))
+    row = fs.summary(tmp_path).splitlines()[2]
+    # steps/s 1000, 2000, 3000; within 5 % at 0.4, 0.2 and 0.4 M steps (2, 0.5 and 3 min); within 2 % all
+    # three (0.6, 0.4, 0.6 M); within 1 % one of three; at 1 M steps only the default suite was run
+    assert row == ("| sb3-ppo | v3 action_shape=joint | 3 | 2000 | 0.4 M, 2.0 min / 0.6 M, 3.0 min / 1 of 3 seeds | "
+                   "+1.50 % | +6.00 % / +12.00 % | - | +2.00 % / +4.00 % | +2.00 % / +4.00 % | - |")

@@ -26,3 +26,29 @@ def test_a_newcomer_run_has_sb3s_defaults_and_records_its_checkpoints(tmp_path):
     assert model.observation_space.shape == (26,)
     # the id's own defaults reached the envs: v3's two throttle levels
     assert list(model.action_space.nvec) == [3, 2, 2]
+
+
+def test_evaluate_runs_each_set_on_its_vehicles_where_the_id_drives_many(tmp_path, monkeypatch):
+    import numpy as np
+
+    import agents.rl.evaluation as evaluation
+    from agents.rl.validation import FLEET_TEST_SIZE, FLEET_VALIDATION_SIZE
+
+    nc = load_script("newcomer")
+    run = nc.train("tcenv/Acceleration-v5", seed=0, n_envs=1, timesteps=2048, every=1024, out=tmp_path)
+    seen = []
+
+    def times(policy, es, cfg):  # half the limit: reached, at twice the oracle's time below
+        seen.append((es.name, len(es), len(es.groups())))
+        return es.limits * 0.5
+
+    monkeypatch.setattr(evaluation, "policy_times", times)
+    monkeypatch.setattr(evaluation, "set_oracle_times", lambda es, cfg: es.limits * 0.25)
+    record = nc.evaluate(run)
+    # every checkpoint on the validation set of many vehicles, the last model on the suites and the test set
+    assert [s[:2] for s in seen] == [("validation", FLEET_VALIDATION_SIZE)] * 2 + [
+        ("default", 10), ("heldout", 6), ("test", FLEET_TEST_SIZE)]
+    assert seen[0][2] > 1 and seen[-1][2] > 1 and seen[2][2] == 1  # the suites on the id's preset alone
+    for f in [*record["curve"], *record["final"].values()]:
+        assert f["gap_of_mean_pct"] == 100.0 and f["mean_scenario_gap_pct"] == 100.0 and f["failed"] == 0
+    assert np.isclose(record["final"]["test"]["worst_scenario_gap_pct"], 100.0)
