@@ -187,7 +187,7 @@ def test_bad_actions_are_refused_clearly(env_id, action, words):
 
 
 def test_env_version_reads_the_registration():
-    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
+    assert [env_version(i) for i in ENV_IDS] == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6]  # v6: no continuous id
     with pytest.raises(ValueError, match="not a tcenv id"):
         env_version("CartPole-v1")
 
