@@ -484,12 +484,16 @@ def table(root: Path) -> str:
     lines = ["| algorithm | env | seed | timesteps | wall (all) | "
              "default: gap of mean / mean per-scenario gap / failed | held-out: same | test: same |",
              "|---|---|---|---|---|---|---|---|"]
-    for p in sorted(root.glob("*/record.json")):
-        r = json.loads(p.read_text())
+    for _, r in _records(root):
         # the test set's figures from 0.15.0 on (earlier records have the two suites only)
         lines.append(f"| {_algo_label(r)} | {_env_label(r)} | {r['seed']} | {r['timesteps']:,} | "
                      f"{r['total_wall_s'] / 60:.1f} min | {' | '.join(_suite_cells(r['suites']))} |")
     return "\n".join(lines)
+
+
+def _records(root: Path) -> list[tuple[Path, dict[str, Any]]]:
+    """Every run directory under ``root`` with its ``record.json``, in name order."""
+    return [(p.parent, json.loads(p.read_text())) for p in sorted(root.glob("*/record.json"))]
 
 
 def summary(root: Path) -> str:
@@ -500,9 +504,8 @@ def summary(root: Path) -> str:
     by 1 M steps (``--checkpoints``) and at the end.
     """
     groups: dict[str, list[tuple[dict[str, Any], list[tuple[float, float, float]]]]] = {}
-    for p in sorted(root.glob("*/record.json")):
-        r = json.loads(p.read_text())
-        rows = list(csv.DictReader((p.parent / "learning_curve.csv").open()))
+    for run, r in _records(root):
+        rows = list(csv.DictReader((run / "learning_curve.csv").open()))
         curve = [(float(x["timesteps"]), float(x["wall_s"]), float(x["validation_mean_scenario_gap_pct"]))
                  for x in rows if "validation_mean_scenario_gap_pct" in x]
         groups.setdefault(f"{_algo_label(r)} | {_env_label(r)}", []).append((r, curve))
@@ -564,8 +567,7 @@ def checkpoint_table(root: Path) -> str:
     lines = ["| algorithm | env | seed | budget | kept at | wall | validation | "
              "default: gap of mean / mean per-scenario gap / failed | held-out: same | test: same |",
              "|---|---|---|---|---|---|---|---|---|---|"]
-    for p in sorted(root.glob("*/record.json")):
-        r = json.loads(p.read_text())
+    for _, r in _records(root):
         for ck in r.get("checkpoints", []):
             cells = _suite_cells(ck["suites"])
             lines.append(f"| {_algo_label(r)} | {_env_label(r)} | {r['seed']} | {ck['budget_timesteps']:,} | "

@@ -64,7 +64,7 @@ from tcenv.commands.bench import DEFAULT_POLICIES
 from tcenv.config.presets import load_preset
 from tcenv.config.suites import load_suite
 from tcenv.envs.config import EnvConfig
-from tcenv.envs.observation import observation_entries
+from tcenv.envs.observation import config_observation_entries
 from tcenv.plots.learning import plot_learning_curve
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -164,8 +164,7 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
     hp = load_hyperparams(hyperparams if hyperparams.is_absolute() else HYPERPARAMS_DIR / hyperparams, record["env_id"])
     return {
         "tcenv_version": __version__, "env_id": record["env_id"], "env_config": cfg.to_mapping(),
-        "observation_size": len(observation_entries(cfg.observation_features, cfg.observation_context,
-                                                    cfg.observation_lockup_reach)),
+        "observation_size": len(config_observation_entries(cfg)),
         "training": "from scratch (no teacher, no demonstrations, no warm start): domain randomisation over "
                     "env_config's random_* ranges" + ("" if cfg.vehicles is None else
                                                       f" and the vehicles of the set {cfg.vehicles!r}"),

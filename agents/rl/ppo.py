@@ -23,7 +23,7 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.envs.actions import decode_actions, decode_for_readout, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
-from tcenv.envs.observation import ObservationBuilder, observation_entries
+from tcenv.envs.observation import ObservationBuilder, config_observation_entries
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
@@ -59,8 +59,7 @@ def check_metadata(meta: dict[str, Any], env_id: str = ENV_ID, config: EnvConfig
             if getattr(trained, key) != getattr(config, key):
                 raise ModelMismatchError(f"the model was trained with {key} = {getattr(trained, key)!r}, the env has "
                                          f"{getattr(config, key)!r}")
-    size = len(observation_entries(trained.observation_features, trained.observation_context,
-                                   trained.observation_lockup_reach))
+    size = len(config_observation_entries(trained))
     if meta.get("observation_size") != size:
         raise ModelMismatchError(f"the model expects {meta.get('observation_size')} observations, its env config "
                                  f"gives {size}")

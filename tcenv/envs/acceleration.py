@@ -13,7 +13,7 @@ from tcenv.config.fields import ConfigError
 from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.core import AccelerationCore, RewardTerms
 from tcenv.envs.fleet import Fleet
-from tcenv.envs.observation import observation_space
+from tcenv.envs.observation import config_observation_space
 
 
 class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -223,8 +223,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
         self.core = self.fleet.core(0) if self.fleet is not None else AccelerationCore(cfg, 1, self.continuous,
                                                                                          version)
         self.action_space = self.core.action_space()
-        self.observation_space = observation_space(cfg.observation_features, cfg.observation_context,
-                                                   cfg.observation_lockup_reach)
+        self.observation_space = config_observation_space(cfg)
         self.scenario = cfg.scenario
 
     @property

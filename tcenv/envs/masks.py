@@ -46,8 +46,7 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_
         down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
         up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
         gear_ok = np.column_stack([down_ok, np.ones(n, dtype=bool), up_ok])
-    n_other = lockup_choices(lockup_action) * throttle_levels
     if action_shape == "joint":  # the lock-up and throttle components are always valid: a gear's block of C * K
-        return np.repeat(gear_ok, n_other, axis=1)
+        return np.repeat(gear_ok, lockup_choices(lockup_action) * throttle_levels, axis=1)
     return np.concatenate([gear_ok, np.ones((n, lockup_choices(lockup_action) + throttle_levels), dtype=bool)],
                           axis=1)

@@ -22,6 +22,7 @@ from gymnasium import spaces
 from numba import njit
 
 from tcenv.analysis.tractive import TractiveCurve, tractive_curves
+from tcenv.envs.config import EnvConfig
 from tcenv.envs.lockup_reach import LockupReach
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS, TractiveFeatures
 from tcenv.envs.vehicle_context import VehicleContext
@@ -118,6 +119,14 @@ def observation_entries(features: str = "basic", context: bool = False,
         raise ValueError(f"observation features {features!r}: allowed one of {sorted(OBSERVATIONS)}")
     return (OBSERVATIONS[features] + (CONTEXT_OBSERVATION if context else ())
             + (LOCKUP_REACH_OBSERVATION if lockup_reach else ()))
+
+
+def config_observation_entries(config: EnvConfig) -> tuple[ObservationEntry, ...]:
+    """The entries of ``config``'s observation: ``observation_entries`` of its features, context and reach."""
+    return observation_entries(config.observation_features, config.observation_context,
+                               config.observation_lockup_reach)
+
+
 N_OBS = len(OBSERVATION)
 OBS_LOW = np.array([o.low for o in OBSERVATION], dtype=np.float32)
 OBS_HIGH = np.array([o.high for o in OBSERVATION], dtype=np.float32)
@@ -136,6 +145,12 @@ def observation_space(features: str = "basic", context: bool = False, lockup_rea
     table = observation_entries(features, context, lockup_reach)
     return spaces.Box(np.array([o.low for o in table], dtype=np.float32),
                       np.array([o.high for o in table], dtype=np.float32), dtype=np.float32)
+
+
+def config_observation_space(config: EnvConfig) -> spaces.Box:
+    """``observation_space`` of ``config``'s features, context and lock-up reach (the env's single space)."""
+    return observation_space(config.observation_features, config.observation_context,
+                             config.observation_lockup_reach)
 
 
 def observation_scales(omega_rated: float, time_budget_s: float) -> np.ndarray:

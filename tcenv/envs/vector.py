@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 from tcenv.config.fields import ConfigError
 from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.core import AccelerationCore, RewardTerms
-from tcenv.envs.observation import observation_space
+from tcenv.envs.observation import config_observation_space
 
 
 class AccelerationVectorEnv(VectorEnv):
@@ -62,8 +62,7 @@ class AccelerationVectorEnv(VectorEnv):
         self.core = AccelerationCore(cfg, self.num_envs, self.continuous, version)
         self.single_action_space = self.core.action_space()
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.single_observation_space = observation_space(cfg.observation_features, cfg.observation_context,
-                                                          cfg.observation_lockup_reach)
+        self.single_observation_space = config_observation_space(cfg)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(self.num_envs)]
         self.scenarios = [cfg.scenario] * self.num_envs
