@@ -27,8 +27,9 @@ class AccelerationVectorEnv(VectorEnv):
     vector env equals ``num_envs`` single envs seeded ``seed, seed + 1, ...``.
 
     Arguments: ``num_envs``, ``config`` (``EnvConfig`` or mapping, on top of the version's defaults),
-    ``max_episode_steps`` (default from the config's time budget), ``render_mode`` (``"rgb_array"``: the
-    frame of sub-env 0), ``autoreset_mode``, ``version`` (0, 1 or 2, set by the registered id).
+    ``max_episode_steps`` (a shorter budget than the config's, in control periods; a longer one is the
+    config's, as for a single env under ``TimeLimit``), ``render_mode`` (``"rgb_array"``: the
+    frame of sub-env 0), ``autoreset_mode``, ``version`` (set by the registered id).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -41,7 +42,10 @@ class AccelerationVectorEnv(VectorEnv):
         cfg = env_config(config, version)
         if preset is not None:
             cfg = cfg.replace(preset=preset)
-        if max_episode_steps is not None and max_episode_steps != cfg.max_episode_steps:
+        if max_episode_steps is not None and max_episode_steps < cfg.max_episode_steps:
+            # as gym.make's single env, whose TimeLimit and own budget truncate at whichever comes first:
+            # gym.make_vec always passes the registered max_episode_steps, which must not undo a config's
+            # shorter time_budget_s (up to 0.18.0 it replaced it, so make_vec ran 60 s episodes of a 4 s budget)
             cfg = cfg.replace(time_budget_s=max_episode_steps * cfg.control_period_s)
         if cfg.vehicles is not None:
             # one batched simulator holds one vehicle: rows of other vehicles would need their own parameters
@@ -129,7 +133,11 @@ class AccelerationVectorEnv(VectorEnv):
         infos = self._infos(terms)
         if self.autoreset_mode == AutoresetMode.SAME_STEP and np.any(done):
             idx = np.nonzero(done)[0]
-            infos["final_obs"] = np.array([obs[i] if done[i] else None for i in range(self.num_envs)], dtype=object)
+            # one object per sub-env, as Gymnasium's SyncVectorEnv gives: np.array of a list of rows would make a
+            # 2-D array of numbers where every row is done at once (episodes truncated together, say)
+            infos["final_obs"] = np.full(self.num_envs, None, dtype=object)
+            for i in idx:
+                infos["final_obs"][i] = obs[i]
             infos["final_info"] = {k: v.copy() for k, v in infos.items() if not k.startswith("_") and k != "final_obs"}
             infos["_final_obs"] = done.copy()
             infos["_final_info"] = done.copy()

@@ -128,6 +128,51 @@ def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, opti
     venv.close()
 
 
+def test_same_step_final_obs_is_one_object_per_sub_env_when_all_end_together():
+    """Episodes truncated together: ``final_obs`` is still a 1-D object array, as Gymnasium's SyncVectorEnv gives.
+
+    np.array of a list of equal rows would be a 2-D array of numbers, which TorchRL's final-observation
+    reader cannot store (scripts/torchrl_ppo.py met it: every env starts together and hits the time limit).
+    """
+    n = 3
+    venv = AccelerationVectorEnv(num_envs=n, config={**CFG, "random_target_speed_kmh": [60.0, 60.0]},
+                                 autoreset_mode=AutoresetMode.SAME_STEP, version=1)
+    venv.reset(seed=0)
+    hold = np.tile([1, 0, 10], (n, 1))  # hold the gear, lock-up open, full throttle: no target within 4 s
+    for _ in range(200):
+        _, _, term, trunc, info = venv.step(hold)
+        if np.any(term | trunc):
+            break
+    assert np.all(trunc) and not np.any(term)
+    final = info["final_obs"]
+    assert final.dtype == object and final.shape == (n,)
+    assert all(isinstance(row, np.ndarray) and row.shape == venv.single_observation_space.shape for row in final)
+    venv.close()
+
+
+@pytest.mark.parametrize(("budget_s", "max_steps", "truncated_after"), [(4.0, None, 8), (60.0, 10, 10), (4.0, 20, 8)])
+def test_make_vec_truncates_where_the_single_env_does(budget_s, max_steps, truncated_after):
+    """The config's budget and ``max_episode_steps`` (gym.make_vec passes the registered 120): the shorter wins.
+
+    The reference is ``gym.make``: its ``TimeLimit`` and the env's own budget, each truncating when it runs out.
+    """
+    cfg = {**CFG, "time_budget_s": budget_s, "random_target_speed_kmh": [60.0, 60.0]}
+    kwargs = {} if max_steps is None else {"max_episode_steps": max_steps}
+    venv = gym.make_vec(DISCRETE_V3, num_envs=2, vectorization_mode="vector_entry_point", config=cfg, **kwargs)
+    single = gym.make(DISCRETE_V3, config=cfg, **kwargs)
+    venv.reset(seed=0)
+    single.reset(seed=0)
+    hold = np.array([1, 0, 1])  # hold the gear, lock-up open, full throttle (v3's two levels): far from 60 km/h
+    for step in range(1, 30):
+        _, _, v_term, v_trunc, _ = venv.step(np.tile(hold, (2, 1)))
+        _, _, term, trunc, _ = single.step(hold)
+        assert (bool(v_term[0]), bool(v_trunc[0])) == (term, trunc), step
+        if trunc:
+            break
+    assert step == truncated_after and trunc
+    venv.close()
+
+
 def test_disabled_autoreset_is_refused_clearly():
     for mode in (AutoresetMode.DISABLED, "Disabled"):
         with pytest.raises(ValueError, match=r"autoreset_mode = DISABLED is not supported: allowed NEXT_STEP or "
