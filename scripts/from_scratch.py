@@ -23,6 +23,8 @@ oracle; both gap figures are reported (the gap of the mean time and the mean of 
 failures counted at the scenario's time limit).
 Wall time counts everything: numba compilation, training and evaluations; not the oracle's search of
 the validation set, the choice's reference (cached after the first run of a training distribution).
+``RunKeeper`` does the validating, keeping and recording; ``scripts/torchrl_ppo.py`` and
+``scripts/rlgames_ppo.py`` train with it too, so that their records compare with SB3's in ``--table``.
 """
 
 from __future__ import annotations
@@ -143,6 +145,88 @@ def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = No
     return hp
 
 
+class RunKeeper:
+    """The validation, the kept model and the step-budget checkpoints of one training run, whatever its library.
+
+    Every evaluation runs the deterministic policy on the validation set of the run's training distribution
+    (``evaluation_set``, seed ``VALIDATION_SEED``) and keeps the model best by ``select_on``; the library's
+    ``save`` writes it as the files ``files`` under ``out``. At each step budget of ``checkpoints`` the files
+    kept so far are copied aside (``checkpoint_<budget>_<file>``): what a run of that budget would have kept.
+    ``finish`` runs the kept models on the final sets and writes ``record.json`` and ``learning_curve.csv``.
+    The oracle's search of the validation set is the choice's reference, not the run's work (searched once per
+    training distribution, then cached): the clock (``t_start``, a ``time.perf_counter`` value) skips it.
+    """
+
+    def __init__(self, env_config: Any, out: Path, select_on: str, checkpoints: tuple[int, ...],
+                 files: tuple[str, ...], t_start: float) -> None:
+        if select_on not in SELECT_ON:
+            raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
+        self.env_config, self.out, self.select_on, self.files = env_config, out, select_on, files
+        self.validation = evaluation_set(env_config)
+        t_oracle = time.perf_counter()
+        self.val_oracle = set_oracle_times(self.validation, env_config)
+        self.t_start = t_start + time.perf_counter() - t_oracle
+        self.pending = sorted(int(c) for c in checkpoints)
+        self.curve: list[dict[str, float]] = []
+        self.best: dict[str, Any] = {"score": (np.inf, np.inf)}
+        self.kept: list[dict[str, Any]] = []  # the checkpoints reached: what was kept by then
+        out.mkdir(parents=True, exist_ok=True)
+
+    def elapsed_s(self) -> float:
+        """Wall time of the run so far (s), the oracle's search excluded."""
+        return time.perf_counter() - self.t_start
+
+    def evaluate(self, timesteps: int, policy: Any, save: Any) -> dict[str, float]:
+        """One validation run of ``policy`` after ``timesteps``; ``save(out)`` writes the model if it is the best."""
+        t = policy_times(policy, self.validation, self.env_config)
+        row = {"timesteps": timesteps, "wall_s": self.elapsed_s(), "validation_mean_time_s": float(t.mean()),
+               "validation_reached": int(np.sum(t < self.validation.limits)),
+               "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, self.val_oracle)}
+        self.curve.append(row)
+        print(json.dumps(row), flush=True)
+        score = selection_key(self.select_on, row["validation_mean_time_s"], row["validation_reached"],
+                              row["validation_mean_scenario_gap_pct"])
+        if score < self.best["score"]:
+            self.best.update(score=score, time=row["validation_mean_time_s"], reached=row["validation_reached"],
+                             gap=row["validation_mean_scenario_gap_pct"], timesteps=timesteps)
+            save(self.out)
+        while self.pending and timesteps >= self.pending[0]:
+            budget = self.pending.pop(0)
+            for name in self.files:
+                if (self.out / name).is_file():
+                    shutil.copyfile(self.out / name, self.out / f"checkpoint_{budget}_{name}")
+            self.kept.append({"budget_timesteps": budget, "timesteps": timesteps, "wall_s": row["wall_s"],
+                              "best_timesteps": self.best["timesteps"],
+                              "validation_best_mean_time_s": self.best["time"],
+                              "validation_best_mean_scenario_gap_pct": self.best["gap"]})
+        return row
+
+    def finish(self, load: Any, final_sets: tuple[str, ...], timesteps: int, about: dict[str, Any]
+               ) -> dict[str, Any]:
+        """Run the kept models on ``final_sets``; write and return the record (``about``: the run's own fields).
+
+        ``load(prefix)``: the policy of the model saved under the files ``prefix + name`` (``""``: the kept one).
+        """
+        trained_s = self.elapsed_s()
+        suites = suite_figures(load(""), self.env_config, final_sets)
+        for ck in self.kept:
+            ck["suites"] = suite_figures(load(f"checkpoint_{ck['budget_timesteps']}_"), self.env_config, final_sets)
+        best = self.best
+        record = {**about, "timesteps": timesteps, "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
+                  "total_wall_s": self.elapsed_s(), "validation_seed": VALIDATION_SEED,
+                  "selected_on": self.select_on, "validation_best_mean_time_s": best.get("time"),
+                  "validation_best_mean_scenario_gap_pct": best.get("gap"),
+                  "validation_best_reached": best.get("reached"),
+                  "validation_oracle_mean_time_s": float(self.val_oracle.mean()),
+                  "suites": suites, "checkpoints": self.kept}
+        (self.out / "record.json").write_text(json.dumps(record, indent=2))
+        with (self.out / "learning_curve.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(self.curve[0]))
+            w.writeheader()
+            w.writerows(self.curve)
+        return record
+
+
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
           hyperparams: Path | None = None, select_on: str = "mean_time",
           timesteps: int | None = None, env_id: str | None = None, native: bool = False,
@@ -159,10 +243,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     ``n_envs``) in place of ``make_vec_env``'s ``DummyVecEnv`` of single envs; the same MDP. ``final_sets``:
     the sets of ``FINAL_SETS`` the kept model runs at the end. ``checkpoints``: step budgets (timesteps) at
     which the model kept so far (the best on validation up to then: what a run of that budget would have
-    kept) is copied aside; at the end it runs the final sets too (``record["checkpoints"]``).
+    kept) is copied aside; at the end it runs the final sets too (``record["checkpoints"]``); ``RunKeeper`` keeps.
     """
-    if select_on not in SELECT_ON:
-        raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
     t_start = time.perf_counter()
     import importlib
 
@@ -181,13 +263,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     made = gym.make(env_id, config=config or {}).unwrapped
     env_config = made.config
     continuous = bool(made.continuous)
-    validation = evaluation_set(env_config)
-    # the oracle's times on the validation set are the choice's reference, not the run's work (searched once
-    # per training distribution, then cached): the clock does not count them
-    t_oracle = time.perf_counter()
-    val_oracle = set_oracle_times(validation, env_config)
-    t_start += time.perf_counter() - t_oracle
-    val_limits = validation.limits
+    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("best_model.zip", "vecnormalize.pkl"), t_start)
     n_envs = int(hp.pop("n_envs", 1))
     if native:
         from stable_baselines3.common.vec_env import VecMonitor
@@ -206,12 +282,12 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     policy_name = hp.pop("policy")
     hp.pop("env_kwargs", None)
     model = algo_cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
-    out.mkdir(parents=True, exist_ok=True)
-    curve: list[dict[str, float]] = []
-    best: dict[str, Any] = {"score": (np.inf, np.inf)}
-    deadline = t_start + 60.0 * minutes
-    pending = sorted(int(c) for c in checkpoints)
-    kept: list[dict[str, Any]] = []  # the checkpoints reached: what was kept by then
+    deadline = keeper.t_start + 60.0 * minutes
+
+    def save(where: Path) -> None:
+        model.save(where / "best_model.zip")
+        if isinstance(venv, VecNormalize):
+            venv.save(str(where / "vecnormalize.pkl"))
 
     class Validate(BaseCallback):
         def __init__(self) -> None:
@@ -222,62 +298,21 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
             if self.num_timesteps >= self.next_eval or time.perf_counter() > deadline:
                 self.next_eval += eval_every
                 obs_rms = venv.obs_rms if isinstance(venv, VecNormalize) else None
-                t = policy_times(_sb3_policy(self.model, obs_rms, env_config, continuous), validation, env_config)
-                row = {"timesteps": self.num_timesteps, "wall_s": time.perf_counter() - t_start,
-                       "validation_mean_time_s": float(t.mean()),
-                       "validation_reached": int(np.sum(t < val_limits)),
-                       "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, val_oracle)}
-                curve.append(row)
-                print(json.dumps(row), flush=True)
-                score = selection_key(select_on, row["validation_mean_time_s"], row["validation_reached"],
-                                      row["validation_mean_scenario_gap_pct"])
-                if score < best["score"]:
-                    best.update(score=score, time=row["validation_mean_time_s"], reached=row["validation_reached"],
-                                gap=row["validation_mean_scenario_gap_pct"], timesteps=self.num_timesteps)
-                    self.model.save(out / "best_model.zip")
-                    if isinstance(venv, VecNormalize):
-                        venv.save(str(out / "vecnormalize.pkl"))
-                while pending and self.num_timesteps >= pending[0]:
-                    budget = pending.pop(0)
-                    for name in ("best_model.zip", "vecnormalize.pkl"):
-                        if (out / name).is_file():
-                            shutil.copyfile(out / name, out / f"checkpoint_{budget}_{name}")
-                    kept.append({"budget_timesteps": budget, "timesteps": self.num_timesteps,
-                                 "wall_s": row["wall_s"], "best_timesteps": best["timesteps"],
-                                 "validation_best_mean_time_s": best["time"],
-                                 "validation_best_mean_scenario_gap_pct": best["gap"]})
+                keeper.evaluate(self.num_timesteps, _sb3_policy(self.model, obs_rms, env_config, continuous), save)
             return time.perf_counter() < deadline
 
     model.learn(total_timesteps=total, callback=Validate())
-    trained_s = time.perf_counter() - t_start
 
-    def kept_figures(prefix: str) -> dict[str, Any]:
+    def load(prefix: str) -> Any:
         kept_model = algo_cls.load(out / f"{prefix}best_model.zip", device="cpu")
         obs_rms = VecNormalize.load(str(out / f"{prefix}vecnormalize.pkl"), venv).obs_rms if norm else None
-        return suite_figures(_sb3_policy(kept_model, obs_rms, env_config, continuous), env_config, final_sets)
+        return _sb3_policy(kept_model, obs_rms, env_config, continuous)
 
-    suites = kept_figures("")
-    for ck in kept:
-        ck["suites"] = kept_figures(f"checkpoint_{ck['budget_timesteps']}_")
-    # the run ends here; the oracle's times are the benchmark's reference (cached on disk), not the run's work
-    total_s = time.perf_counter() - t_start
-    record = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
-              "config_overrides": config or {},
-              "hyperparams": str(hyperparams) if hyperparams else RECIPE_FILES.get((algo, env_id), ALGOS[algo][2]),
-              "seed": seed,
-              "timesteps": model.num_timesteps,
-              "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
-              "total_wall_s": total_s, "validation_seed": VALIDATION_SEED,
-              "selected_on": select_on, "validation_best_mean_time_s": best["time"],
-              "validation_best_mean_scenario_gap_pct": best["gap"], "validation_best_reached": best["reached"],
-              "validation_oracle_mean_time_s": float(val_oracle.mean()),
-              "suites": suites, "checkpoints": kept}
-    (out / "record.json").write_text(json.dumps(record, indent=2))
-    with (out / "learning_curve.csv").open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(curve[0]))
-        w.writeheader()
-        w.writerows(curve)
-    return record
+    about = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
+             "config_overrides": config or {},
+             "hyperparams": str(hyperparams) if hyperparams else RECIPE_FILES.get((algo, env_id), ALGOS[algo][2]),
+             "seed": seed}
+    return keeper.finish(load, final_sets, int(model.num_timesteps), about)
 
 
 class LockupNearTarget:
@@ -549,9 +584,13 @@ def _suite_cells(suites: dict[str, Any]) -> list[str]:
 
 
 def _algo_label(record: dict[str, Any]) -> str:
-    """The algorithm, with an ablation's hyperparameter file (a path where --hyperparams gave one)."""
+    """The algorithm, with an ablation's hyperparameter file (a path where --hyperparams gave one).
+
+    The other libraries' records hold their settings as a mapping: their algorithm names them.
+    """
     hp = record.get("hyperparams")
-    if hp and Path(hp).name not in {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values()):
+    own = {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values())
+    if isinstance(hp, str) and Path(hp).name not in own:
         return f"{record['algo']} ({Path(hp).stem})"
     return str(record["algo"])
 
