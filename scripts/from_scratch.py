@@ -170,6 +170,7 @@ class RunKeeper:
         self.curve: list[dict[str, float]] = []
         self.best: dict[str, Any] = {"score": (np.inf, np.inf)}
         self.kept: list[dict[str, Any]] = []  # the checkpoints reached: what was kept by then
+        self.validation_s = 0.0  # wall time inside the validation runs: the rest is the library's training
         out.mkdir(parents=True, exist_ok=True)
 
     def elapsed_s(self) -> float:
@@ -178,7 +179,9 @@ class RunKeeper:
 
     def evaluate(self, timesteps: int, policy: Any, save: Any) -> dict[str, float]:
         """One validation run of ``policy`` after ``timesteps``; ``save(out)`` writes the model if it is the best."""
+        t_validation = time.perf_counter()
         t = policy_times(policy, self.validation, self.env_config)
+        self.validation_s += time.perf_counter() - t_validation
         row = {"timesteps": timesteps, "wall_s": self.elapsed_s(), "validation_mean_time_s": float(t.mean()),
                "validation_reached": int(np.sum(t < self.validation.limits)),
                "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, self.val_oracle)}
@@ -213,7 +216,8 @@ class RunKeeper:
             ck["suites"] = suite_figures(load(f"checkpoint_{ck['budget_timesteps']}_"), self.env_config, final_sets)
         best = self.best
         record = {**about, "timesteps": timesteps, "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
-                  "total_wall_s": self.elapsed_s(), "validation_seed": VALIDATION_SEED,
+                  "total_wall_s": self.elapsed_s(), "validation_wall_s": self.validation_s,
+                  "validation_seed": VALIDATION_SEED,
                   "selected_on": self.select_on, "validation_best_mean_time_s": best.get("time"),
                   "validation_best_mean_scenario_gap_pct": best.get("gap"),
                   "validation_best_reached": best.get("reached"),

@@ -67,8 +67,13 @@ def _mlp(n_in: int, n_out: int) -> Any:
 
 def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, config: dict[str, Any] | None = None,
           select_on: str = "mean_scenario_gap", timesteps: int | None = None,
-          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS) -> dict[str, Any]:
-    """Train one seed with TorchRL; returns (and writes) its record, as ``from_scratch.train`` does."""
+          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
+          info: str = "none") -> dict[str, Any]:
+    """Train one seed with TorchRL; returns (and writes) its record, as ``from_scratch.train`` does.
+
+    ``info``: the training env's ``EnvConfig.info`` (``"none"``: TorchRL's ``GymWrapper`` turns every info key
+    into a tensor at every step, 1.6 times the steps/s without them; the env's own level with ``"config"``).
+    """
     t_start = time.perf_counter()
     import gymnasium as gym
     import torch
@@ -96,7 +101,8 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
     keeper = RunKeeper(env_config, out, select_on, checkpoints, ("agent.pt",), t_start)
     torch.manual_seed(seed)
     n_envs, n_steps, batch_size = int(hp["n_envs"]), int(hp["n_steps"]), int(hp["batch_size"])
-    base = make_vector_env(env_id, n_envs, config, AutoresetMode.SAME_STEP)
+    train_config = dict(config or {}) if info == "config" else {**(config or {}), "info": info}
+    base = make_vector_env(env_id, n_envs, train_config, AutoresetMode.SAME_STEP)
     vecnorm = VecNormV2(in_keys=["observation"], decay=1.0, reduce_batch_dims=True)
     env = TransformedEnv(GymWrapper(base, categorical_action_encoding=True, device="cpu"), vecnorm)
     env.set_seed(seed)
@@ -161,7 +167,8 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
         return policy(GreedyActor(net, saved["loc"], saved["scale"]))
 
     about = {"algo": "torchrl-ppo", "env_id": env_id, "vec_env": f"{type(base).__name__} (TorchRL GymWrapper)",
-             "config_overrides": config or {}, "hyperparams": {k: hp[k] for k in sorted(hp)}, "seed": seed}
+             "config_overrides": config or {}, "train_info": info, "hyperparams": {k: hp[k] for k in sorted(hp)},
+             "seed": seed}
     return keeper.finish(load, final_sets, frames, about)
 
 
@@ -179,10 +186,13 @@ def main() -> None:
     ap.add_argument("--checkpoints", default=",".join(f"{c:g}" for c in CHECKPOINTS))
     ap.add_argument("--out", type=Path, default=Path("out/torchrl"))
     ap.add_argument("--name", default=None, help="run directory name (default: torchrl-ppo-seed<seed>)")
+    ap.add_argument("--info", choices=("none", "thin", "full", "config"), default="none",
+                    help="the training env's info level (default none: 1.6 times the steps/s of v3's thin info; "
+                         "config: the id's own or --config's)")
     args = ap.parse_args()
     rec = train(args.seed, args.minutes, args.eval_every, args.out / (args.name or f"torchrl-ppo-seed{args.seed}"),
                 args.env_id, args.config, args.select_on, None if args.timesteps is None else int(args.timesteps),
-                _final_sets(args.final_sets), _checkpoints(args.checkpoints))
+                _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.info)
     print(json.dumps({k: v for k, v in rec.items() if k != "hyperparams"}, indent=2))
 
 

@@ -255,7 +255,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _info(self, terms: RewardTerms, row: list[float] | None = None) -> dict[str, Any]:
         info = self.core.info_one(row)
-        info.update(terms.info())
+        if not self.core.info.empty:
+            info.update(terms.info())
         if self.core.info.full:  # a string: batched readers (TorchRL's) cannot stack it, so not in the thin info
             info["scenario"] = self.scenario.name
         return info

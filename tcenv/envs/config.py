@@ -86,8 +86,9 @@ class EnvConfig(Config):
         observation_lockup_reach: append the lock-up reach (``tcenv.envs.lockup_reach``, 1 entry of
             ``LOCKUP_REACH_OBSERVATION``): the share of the speed gap to the target that closing the
             lock-up would leave, from the engine's momentum (the cue of the finish-line lock-up).
-        info: ``"full"`` (every readout and the energy residual, recomputed each step) or ``"thin"``
-            (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``).
+        info: ``"full"`` (every readout and the energy residual, recomputed each step), ``"thin"``
+            (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``) or
+            ``"none"`` (an empty info; the vector env's same-step ``final_obs`` stays).
     """
 
     section: ClassVar[str] = "env"
@@ -122,7 +123,7 @@ class EnvConfig(Config):
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
     observation_lockup_reach: bool = flag(False)
-    info: str = choice("full", ("full", "thin"))
+    info: str = choice("full", ("full", "thin", "none"))
 
     def check(self) -> None:
         for name in ("random_grade_pct", "random_payload_kg", "random_start_speed_kmh", "random_target_speed_kmh"):

@@ -57,7 +57,9 @@ INFO: tuple[InfoEntry, ...] = (
     # determinism check
     InfoEntry("target_time_s", "S", L.S_T_TARGET, "time", thin=True),
 )
-INFO_LEVELS = ("full", "thin")
+#: ``"none"``: an empty info, for batched readers that turn every key into a tensor each step (TorchRL's
+#: ``GymWrapper`` spends more there than the simulator; docs/results.md 0.19.0)
+INFO_LEVELS = ("full", "thin", "none")
 
 
 _BLOCKS = ("S", "I", "U")
@@ -75,11 +77,12 @@ class InfoReader:
             raise ValueError(f"info level {level!r}: allowed one of {INFO_LEVELS}")
         self.sim = sim
         self.full = level == "full"
+        self.empty = level == "none"
         self.legacy_none = legacy_none
         r = float(sim.P[L.P_R])
         self._entries = [(e.key, _BLOCKS.index(e.block), e.column, e.kind,
                           r * M_S_TO_KMH if e.factor == "speed_kmh" else float(e.factor))
-                         for e in INFO if self.full or e.thin]
+                         for e in INFO if self.full or (e.thin and not self.empty)]
         self._plain = [(k, b, c) for k, b, c, kind, f in self._entries
                        if kind == "int" or (kind == "float" and f == 1.0)]
         self._scaled = [(k, b, c, f) for k, b, c, kind, f in self._entries if kind == "float" and f != 1.0]

@@ -154,7 +154,8 @@ class AccelerationVectorEnv(VectorEnv):
 
     def _infos(self, terms: RewardTerms) -> dict[str, Any]:
         infos: dict[str, Any] = self.core.info_arrays()
-        infos.update({k: v.copy() for k, v in terms.info().items()})
+        if not self.core.info.empty:
+            infos.update({k: v.copy() for k, v in terms.info().items()})
         if self.core.info.full:  # strings: not in the thin info (see the single env)
             infos["scenario"] = np.array([s.name for s in self.scenarios], dtype=object)
         for k in list(infos):

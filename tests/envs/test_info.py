@@ -40,3 +40,39 @@ def test_info_units_are_the_keys():
     assert info["engine_rpm"] == pytest.approx(ro.engine_speed[0] * 60 / (2 * np.pi), rel=1e-12)
     assert info["time_s"] == pytest.approx(3.0)
     assert isinstance(info["gear"], int) and isinstance(info["shifting"], bool)
+
+
+def test_info_none_is_empty_and_changes_nothing_else():
+    """``info = "none"``: every step's info is empty (the vector env keeps its same-step ``final_obs``); the
+    observations, rewards and ends are the thin info's, step for step."""
+    import gymnasium as gym
+    from gymnasium.vector import AutoresetMode
+
+    from tcenv.envs.vector import AccelerationVectorEnv
+
+    cfg = {"time_budget_s": 3.0}
+    envs = [gym.make("tcenv/Acceleration-v3", config={**cfg, "info": level}) for level in ("thin", "none")]
+    venvs = [AccelerationVectorEnv(2, {**cfg, "info": level}, autoreset_mode=AutoresetMode.SAME_STEP, version=3)
+             for level in ("thin", "none")]
+    (_, thin_info), (_, none_info) = (e.reset(seed=1) for e in envs)
+    assert thin_info and none_info == {}
+    for e in venvs:
+        e.reset(seed=1)
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(20):
+        a = np.array([rng.integers(3), 0, 1])
+        thin, none = (e.step(a) for e in envs)
+        assert none[4] == {} and all(np.array_equal(x, y) for x, y in zip(thin[:4], none[:4], strict=True))
+        if thin[2] or thin[3]:
+            for e in envs:
+                e.reset()
+        vthin, vnone = (e.step(np.tile(a, (2, 1))) for e in venvs)
+        assert all(np.array_equal(x, y) for x, y in zip(vthin[:4], vnone[:4], strict=True))
+        done = vthin[2] | vthin[3]
+        assert set(vnone[4]) == (set() if not done.any() else {"final_obs", "_final_obs", "final_info", "_final_info"})
+        if done.any():
+            ended += 1
+            assert vnone[4]["final_info"] == {}
+            assert all(np.array_equal(vnone[4]["final_obs"][i], vthin[4]["final_obs"][i]) for i in np.nonzero(done)[0])
+    assert ended >= 1  # 3 s budget, 0.5 s steps: every sixth step ends both rows

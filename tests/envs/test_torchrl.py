@@ -33,3 +33,26 @@ def test_batched_env_passes_check_env_specs(env_id):
     assert td.batch_size == (3, 30)
     assert td["next", "time_s"].shape == (3, 30)
     assert np.isfinite(td["next", "reward"].numpy()).all()
+
+
+@pytest.mark.parametrize("info", ["thin", "none"])
+def test_native_vector_env_with_same_step_autoreset_passes_check_env_specs(info):
+    """``GymWrapper`` of the native vector env (scripts/torchrl_ppo.py's): its final observation at episode ends.
+
+    A 3 s budget ends every row in the same step (the case that once gave a 2-D ``final_obs``); at an end
+    ``("next", "observation")`` is the episode's last observation and the next step starts from a reset one.
+    """
+    from gymnasium.vector import AutoresetMode
+
+    from tcenv.envs.creator import make_vector_env
+
+    venv = make_vector_env("tcenv/Acceleration-v3", 3, {"time_budget_s": 3.0, "action_shape": "joint", "info": info},
+                           AutoresetMode.SAME_STEP)
+    env = torchrl_envs.GymWrapper(venv, categorical_action_encoding=True)
+    check_env_specs(env)
+    td = env.rollout(20, break_when_any_done=False)
+    done = td["next", "done"].squeeze(-1).numpy()
+    assert done[:, 5].all() and done.sum() == 3 * 3  # 6 steps of 0.5 s per episode
+    nxt, cur = td["next", "observation"][:, :-1].numpy(), td["observation"][:, 1:].numpy()
+    same = (nxt == cur).all(-1)
+    assert same[~done[:, :-1]].all() and not same[done[:, :-1]].any()

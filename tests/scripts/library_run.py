@@ -55,6 +55,7 @@ def check_kept_models(rec: dict[str, Any], seen: list[np.ndarray], eval_every: i
     assert len(validations) == 2 and rec["timesteps"] == 2 * eval_every, (len(validations), rec["timesteps"])
     kept = rec["best_timesteps"] // eval_every - 1
     assert rec["suites"]["times"] == validations[kept].tolist()
+    assert 0.0 < rec["validation_wall_s"] < rec["train_wall_s"]
     (ck,) = rec["checkpoints"]
     assert ck["best_timesteps"] == eval_every  # the budget falls before the second validation
     assert ck["suites"]["times"] == validations[0].tolist()

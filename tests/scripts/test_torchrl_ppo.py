@@ -18,7 +18,7 @@ def test_two_rollouts_keep_the_best_model_which_reloads_to_the_same_times(tmp_pa
     rec = tp.train(0, 10.0, 4096, tmp_path / "run", "tcenv/Acceleration-v3", JOINT, timesteps=8192,
                    checkpoints=(4000,))
     check_kept_models(rec, seen, 4096)
-    assert rec["algo"] == "torchrl-ppo" and rec["hyperparams"]["n_envs"] == 32
+    assert rec["algo"] == "torchrl-ppo" and rec["train_info"] == "none" and rec["hyperparams"]["n_envs"] == 32
     assert rec["hyperparams"]["n_epochs"] == 10 and rec["hyperparams"]["ent_coef"] == 0.01  # SB3's, the file's
     rows = list(csv.DictReader((tmp_path / "run" / "learning_curve.csv").open()))
     assert [int(r["timesteps"]) for r in rows] == [4096, 8192]
