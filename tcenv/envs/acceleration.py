@@ -136,7 +136,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     recomputed each step, and the scenario's name. ``"thin"`` (v1's and v2's default): time, speed, gear, the
     counts, the outcome (``is_success``, ``target_time_s``, ``stalled``) and the reward terms, all numbers.
     Each value keeps one type for the whole episode from v1 on (``target_time_s`` is +inf before the target;
-    v0 gives None there).
+    v0 gives None there). ``"none"`` (opt-in): an empty info, for batched readers that turn every key into a
+    tensor each step (TorchRL's ``GymWrapper``); the vector env's same-step ``final_obs`` stays.
 
     ## Vehicles
 
