@@ -55,11 +55,12 @@ class NativeVecEnv(VecEnv):
         done = term | trunc
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         if np.any(done):
-            final = info["final_obs"]
+            final, final_info = info["final_obs"], info["final_info"]
             for i in np.nonzero(done)[0]:
-                infos[i] = {"terminal_observation": final[i], "TimeLimit.truncated": bool(trunc[i] and not term[i]),
-                            "is_success": bool(info["final_info"]["is_success"][i]),
-                            "episode_time_s": float(info["final_info"]["time_s"][i])}
+                infos[i] = {"terminal_observation": final[i], "TimeLimit.truncated": bool(trunc[i] and not term[i])}
+                if "is_success" in final_info:  # not with EnvConfig.info = "none"
+                    infos[i].update(is_success=bool(final_info["is_success"][i]),
+                                    episode_time_s=float(final_info["time_s"][i]))
         return obs, rew.astype(np.float32), done, infos
 
     def close(self) -> None:

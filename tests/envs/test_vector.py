@@ -230,3 +230,18 @@ def test_native_vec_env_follows_sb3_semantics(relative_gear):
             np.testing.assert_array_equal(obs[i], o, err_msg=where)
     assert min(ends[k] for k in ("target", "stall", "time")) >= 2, ends
     venv.close()
+
+
+def test_native_vec_env_with_an_empty_info_gives_sb3_what_it_needs():
+    """``EnvConfig.info = "none"``: the terminal observation and the truncation flag still reach SB3."""
+    venv = NativeVecEnv(2, config={**CFG, "info": "none", "random_target_speed_kmh": [60.0, 60.0]})
+    venv.seed(0)
+    venv.reset()
+    for _ in range(100):
+        venv.step_async(np.tile([1, 0, 10], (2, 1)))  # v0's absolute gear 2, full throttle: no 60 km/h in 4 s
+        _, _, done, infos = venv.step_wait()
+        if done.any():
+            break
+    assert done.all()
+    assert all(set(i) == {"terminal_observation", "TimeLimit.truncated"} and i["TimeLimit.truncated"] for i in infos)
+    venv.close()
