@@ -19,7 +19,8 @@ no finished PPO trainer outside its experimental Hydra configs; its PPO is the l
 The settings are the recipe file's (``agents/rl/hyperparams/from_scratch*.yml`` for the id: envs, rollout
 length, minibatch, gamma, entropy coefficient) and SB3's PPO defaults for the rest (learning rate 3e-4,
 10 epochs, GAE lambda 0.95, clip 0.2, value coefficient 0.5 on the squared error, gradient norm 0.5,
-separate 64-64 tanh actor and critic, advantages normalised per minibatch, computed once per rollout).
+separate 64-64 tanh actor and critic, advantages normalised per minibatch, computed once per rollout);
+TorchRL's own initialisation of its ``MLP`` (SB3's is orthogonal).
 A ``Discrete`` action only (the joint action of v6, or ``action_shape = "joint"``).
 """
 
