@@ -145,6 +145,40 @@ def hyperparameters(algo: str, path: Path | None = None, env_id: str | None = No
     return hp
 
 
+#: SB3's PPO defaults (``stable_baselines3.PPO``'s signature), for what the recipe file leaves out when another
+#: library trains the recipe (``scripts/torchrl_ppo.py``, ``scripts/rlgames_ppo.py``)
+SB3_PPO_DEFAULTS: dict[str, float] = {"learning_rate": 3e-4, "n_epochs": 10, "gae_lambda": 0.95, "clip_range": 0.2,
+                                      "vf_coef": 0.5, "max_grad_norm": 0.5, "ent_coef": 0.0, "gamma": 0.99,
+                                      "n_steps": 2048, "batch_size": 64}
+#: the hidden layers of SB3's MlpPolicy for PPO, actor and critic each
+SB3_PPO_HIDDEN = (64, 64)
+
+
+def library_recipe(env_id: str, config: dict[str, Any] | None = None) -> tuple[dict[str, Any], Any]:
+    """The recipe's settings for another library (the id's file over ``SB3_PPO_DEFAULTS``) and its env (unwrapped).
+
+    The other libraries' scripts take a ``Discrete`` action (v6's, or ``action_shape = "joint"``): another
+    action space is refused here, naming it.
+    """
+    import gymnasium as gym
+
+    import tcenv  # noqa: F401  (registers the ids)
+
+    hp = {**SB3_PPO_DEFAULTS, **hyperparameters("ppo", None, env_id)}
+    made = gym.make(env_id, config=config or {}).unwrapped
+    if not isinstance(made.action_space, gym.spaces.Discrete):
+        raise ValueError(f"{env_id} with {config or {}}: the action space is {made.action_space}; this script takes "
+                         "a Discrete one (v6, or the override action_shape = 'joint')")
+    return hp, made
+
+
+def greedy_policy(model: Any, env_config: Any) -> Any:
+    """A model with SB3's ``predict`` (its own observation normalisation inside) as a tcenv policy of ``env_config``."""
+    from agents.rl.ppo import PPOPolicy
+
+    return PPOPolicy.from_model(model, None, env_config, {"continuous": False})
+
+
 class RunKeeper:
     """The validation, the kept model and the step-budget checkpoints of one training run, whatever its library.
 

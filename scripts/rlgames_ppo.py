@@ -15,7 +15,7 @@ after each epoch that crosses ``--eval-every`` and ends the run at the wall budg
 
 The settings are the recipe file's (``agents/rl/hyperparams/from_scratch*.yml`` for the id: envs, rollout
 length, minibatch, gamma, entropy coefficient) and SB3's PPO defaults for the rest, in rl_games' names
-(``SB3_PPO_DEFAULTS`` of ``torchrl_ppo.py``: learning rate 3e-4 constant, 10 mini-epochs, tau 0.95, clip 0.2,
+(``from_scratch.SB3_PPO_DEFAULTS``: learning rate 3e-4 constant, 10 mini-epochs, tau 0.95, clip 0.2,
 ``critic_coef`` 1 on rl_games' halved squared error, gradient norm 0.5, separate 64-64 tanh actor and critic,
 running observation statistics, no value clipping). rl_games' own choices stay: its observation clamp to
 +-5 standard deviations, its initialisation. ``torch_compile`` is off (rl_games' default is on): the
@@ -32,8 +32,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from from_scratch import CHECKPOINTS, FINAL_SETS, SELECT_ON, RunKeeper, _checkpoints, _final_sets, hyperparameters
-from torchrl_ppo import HIDDEN, SB3_PPO_DEFAULTS
+from from_scratch import (
+    CHECKPOINTS,
+    FINAL_SETS,
+    SB3_PPO_HIDDEN,
+    SELECT_ON,
+    RunKeeper,
+    _checkpoints,
+    _final_sets,
+    greedy_policy,
+    library_recipe,
+)
 
 #: rl_games' names of the env and of its vector env type, as registered by ``train``
 RLG_ENV, RLG_VECENV = "tcenv", "TCENV_NATIVE"
@@ -110,7 +119,7 @@ def rlgames_params(hp: dict[str, Any], seed: int, max_frames: int, out: Path) ->
         "seed": seed, "torch_threads": 0,  # 0: torch's own thread setting (OMP_NUM_THREADS), as SB3 runs
         "algo": {"name": "a2c_discrete"}, "model": {"name": "discrete_a2c"},
         "network": {"name": "actor_critic", "separate": True, "space": {"discrete": {}},
-                    "mlp": {"units": list(HIDDEN), "activation": "tanh", "initializer": {"name": "default"},
+                    "mlp": {"units": list(SB3_PPO_HIDDEN), "activation": "tanh", "initializer": {"name": "default"},
                             "regularizer": {"name": "None"}}},
         "config": {
             "name": "tcenv", "env_name": RLG_ENV, "device": "cpu", "ppo": True, "multi_gpu": False,
@@ -131,21 +140,13 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
           final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS) -> dict[str, Any]:
     """Train one seed with rl_games; returns (and writes) its record, as ``from_scratch.train`` does."""
     t_start = time.perf_counter()
-    import gymnasium as gym
     import torch
     from rl_games.common import env_configurations, vecenv
     from rl_games.common.algo_observer import DefaultAlgoObserver
     from rl_games.torch_runner import Runner
 
-    import tcenv  # noqa: F401  (registers the ids)
-    from agents.rl.ppo import PPOPolicy
-
-    hp = {**SB3_PPO_DEFAULTS, **hyperparameters("ppo", None, env_id)}
-    made = gym.make(env_id, config=config or {}).unwrapped
+    hp, made = library_recipe(env_id, config)
     env_config = made.config
-    if not isinstance(made.action_space, gym.spaces.Discrete):
-        raise ValueError(f"{env_id} with {config or {}}: the action space is {made.action_space}; this script takes "
-                         "a Discrete one (v6, or the override action_shape = 'joint')")
     keeper = RunKeeper(env_config, out, select_on, checkpoints, ("model.pt",), t_start)
     vecenv.register(RLG_VECENV, lambda name, n, **kw: RlGamesVecEnv(n, env_id, config or {}, seed))
     env_configurations.register(RLG_ENV, {"vecenv_type": RLG_VECENV,
@@ -154,7 +155,7 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
     deadline = keeper.t_start + 60.0 * minutes
 
     def policy(model: Any) -> Any:
-        return PPOPolicy.from_model(GreedyModel(model), None, env_config, {"continuous": False})
+        return greedy_policy(GreedyModel(model), env_config)
 
     class Validate(DefaultAlgoObserver):
         """The validation runs and the wall budget, after each of rl_games' epochs."""

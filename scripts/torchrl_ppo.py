@@ -33,16 +33,20 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from from_scratch import CHECKPOINTS, FINAL_SETS, SELECT_ON, RunKeeper, _checkpoints, _final_sets, hyperparameters
+from from_scratch import (
+    CHECKPOINTS,
+    FINAL_SETS,
+    SB3_PPO_HIDDEN,
+    SELECT_ON,
+    RunKeeper,
+    _checkpoints,
+    _final_sets,
+    greedy_policy,
+    library_recipe,
+)
 
-#: SB3's PPO defaults, for what the recipe file leaves out (stable_baselines3.PPO's signature)
-SB3_PPO_DEFAULTS: dict[str, float] = {"learning_rate": 3e-4, "n_epochs": 10, "gae_lambda": 0.95, "clip_range": 0.2,
-                                      "vf_coef": 0.5, "max_grad_norm": 0.5, "ent_coef": 0.0, "gamma": 0.99,
-                                      "n_steps": 2048, "batch_size": 64}
 #: SB3's Adam epsilon for PPO's policies (ActorCriticPolicy's optimizer_kwargs)
 ADAM_EPS = 1e-5
-#: the hidden layers of SB3's MlpPolicy for PPO, actor and critic each
-HIDDEN = (64, 64)
 
 
 class GreedyActor:
@@ -63,7 +67,7 @@ def _mlp(n_in: int, n_out: int) -> Any:
     from torch import nn
     from torchrl.modules import MLP
 
-    return MLP(in_features=n_in, out_features=n_out, num_cells=list(HIDDEN), activation_class=nn.Tanh)
+    return MLP(in_features=n_in, out_features=n_out, num_cells=list(SB3_PPO_HIDDEN), activation_class=nn.Tanh)
 
 
 def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, config: dict[str, Any] | None = None,
@@ -76,7 +80,6 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
     into a tensor at every step, 1.6 times the steps/s without them; the env's own level with ``"config"``).
     """
     t_start = time.perf_counter()
-    import gymnasium as gym
     import torch
     from gymnasium.vector import AutoresetMode
     from tensordict.nn import TensorDictModule
@@ -89,16 +92,10 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
     from torchrl.objectives import ClipPPOLoss
     from torchrl.objectives.value import GAE
 
-    import tcenv  # noqa: F401  (registers the ids)
-    from agents.rl.ppo import PPOPolicy
     from tcenv.envs.creator import make_vector_env
 
-    hp = {**SB3_PPO_DEFAULTS, **hyperparameters("ppo", None, env_id)}
-    made = gym.make(env_id, config=config or {}).unwrapped
+    hp, made = library_recipe(env_id, config)
     env_config = made.config
-    if not isinstance(made.action_space, gym.spaces.Discrete):
-        raise ValueError(f"{env_id} with {config or {}}: the action space is {made.action_space}; this script takes "
-                         "a Discrete one (v6, or the override action_shape = 'joint')")
     keeper = RunKeeper(env_config, out, select_on, checkpoints, ("agent.pt",), t_start)
     torch.manual_seed(seed)
     n_envs, n_steps, batch_size = int(hp["n_envs"]), int(hp["n_steps"]), int(hp["batch_size"])
@@ -130,9 +127,6 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
         return GreedyActor(actor_net, vecnorm.loc["observation"].detach().clone(),
                            vecnorm.scale["observation"].detach().clone())
 
-    def policy(model: GreedyActor) -> Any:
-        return PPOPolicy.from_model(model, None, env_config, {"continuous": False})
-
     def save(where: Path) -> None:
         g = greedy()
         torch.save({"actor": actor_net.state_dict(), "loc": g.loc, "scale": g.scale, "n_obs": n_obs,
@@ -156,7 +150,7 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
         out_of_time = time.perf_counter() > deadline or frames >= total
         if frames >= next_eval or out_of_time:
             next_eval += eval_every
-            keeper.evaluate(frames, policy(greedy()), save)
+            keeper.evaluate(frames, greedy_policy(greedy(), env_config), save)
         if out_of_time:
             break
     collector.shutdown()
@@ -165,7 +159,7 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
         saved = torch.load(out / f"{prefix}agent.pt", weights_only=True)
         net = _mlp(int(saved["n_obs"]), int(saved["n_act"]))
         net.load_state_dict(saved["actor"])
-        return policy(GreedyActor(net, saved["loc"], saved["scale"]))
+        return greedy_policy(GreedyActor(net, saved["loc"], saved["scale"]), env_config)
 
     about = {"algo": "torchrl-ppo", "env_id": env_id, "vec_env": f"{type(base).__name__} (TorchRL GymWrapper)",
              "config_overrides": config or {}, "train_info": info, "hyperparams": {k: hp[k] for k in sorted(hp)},

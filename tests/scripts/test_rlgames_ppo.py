@@ -44,7 +44,8 @@ def test_vec_env_is_the_native_one_with_truncations_as_time_outs(monkeypatch):
 
 def test_rl_games_params_carry_the_recipes_settings(monkeypatch, tmp_path):
     rg = import_script("rlgames_ppo", monkeypatch)
-    hp = {**rg.SB3_PPO_DEFAULTS, "n_envs": 32, "n_steps": 128, "batch_size": 1024, "ent_coef": 0.01}
+    fs = import_script("from_scratch", monkeypatch)
+    hp = {**fs.SB3_PPO_DEFAULTS, "n_envs": 32, "n_steps": 128, "batch_size": 1024, "ent_coef": 0.01}
     cfg = rg.rlgames_params(hp, 3, 10_000, tmp_path)["params"]["config"]
     assert (cfg["num_actors"], cfg["horizon_length"], cfg["minibatch_size"], cfg["mini_epochs"]) == (32, 128, 1024, 10)
     # rl_games' loss: a_loss + 0.5 * critic_coef * (v - R)^2; SB3's: vf_coef * mean((v - R)^2) with vf_coef 0.5
