@@ -2,10 +2,13 @@
 
 Training uses nothing of the project but the registered id: ``make_vec_env(env_id, n_envs)`` with the id's
 defaults and ``PPO("MlpPolicy", env, seed=seed)``; no YAML, no observation normalisation, no project helper.
+Issue 27 also allows the few settings a newcomer changes first, ``n_steps``, ``batch_size`` and ``gamma``
+(``--ppo '{"n_steps": 256}'``; ``NEWCOMER_KNOBS``, any other key is refused); the record names them.
 A checkpoint is saved every ``--checkpoint-every`` steps (SB3's ``CheckpointCallback``, which changes no
 training step) with its wall time, and evaluated afterwards, so that evaluation costs the run no time:
 
     python scripts/newcomer.py --seed 0 --out out/newcomer          # the newest id; --env-id for another
+    python scripts/newcomer.py --seed 0 --ppo '{"n_steps": 256}'    # with a newcomer's first change
     python scripts/newcomer.py --evaluate out/newcomer/tcenv-Acceleration-v3-seed0   # curve + final figures
     python scripts/newcomer.py --table out/newcomer                                  # the runs' table
 
@@ -35,12 +38,27 @@ from tcenv.config.suites import load_suite
 from tcenv.envs.config import EnvConfig, env_config
 from tcenv.envs.registration import NEWEST_ENV_ID, env_version
 
+#: the PPO settings a newcomer changes first (issue 27); every other one stays SB3's default
+NEWCOMER_KNOBS = ("n_steps", "batch_size", "gamma")
+
+
+def _knobs(ppo: dict[str, Any] | None) -> dict[str, Any]:
+    """``ppo`` checked against ``NEWCOMER_KNOBS`` (a clear error names any other key)."""
+    ppo = dict(ppo or {})
+    unknown = sorted(set(ppo) - set(NEWCOMER_KNOBS))
+    if unknown:
+        raise ValueError(f"a newcomer's run changes only {', '.join(NEWCOMER_KNOBS)} of SB3's PPO defaults; "
+                         f"got {', '.join(unknown)}")
+    return ppo
+
 
 def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: Path,
-          config: dict[str, Any] | None = None, name: str | None = None) -> Path:
+          config: dict[str, Any] | None = None, name: str | None = None,
+          ppo: dict[str, Any] | None = None) -> Path:
     """Train one seed with SB3's defaults; returns the run's folder (``record.json``, ``checkpoints/``).
 
-    ``config``: overrides of the id's defaults, for ablations (a newcomer's row has none).
+    ``config``: overrides of the id's defaults, for ablations (a newcomer's row has none). ``ppo``: a
+    newcomer's first changes of SB3's PPO defaults (``NEWCOMER_KNOBS`` only).
     """
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -48,6 +66,7 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
 
     import tcenv  # noqa: F401  (registers the ids)
 
+    ppo = _knobs(ppo)
     run = out / (name or f"{env_id.replace('/', '-')}-seed{seed}")
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -61,7 +80,7 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
             return True
 
     env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs={"config": config} if config else None)
-    model = PPO("MlpPolicy", env, seed=seed, verbose=0)
+    model = PPO("MlpPolicy", env, seed=seed, verbose=0, **ppo)
     model.learn(timesteps, callback=Checkpoints())
     if not walls or walls[-1]["timesteps"] != model.num_timesteps:
         model.save(run / "checkpoints" / f"model_{model.num_timesteps}")
@@ -69,7 +88,7 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
     record = {"env_id": env_id, "config_overrides": config or {}, "seed": seed, "n_envs": n_envs,
               "timesteps": int(model.num_timesteps),
               "wall_s": walls[-1]["wall_s"], "checkpoints": walls,
-              "hyperparameters": "stable-baselines3 PPO defaults",
+              "hyperparameters": "stable-baselines3 PPO defaults", "ppo_changes": ppo,
               "steps_per_s": model.num_timesteps / walls[-1]["wall_s"]}
     (run / "record.json").write_text(json.dumps(record, indent=1))
     return run
@@ -123,7 +142,8 @@ def table(root: Path) -> str:
     by_id: dict[str, list[dict[str, Any]]] = {}
     for r in records:
         if "final" in r:  # evaluated; an ablation's rows are its id with its overrides
-            overrides = " ".join(f"{k}={v}" for k, v in (r.get("config_overrides") or {}).items())
+            changes = {**(r.get("config_overrides") or {}), **(r.get("ppo_changes") or {})}
+            overrides = " ".join(f"{k}={v}" for k, v in changes.items())
             by_id.setdefault(f"{r['env_id']} {overrides}".strip(), []).append(r)
     rows.append("| env id | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation, median) | default | "
                 "held-out | test | failed (default, held-out, test) |")
@@ -160,6 +180,8 @@ def main() -> None:  # noqa: D103
     ap.add_argument("--out", type=Path, default=Path("out/newcomer"))
     ap.add_argument("--evaluate", type=Path, nargs="*", help="evaluate these runs (no training)")
     ap.add_argument("--config", type=json.loads, default=None, help="overrides of the id's defaults (ablations)")
+    ap.add_argument("--ppo", type=json.loads, default=None,
+                    help=f"a newcomer's first changes of SB3's PPO defaults: {', '.join(NEWCOMER_KNOBS)} (JSON)")
     ap.add_argument("--name", default=None, help="the run's folder name (default: <id>-seed<seed>)")
     ap.add_argument("--train-only", action="store_true", help="train, evaluate later with --evaluate")
     ap.add_argument("--table", type=Path, help="print the table of the evaluated runs under this folder")
@@ -172,7 +194,7 @@ def main() -> None:  # noqa: D103
             evaluate(run)
         return
     run = train(args.env_id, args.seed, args.n_envs, int(args.timesteps), args.checkpoint_every, args.out,
-                args.config, args.name)
+                args.config, args.name, args.ppo)
     print(f"trained: {run}", file=sys.stderr)
     if not args.train_only:
         evaluate(run)

@@ -52,3 +52,21 @@ def test_evaluate_runs_each_set_on_its_vehicles_where_the_id_drives_many(tmp_pat
     for f in [*record["curve"], *record["final"].values()]:
         assert f["gap_of_mean_pct"] == 100.0 and f["mean_scenario_gap_pct"] == 100.0 and f["failed"] == 0
     assert np.isclose(record["final"]["test"]["worst_scenario_gap_pct"], 100.0)
+
+
+def test_a_newcomer_may_change_n_steps_batch_size_and_gamma_only(tmp_path):
+    import pytest
+    from stable_baselines3 import PPO
+
+    nc = load_script("newcomer")
+    run = nc.train("tcenv/Acceleration-v3", seed=0, n_envs=2, timesteps=512, every=256, out=tmp_path,
+                   ppo={"n_steps": 128, "batch_size": 32, "gamma": 0.995})
+    record = json.loads((run / "record.json").read_text())
+    # two rollouts of 2 x 128 steps; the record names the changes, the model has them and SB3's other defaults
+    assert record["timesteps"] == 512 and record["ppo_changes"] == {"n_steps": 128, "batch_size": 32, "gamma": 0.995}
+    model = PPO.load(run / "checkpoints" / "model_512", device="cpu")
+    assert (model.n_steps, model.batch_size, model.gamma) == (128, 32, 0.995)
+    assert model.n_epochs == inspect.signature(PPO.__init__).parameters["n_epochs"].default
+    with pytest.raises(ValueError, match="ent_coef"):
+        nc.train("tcenv/Acceleration-v3", seed=0, n_envs=1, timesteps=256, every=256, out=tmp_path,
+                 ppo={"n_steps": 128, "ent_coef": 0.01})
