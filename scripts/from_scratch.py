@@ -9,6 +9,7 @@
     python scripts/from_scratch.py --validate RUN [RUN ...] [--config JSON]   # best models on a validation set
     python scripts/from_scratch.py --validate RUN --worst 10    # ... and where their per-scenario gap comes from
     python scripts/from_scratch.py --validate RUN --lockup-within 0.5 [--on default]   # what a last lock-up is worth
+    python scripts/from_scratch.py ... --average-weights 0.95   # validate and keep the weights' moving average
 
 No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
 ``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
@@ -30,6 +31,7 @@ the validation set, the choice's reference (cached after the first run of a trai
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import itertools
 import json
@@ -211,14 +213,23 @@ class RunKeeper:
         """Wall time of the run so far (s), the oracle's search excluded."""
         return time.perf_counter() - self.t_start
 
-    def evaluate(self, timesteps: int, policy: Any, save: Any) -> dict[str, float]:
-        """One validation run of ``policy`` after ``timesteps``; ``save(out)`` writes the model if it is the best."""
+    def validation_times(self, policy: Any) -> np.ndarray:
+        """``policy``'s times on the validation set (s; the limit where not reached), timed as validation."""
         t_validation = time.perf_counter()
         t = policy_times(policy, self.validation, self.env_config)
         self.validation_s += time.perf_counter() - t_validation
+        return t
+
+    def evaluate(self, timesteps: int, policy: Any, save: Any, also: dict[str, float] | None = None
+                 ) -> dict[str, float]:
+        """One validation run of ``policy`` after ``timesteps``; ``save(out)`` writes the model if it is the best.
+
+        ``also``: further columns of the learning curve (a diagnosis's; they choose nothing).
+        """
+        t = self.validation_times(policy)
         row = {"timesteps": timesteps, "wall_s": self.elapsed_s(), "validation_mean_time_s": float(t.mean()),
                "validation_reached": int(np.sum(t < self.validation.limits)),
-               "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, self.val_oracle)}
+               "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, self.val_oracle), **(also or {})}
         self.curve.append(row)
         print(json.dumps(row), flush=True)
         score = selection_key(self.select_on, row["validation_mean_time_s"], row["validation_reached"],
@@ -268,8 +279,8 @@ class RunKeeper:
 def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, config: dict[str, Any] | None = None,
           hyperparams: Path | None = None, select_on: str = "mean_time",
           timesteps: int | None = None, env_id: str | None = None, native: bool = False,
-          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS
-          ) -> dict[str, Any]:
+          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
+          average_decay: float | None = None) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
@@ -282,6 +293,9 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     the sets of ``FINAL_SETS`` the kept model runs at the end. ``checkpoints``: step budgets (timesteps) at
     which the model kept so far (the best on validation up to then: what a run of that budget would have
     kept) is copied aside; at the end it runs the final sets too (``record["checkpoints"]``); ``RunKeeper`` keeps.
+    ``average_decay``: validate and keep the exponential moving average of the policy's weights with this
+    decay per PPO update (``agents.rl.weight_average``) in place of the live weights; the training is the same,
+    and the learning curve has the live weights' figure beside it (``live_validation_mean_scenario_gap_pct``).
     """
     t_start = time.perf_counter()
     import importlib
@@ -321,6 +335,12 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     hp.pop("env_kwargs", None)
     model = algo_cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
     deadline = keeper.t_start + 60.0 * minutes
+    if average_decay is not None:
+        from agents.rl.weight_average import WeightAverage
+
+        average = WeightAverage(model.policy, average_decay)
+    else:
+        average = None
 
     def save(where: Path) -> None:
         model.save(where / "best_model.zip")
@@ -331,12 +351,25 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
         def __init__(self) -> None:
             super().__init__()
             self.next_eval = eval_every
+            self.updates_seen = 0
+
+        def _on_rollout_start(self) -> None:
+            # after each PPO update (SB3 counts its epochs in _n_updates): one step of the average
+            if average is not None and self.model._n_updates != self.updates_seen:
+                self.updates_seen = self.model._n_updates
+                average.update()
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next_eval or time.perf_counter() > deadline:
                 self.next_eval += eval_every
                 obs_rms = venv.obs_rms if isinstance(venv, VecNormalize) else None
-                keeper.evaluate(self.num_timesteps, _sb3_policy(self.model, obs_rms, env_config, continuous), save)
+                also = None
+                if average is not None:  # the live weights' figure beside the average's, for the comparison
+                    live = keeper.validation_times(_sb3_policy(self.model, obs_rms, env_config, continuous))
+                    also = {"live_validation_mean_scenario_gap_pct": mean_scenario_gap_pct(live, keeper.val_oracle)}
+                with contextlib.nullcontext() if average is None else average.swapped_in():
+                    keeper.evaluate(self.num_timesteps, _sb3_policy(self.model, obs_rms, env_config, continuous),
+                                    save, also)
             return time.perf_counter() < deadline
 
     model.learn(total_timesteps=total, callback=Validate())
@@ -349,7 +382,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     about = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
              "config_overrides": config or {},
              "hyperparams": str(hyperparams) if hyperparams else RECIPE_FILES.get((algo, env_id), ALGOS[algo][2]),
-             "seed": seed}
+             "seed": seed, **({} if average_decay is None else {"weight_average_decay": average_decay})}
     return keeper.finish(load, final_sets, int(model.num_timesteps), about)
 
 
@@ -624,13 +657,17 @@ def _suite_cells(suites: dict[str, Any]) -> list[str]:
 def _algo_label(record: dict[str, Any]) -> str:
     """The algorithm, with an ablation's hyperparameter file (a path where --hyperparams gave one).
 
-    The other libraries' records hold their settings as a mapping: their algorithm names them.
+    The other libraries' records hold their settings as a mapping: their algorithm names them. A run that
+    kept the weights' moving average says so (``--average-weights``).
     """
     hp = record.get("hyperparams")
     own = {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values())
+    label = str(record["algo"])
     if isinstance(hp, str) and Path(hp).name not in own:
-        return f"{record['algo']} ({Path(hp).stem})"
-    return str(record["algo"])
+        label += f" ({Path(hp).stem})"
+    if record.get("weight_average_decay") is not None:
+        label += f" (weight average {record['weight_average_decay']:g})"
+    return label
 
 
 def _env_label(record: dict[str, Any]) -> str:
@@ -701,6 +738,9 @@ def main() -> None:
     ap.add_argument("--checkpoints", default=",".join(f"{c:g}" for c in CHECKPOINTS),
                     help="step budgets, comma-separated (default 1e6; '' for none): the model kept by each runs the "
                          "final sets at the end too, as a run of that budget would have kept it")
+    ap.add_argument("--average-weights", type=float, default=None, metavar="DECAY",
+                    help="validate and keep the moving average of the policy's weights, DECAY per PPO update "
+                         "(e.g. 0.9; agents.rl.weight_average), in place of the live weights")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -745,7 +785,7 @@ def main() -> None:
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
                 args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native,
-                _final_sets(args.final_sets), _checkpoints(args.checkpoints))
+                _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.average_weights)
     print(json.dumps(rec, indent=2))
 
 

@@ -91,6 +91,8 @@ def test_table_names_the_env_version_and_an_ablations_overrides(tmp_path):
                        "| - |")
     assert rows[3].startswith("| sb3-ppo | v1 shaping_potential=envelope | 3 |")
     assert rows[4].startswith("| sb3-ppo (sb3_cleanrl_vf) | v1 | 3 |")  # an ablation names its file
+    record = json.loads((tmp_path / "a" / "record.json").read_text())
+    assert fs._algo_label({**record, "weight_average_decay": 0.95}) == "sb3-ppo (weight average 0.95)"
     # v3's own recipe file is no ablation; its test set is a column
     (tmp_path / "d").mkdir()
     (tmp_path / "d" / "record.json").write_text(json.dumps(
@@ -175,6 +177,64 @@ def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, mo
     assert curve[0].endswith("validation_mean_scenario_gap_pct") and len(curve) == 4
     with pytest.raises(ValueError, match="select_on = 'fastest'"):
         fs.train("ppo", 0, 10.0, 64, tmp_path / "bad", hyperparams=hp, select_on="fastest")
+
+
+def test_train_validates_and_keeps_the_weight_average_and_trains_on_the_live_weights(tmp_path, monkeypatch):
+    import copy
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents.rl.validation import EvaluationSet
+    from tcenv.config.presets import load_preset
+    from tcenv.config.scenario import Scenario
+
+    fs = _script()
+    hp = tmp_path / "tiny.yml"
+    hp.write_text("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 192\n  policy: 'MlpPolicy'\n"
+                  "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n  batch_size: 64\n")
+    monkeypatch.setattr(fs, "evaluation_set", lambda config: EvaluationSet.on_vehicle(
+        "validation", load_preset("paper-14t"), [Scenario(target_speed_kmh=10.0)]))
+    monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array([2.0]))
+    # each evaluation runs the live weights, then the average; the average's third figure is the best
+    scripted = iter(np.array([t]) for t in (3.0, 3.0, 2.6, 2.8, 2.4, 2.2))
+    monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
+    evaluated, before, after = [], [], []
+    sb3_policy = fs._sb3_policy
+
+    def evaluated_weights(model, *args):
+        evaluated.append(copy.deepcopy(model.policy.state_dict()))
+        return sb3_policy(model, *args)
+
+    ppo_train = PPO.train
+
+    def recorded_train(self):
+        before.append(copy.deepcopy(self.policy.state_dict()))
+        ppo_train(self)
+        after.append(copy.deepcopy(self.policy.state_dict()))
+
+    monkeypatch.setattr(fs, "_sb3_policy", evaluated_weights)
+    monkeypatch.setattr(PPO, "train", recorded_train)
+    rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on="mean_scenario_gap",
+                   checkpoints=(), average_decay=0.25)
+    assert rec["weight_average_decay"] == 0.25 and rec["best_timesteps"] == 192 and len(after) == 3
+    curve = (tmp_path / "run" / "learning_curve.csv").read_text().splitlines()
+    assert curve[0].split(",")[-2:] == ["validation_mean_scenario_gap_pct", "live_validation_mean_scenario_gap_pct"]
+    assert [float(x) for row in curve[1:] for x in row.split(",")[-2:]] == pytest.approx([50, 50, 40, 30, 10, 20])
+    live, evaluated = evaluated[0:6:2], evaluated[1:6:2]  # the seventh: the kept model's final sets
+    kept_policy = PPO.load(tmp_path / "run" / "best_model.zip", device="cpu").policy
+    kept, params = kept_policy.state_dict(), [k for k, _ in kept_policy.named_parameters()]
+    for k in params:
+        # at 64 steps nothing is averaged yet (the live initial weights); at 128 the first update's weights;
+        # at 192 the EMA of the first two: 0.25 * W1 + 0.75 * W2
+        assert torch.equal(evaluated[0][k], before[0][k]) and torch.equal(evaluated[1][k], after[0][k])
+        assert torch.equal(live[1][k], after[0][k]) and torch.equal(live[2][k], after[1][k])
+        ema = 0.25 * after[0][k] + 0.75 * after[1][k]
+        assert torch.allclose(evaluated[2][k], ema) and torch.allclose(kept[k], ema)
+        # the training goes on from its own weights, not the average swapped in for the evaluation between
+        assert torch.equal(before[2][k], after[1][k])
+    assert any(not torch.allclose(kept[k], after[1][k]) for k in params)
 
 
 def test_breakdown_bands_the_per_scenario_gaps_by_the_oracles_time_and_lists_the_worst():
