@@ -112,7 +112,9 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     includes the scenario's payload. Entry 32's ``dv`` is the vehicle speed the engine's momentum would
     add if the lock-up closed now (angular momentum conserved across the clutch, in the engaged gear,
     with the episode's mass; ``tcenv.physics.vehicle.lockup_speed_gain``): 1 with the clutch closed, 0 where
-    the engine's inertia alone would just carry the vehicle to the target, below 0 past it.
+    the engine's inertia alone would just carry the vehicle to the target, below 0 past it. Opt-in,
+    ``lockup_reach_engagement``: ``dv`` also counts the speed gained while the clutch engages, entry 19's
+    acceleration over the lock-up's engagement time (``tcenv.envs.lockup_reach``).
 
     ## Rewards
 

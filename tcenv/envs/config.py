@@ -86,6 +86,9 @@ class EnvConfig(Config):
         observation_lockup_reach: append the lock-up reach (``tcenv.envs.lockup_reach``, 1 entry of
             ``LOCKUP_REACH_OBSERVATION``): the share of the speed gap to the target that closing the
             lock-up would leave, from the engine's momentum (the cue of the finish-line lock-up).
+        lockup_reach_engagement: the lock-up reach also counts what the vehicle gains while the clutch engages:
+            the target gear's steady locked acceleration (the tractive feature) over the lock-up's engagement
+            time ``lockup_engage_s`` (opt-in; needs ``observation_lockup_reach`` and the tractive features).
         info: ``"full"`` (every readout and the energy residual, recomputed each step), ``"thin"``
             (the episode's outcome, the counts and the reward terms; see ``tcenv.envs.info.INFO``) or
             ``"none"`` (an empty info; the vector env's same-step ``final_obs`` stays).
@@ -123,6 +126,7 @@ class EnvConfig(Config):
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
     observation_lockup_reach: bool = flag(False)
+    lockup_reach_engagement: bool = flag(False)
     info: str = choice("full", ("full", "thin", "none"))
 
     def check(self) -> None:
@@ -143,6 +147,10 @@ class EnvConfig(Config):
         steps = self.time_budget_s / self.control_period_s
         if abs(steps - round(steps)) > 1e-9:
             raise ConfigError(f"{self.key('time_budget_s')} must be a whole number of control periods")
+        if self.lockup_reach_engagement and not (self.observation_lockup_reach
+                                                 and self.observation_features == "tractive"):
+            raise ConfigError(f"{self.key('lockup_reach_engagement')} = True needs observation_lockup_reach = True "
+                              f"and observation_features = 'tractive' (its acceleration is a tractive feature)")
         if self.command_period_s is not None:
             k = self.control_period_s / self.command_period_s
             if abs(k - round(k)) > 1e-9 or round(k) < 1:

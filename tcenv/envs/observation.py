@@ -234,6 +234,8 @@ def build_observation(sim: Simulator, scales: np.ndarray, constants: np.ndarray 
 _TR_SCALE = np.array([float(o.scale) for o in TRACTIVE_OBSERVATION])
 _TR_LOW = np.array([o.low for o in TRACTIVE_OBSERVATION])
 _TR_HIGH = np.array([o.high for o in TRACTIVE_OBSERVATION])
+#: the column of the target gear's steady locked acceleration among the tractive features
+_TR_ACCEL_LOCKED = [o.name for o in TRACTIVE_OBSERVATION].index("accel_locked")
 _CX_SCALE = np.array([float(o.scale) for o in CONTEXT_OBSERVATION])
 _CX_LOW = np.array([o.low for o in CONTEXT_OBSERVATION])
 _CX_HIGH = np.array([o.high for o in CONTEXT_OBSERVATION])
@@ -252,8 +254,11 @@ class ObservationBuilder:
 
     def __init__(self, driveline: Driveline, time_budget_s: float, features: str, n: int,
                  curves: list[TractiveCurve] | None = None, context: bool = False,
-                 lockup_reach: bool = False) -> None:
+                 lockup_reach: bool = False, lockup_reach_engagement: bool = False) -> None:
+        if lockup_reach_engagement and not (lockup_reach and features == "tractive"):
+            raise ValueError("lockup_reach_engagement needs the lock-up reach and the tractive features")
         self.features = features
+        self.reach_engagement = lockup_reach_engagement
         self.table = observation_entries(features, context, lockup_reach)
         self.size = len(self.table)
         self.context = VehicleContext(driveline) if context else None
@@ -281,6 +286,7 @@ class ObservationBuilder:
     def _rows(self, sim: Simulator, start: int, stop: int) -> np.ndarray:
         out = np.empty((stop - start, self.size), dtype=np.float32)
         _observe(sim.S, sim.I, sim.X, sim.P, self.constants, start, stop, out)
+        q = None
         if self.tractive is not None:
             q = self.tractive.values(sim.S, sim.I, sim.X, sim.P, start, stop)
             out[:, N_OBS:N_OBS + len(TRACTIVE_OBSERVATION)] = np.clip(q / _TR_SCALE, _TR_LOW, _TR_HIGH)
@@ -289,7 +295,12 @@ class ObservationBuilder:
             q = self.context.values(sim.I, sim.X, start, stop)
             out[:, at:at + len(CONTEXT_OBSERVATION)] = np.clip(q / _CX_SCALE, _CX_LOW, _CX_HIGH)
         if self.reach is not None:
-            out[:, -1] = np.clip(self.reach.values(sim.S, sim.I, sim.X, start, stop), _LR_LOW, _LR_HIGH)
+            # with the engagement: the target gear's steady locked acceleration (the tractive feature, m/s^2)
+            # over the simulator's own lock-up engagement time
+            accel, engage_s = (q[:, _TR_ACCEL_LOCKED], float(sim.P[L.P_LU_TON])) \
+                if self.reach_engagement and q is not None else (None, 0.0)
+            out[:, -1] = np.clip(self.reach.values(sim.S, sim.I, sim.X, start, stop, accel, engage_s),
+                                 _LR_LOW, _LR_HIGH)
         return out
 
 

@@ -105,3 +105,68 @@ def test_v5_is_v4_with_the_reach_last():
             assert (r4, t4, tr4) == (r5, t5, tr5)
             if t4 or tr4:
                 break
+
+
+#: the held-out suite's grade18-laden-0-12: 3 t of payload, where 1st gear locked still climbs
+LIGHTER_CLIMB = {**CLIMB, "payload_kg": 3000.0}
+
+
+def test_with_the_engagement_the_share_also_counts_the_locked_acceleration_over_the_engagement_time():
+    # the hand calculation of the entry with lockup_reach_engagement: dv + a_locked * t_engage, a_locked the
+    # observation's own tractive feature (target gear, locked; a / 5 m/s^2), t_engage the preset's
+    from tcenv.config.presets import load_preset
+    from tcenv.envs.observation import TRACTIVE_OBSERVATION, config_observation_entries
+
+    env = _climb_env(scenario=LIGHTER_CLIMB, lockup_reach_engagement=True)
+    names = [e.name for e in config_observation_entries(env.unwrapped.config)]
+    col = names.index("accel_locked")
+    t_engage = load_preset("paper-14t").clutches.lockup_engage_s
+    obs, _ = env.reset(seed=0)
+    sim, d = env.unwrapped.core.sim, env.unwrapped.core.sim.driveline
+    seen = 0
+    for _ in range(12):
+        obs, _, terminated, truncated, _ = env.step(np.array([1, 0, 1]))  # hold 1st, converter, full throttle
+        if terminated or truncated:
+            break
+        S, I, X = sim.S[0], sim.I[0], sim.X[0]
+        i = d.gearbox.overall_ratios[I[L.I_GA] - 1]
+        r, j_e = d.body.wheel_radius, d.engine_node_inertia
+        m_lock = X[L.X_MASS] + (d.body.wheel_inertia + (d.input_inertia + j_e) * i * i) / r ** 2
+        a_locked = obs[col] * TRACTIVE_OBSERVATION[1].scale
+        dv = j_e * i * (S[L.S_WE] - S[L.S_WT]) / (r * m_lock) + a_locked * t_engage
+        gap = X[L.X_VTARGET] - S[L.S_WV] * r
+        share = np.clip((gap - dv) / gap, LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high)
+        assert obs[-1] == pytest.approx(share, rel=1e-5, abs=1e-5)
+        seen += a_locked > 0.1
+    assert seen >= 3  # the added term was not zero along the way
+
+
+@pytest.mark.parametrize("bad", [{"observation_lockup_reach": False}, {"observation_features": "basic"}])
+def test_the_engagement_needs_the_reach_and_the_tractive_features(bad):
+    from tcenv.config.fields import ConfigError
+
+    with pytest.raises(ConfigError, match="lockup_reach_engagement"):
+        gym.make("tcenv/Acceleration-v3", config={"observation_lockup_reach": True, "lockup_reach_engagement": True,
+                                                   **bad})
+
+
+def test_closing_where_the_engaged_share_reaches_zero_reaches_the_target_sooner_than_the_momentum_alone():
+    # each share's own rule on the 18 % climb, decided every 0.1 s: close the lock-up at the first step at
+    # or below 0. The momentum alone says so only when the engine's inertia would carry the vehicle over
+    # the line by itself, later than need be: the engine still drives while the clutch engages
+    times, locked_at = {}, {}
+    for engagement in (False, True):
+        env = _climb_env(scenario=LIGHTER_CLIMB, control_period_s=0.1, time_budget_s=20.0,
+                         lockup_reach_engagement=engagement)
+        obs, _ = env.reset(seed=0)
+        lock, t = 0, 0.0
+        for _ in range(200):
+            if not lock and obs[-1] <= 0.0:
+                lock, locked_at[engagement] = 1, t
+            obs, _, terminated, truncated, info = env.step(np.array([1, lock, 1]))
+            t -= info["reward_time"]
+            if terminated or truncated:
+                break
+        assert terminated
+        times[engagement] = t
+    assert locked_at[True] < locked_at[False] and times[True] < times[False], (locked_at, times)
