@@ -1,10 +1,12 @@
 """An exponential moving average of a policy's weights, the one evaluated and kept in place of the live weights.
 
-PPO's deterministic policy is the argmax of its action distribution, and after the first million steps
-most of its validation jumps are near-ties flipping from one update to the next (the updates' KL is
-0.001-0.005 nats there: small steps, at a constant learning rate). An average of the weights over the last
-updates moves as the training moves, but without that jitter, so the policy a run evaluates and keeps is
-steadier; the training itself is untouched (the average is never trained or acted with during rollouts).
+An option of issue 27's lever 3 (a steadier learning curve): the deterministic policy a run validates is the
+argmax of its action distribution, which can flip between near-tied actions from one PPO update to the next
+even where the updates are small (the recipe's approximate KL per update is 0.001-0.005 nats in its first
+0.5 M steps). An average over the last updates moves with the training without that jitter; the training
+itself is untouched (the average is never trained, nor acted with in the rollouts). On the recipe it
+smoothed the curve after 2 M steps but kept its jumps around 1 M steps (docs/results.md 0.20.0): an option,
+not the recipe.
 
 The average is torch's ``AveragedModel`` with its EMA rule (``get_ema_multi_avg_fn``): ``W_avg <- decay * W_avg
 + (1 - decay) * W`` once per ``update()`` (once per PPO update in ``scripts/from_scratch.py``), starting
