@@ -286,10 +286,10 @@ class ObservationBuilder:
     def _rows(self, sim: Simulator, start: int, stop: int) -> np.ndarray:
         out = np.empty((stop - start, self.size), dtype=np.float32)
         _observe(sim.S, sim.I, sim.X, sim.P, self.constants, start, stop, out)
-        q = None
+        tractive = None  # the tractive features unscaled (m/s^2, s), for the reach's engagement
         if self.tractive is not None:
-            q = self.tractive.values(sim.S, sim.I, sim.X, sim.P, start, stop)
-            out[:, N_OBS:N_OBS + len(TRACTIVE_OBSERVATION)] = np.clip(q / _TR_SCALE, _TR_LOW, _TR_HIGH)
+            tractive = self.tractive.values(sim.S, sim.I, sim.X, sim.P, start, stop)
+            out[:, N_OBS:N_OBS + len(TRACTIVE_OBSERVATION)] = np.clip(tractive / _TR_SCALE, _TR_LOW, _TR_HIGH)
         if self.context is not None:
             at = N_OBS + (len(TRACTIVE_OBSERVATION) if self.tractive is not None else 0)
             q = self.context.values(sim.I, sim.X, start, stop)
@@ -297,8 +297,8 @@ class ObservationBuilder:
         if self.reach is not None:
             # with the engagement: the target gear's steady locked acceleration (the tractive feature, m/s^2)
             # over the simulator's own lock-up engagement time
-            accel, engage_s = (q[:, _TR_ACCEL_LOCKED], float(sim.P[L.P_LU_TON])) \
-                if self.reach_engagement and q is not None else (None, 0.0)
+            accel, engage_s = (tractive[:, _TR_ACCEL_LOCKED], float(sim.P[L.P_LU_TON])) \
+                if self.reach_engagement and tractive is not None else (None, 0.0)
             out[:, -1] = np.clip(self.reach.values(sim.S, sim.I, sim.X, start, stop, accel, engage_s),
                                  _LR_LOW, _LR_HIGH)
         return out

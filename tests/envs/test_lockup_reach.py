@@ -111,13 +111,17 @@ def test_v5_is_v4_with_the_reach_last():
 LIGHTER_CLIMB = {**CLIMB, "payload_kg": 3000.0}
 
 
-def test_with_the_engagement_the_share_also_counts_the_locked_acceleration_over_the_engagement_time():
+@pytest.mark.parametrize("env_id", ["tcenv/Acceleration-v3", "tcenv/Acceleration-v6"])
+def test_with_the_engagement_the_share_also_counts_the_locked_acceleration_over_the_engagement_time(env_id):
     # the hand calculation of the entry with lockup_reach_engagement: dv + a_locked * t_engage, a_locked the
-    # observation's own tractive feature (target gear, locked; a / 5 m/s^2), t_engage the preset's
+    # observation's own tractive feature (target gear, locked; a / 5 m/s^2), t_engage the preset's; v6 has
+    # the vehicle context between the two entries (on paper-14t here)
     from tcenv.config.presets import load_preset
     from tcenv.envs.observation import TRACTIVE_OBSERVATION, config_observation_entries
 
-    env = _climb_env(scenario=LIGHTER_CLIMB, lockup_reach_engagement=True)
+    extra = {"vehicles": None} if env_id.endswith("v6") else {}
+    env = _climb_env(env_id, scenario=LIGHTER_CLIMB, lockup_reach_engagement=True, **extra)
+    assert env.unwrapped.config.observation_context == env_id.endswith("v6")
     names = [e.name for e in config_observation_entries(env.unwrapped.config)]
     col = names.index("accel_locked")
     t_engage = load_preset("paper-14t").clutches.lockup_engage_s
@@ -125,7 +129,8 @@ def test_with_the_engagement_the_share_also_counts_the_locked_acceleration_over_
     sim, d = env.unwrapped.core.sim, env.unwrapped.core.sim.driveline
     seen = 0
     for _ in range(12):
-        obs, _, terminated, truncated, _ = env.step(np.array([1, 0, 1]))  # hold 1st, converter, full throttle
+        # hold 1st, converter, full throttle (v6's joint index of it: (1 * 2 + 0) * 2 + 1)
+        obs, _, terminated, truncated, _ = env.step(5 if env_id.endswith("v6") else np.array([1, 0, 1]))
         if terminated or truncated:
             break
         S, I, X = sim.S[0], sim.I[0], sim.X[0]
