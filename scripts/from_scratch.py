@@ -740,7 +740,7 @@ def main() -> None:
                          "final sets at the end too, as a run of that budget would have kept it")
     ap.add_argument("--average-weights", type=float, default=None, metavar="DECAY",
                     help="validate and keep the moving average of the policy's weights, DECAY per PPO update "
-                         "(e.g. 0.9; agents.rl.weight_average), in place of the live weights")
+                         "(e.g. 0.95; agents.rl.weight_average), in place of the live weights")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
