@@ -36,16 +36,19 @@ from tcenv.sim import layout as L
 
 #: a speed gap below this (m/s) is taken against it: the episode ends at the target, the share stays finite
 MIN_GAP_M_S = 0.01
+#: no locked accelerations: what the momentum-only reach passes (the kernel reads none with no engagement time)
+_NO_ACCEL = np.zeros(0)
 
 
 @njit(cache=True, error_model="numpy")
-def _reach(S, I, X, ratios, j_engine, j_input, j_wheels, wheel_radius, start, stop, drive, out):
+def _reach(S, I, X, ratios, j_engine, j_input, j_wheels, wheel_radius, start, stop, accel, engage_s, out):
     for k in range(start, stop):
         ratio = ratios[I[k, L.I_GA] - 1]
         m_eq = veh.equivalent_mass(X[k, L.X_MASS], wheel_radius, j_wheels, j_input, j_engine, ratio, True)
         dv = veh.lockup_speed_gain(j_engine, S[k, L.S_WE], S[k, L.S_WT], ratio, wheel_radius, m_eq)
-        # the gain over the rest of the clutch's capacity ramp: all of it with the clutch open, none once closed
-        dv += drive[k - start] * (1.0 - S[k, L.S_LUF])
+        if engage_s > 0.0:
+            # the gain over the rest of the clutch's capacity ramp: all of it with the clutch open, none once closed
+            dv += accel[k - start] * engage_s * (1.0 - S[k, L.S_LUF])
         gap = X[k, L.X_VTARGET] - S[k, L.S_WV] * wheel_radius
         gap = gap if gap > MIN_GAP_M_S else MIN_GAP_M_S
         out[k - start] = (gap - dv) / gap
@@ -69,14 +72,13 @@ class LockupReach:
         clutch's ``engagement_s`` (s) where that is above 0; the momentum's gain alone without them.
         """
         out = np.empty(stop - start)
+        accel = _NO_ACCEL
         if engagement_s > 0.0:
             if accel_locked is None:
                 raise ValueError("the lock-up reach over an engagement time needs accel_locked")
-            drive = np.ascontiguousarray(accel_locked, dtype=float) * engagement_s
-        else:
-            drive = np.zeros(stop - start)
+            accel = np.ascontiguousarray(accel_locked, dtype=float)
         _reach(S, I, X, self.ratios, self.j_engine, self.j_input, self.j_wheels, self.wheel_radius, start, stop,
-               drive, out)
+               accel, float(engagement_s), out)
         return out
 
 

@@ -30,6 +30,18 @@ def test_speed_gain_conserves_angular_momentum_across_the_clutch():
     assert veh.lockup_speed_gain(j_e, 100.0, 150.0, 4.68, r, m) < 0.0
 
 
+def _hand_share(env, added_dv_m_s=0.0):
+    """The entry by hand for vehicle 0 of ``env``: ``dv = J_e i (w_e - w_t) / (r m_eq,locked)`` (+ ``added_dv_m_s``)."""
+    sim, d = env.unwrapped.core.sim, env.unwrapped.core.sim.driveline
+    S, I, X = sim.S[0], sim.I[0], sim.X[0]
+    i = d.gearbox.overall_ratios[I[L.I_GA] - 1]
+    r, j_e = d.body.wheel_radius, d.engine_node_inertia
+    m_lock = X[L.X_MASS] + (d.body.wheel_inertia + (d.input_inertia + j_e) * i * i) / r ** 2
+    dv = j_e * i * (S[L.S_WE] - S[L.S_WT]) / (r * m_lock) + added_dv_m_s
+    gap = X[L.X_VTARGET] - S[L.S_WV] * r
+    return np.clip((gap - dv) / gap, LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high)
+
+
 def _climb_env(env_id="tcenv/Acceleration-v3", **extra):
     return gym.make(env_id, config={"observation_lockup_reach": True, "randomize": False, "scenario": CLIMB, **extra})
 
@@ -38,20 +50,12 @@ def test_entry_is_the_share_of_the_gap_left():
     env = _climb_env()
     obs, _ = env.reset(seed=0)
     assert obs.shape == env.observation_space.shape == (len(observation_entries("tractive", lockup_reach=True)),)
-    sim, d = env.unwrapped.core.sim, env.unwrapped.core.sim.driveline
     shares = []
     for _ in range(20):
         obs, _, terminated, truncated, _ = env.step(np.array([1, 0, 1]))  # hold 1st, converter, full throttle
         if terminated or truncated:
             break
-        S, I, X = sim.S[0], sim.I[0], sim.X[0]
-        i = d.gearbox.overall_ratios[I[L.I_GA] - 1]
-        r, j_e = d.body.wheel_radius, d.engine_node_inertia
-        m_lock = X[L.X_MASS] + (d.body.wheel_inertia + (d.input_inertia + j_e) * i * i) / r ** 2
-        dv = j_e * i * (S[L.S_WE] - S[L.S_WT]) / (r * m_lock)
-        gap = X[L.X_VTARGET] - S[L.S_WV] * r
-        share = np.clip((gap - dv) / gap, LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high)
-        assert obs[-1] == pytest.approx(share, rel=1e-6, abs=1e-6)
+        assert obs[-1] == pytest.approx(_hand_share(env), rel=1e-6, abs=1e-6)
         shares.append(float(obs[-1]))
     # on the converter the share falls as the gap closes and the engine keeps its slip: it crosses 0 before
     # the target (the engine's momentum alone would then carry the vehicle over the line)
@@ -117,31 +121,23 @@ def test_with_the_engagement_the_share_also_counts_the_locked_acceleration_over_
     # observation's own tractive feature (target gear, locked; a / 5 m/s^2), t_engage the preset's; v6 has
     # the vehicle context between the two entries (on paper-14t here)
     from tcenv.config.presets import load_preset
-    from tcenv.envs.observation import TRACTIVE_OBSERVATION, config_observation_entries
+    from tcenv.envs.observation import config_observation_entries
 
     extra = {"vehicles": None} if env_id.endswith("v6") else {}
     env = _climb_env(env_id, scenario=LIGHTER_CLIMB, lockup_reach_engagement=True, **extra)
     assert env.unwrapped.config.observation_context == env_id.endswith("v6")
-    names = [e.name for e in config_observation_entries(env.unwrapped.config)]
-    col = names.index("accel_locked")
+    entries = config_observation_entries(env.unwrapped.config)
+    col = [e.name for e in entries].index("accel_locked")
     t_engage = load_preset("paper-14t").clutches.lockup_engage_s
     obs, _ = env.reset(seed=0)
-    sim, d = env.unwrapped.core.sim, env.unwrapped.core.sim.driveline
     seen = 0
     for _ in range(12):
         # hold 1st, converter, full throttle (v6's joint index of it: (1 * 2 + 0) * 2 + 1)
         obs, _, terminated, truncated, _ = env.step(5 if env_id.endswith("v6") else np.array([1, 0, 1]))
         if terminated or truncated:
             break
-        S, I, X = sim.S[0], sim.I[0], sim.X[0]
-        i = d.gearbox.overall_ratios[I[L.I_GA] - 1]
-        r, j_e = d.body.wheel_radius, d.engine_node_inertia
-        m_lock = X[L.X_MASS] + (d.body.wheel_inertia + (d.input_inertia + j_e) * i * i) / r ** 2
-        a_locked = obs[col] * TRACTIVE_OBSERVATION[1].scale
-        dv = j_e * i * (S[L.S_WE] - S[L.S_WT]) / (r * m_lock) + a_locked * t_engage
-        gap = X[L.X_VTARGET] - S[L.S_WV] * r
-        share = np.clip((gap - dv) / gap, LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high)
-        assert obs[-1] == pytest.approx(share, rel=1e-5, abs=1e-5)
+        a_locked = obs[col] * entries[col].scale
+        assert obs[-1] == pytest.approx(_hand_share(env, a_locked * t_engage), rel=1e-5, abs=1e-5)
         seen += a_locked > 0.1
     assert seen >= 3  # the added term was not zero along the way
 
