@@ -33,6 +33,8 @@ def gaps(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.n
 
 #: the thresholds of a learning curve's steps-to-within figures: a validation set's mean per-scenario gap (%)
 WITHIN_PCT = (5.0, 2.0, 1.0)
+#: issue 27's stability threshold: every evaluation after the curve's first within it stays within it (%)
+STABILITY_WITHIN_PCT = 2.0
 
 
 def first_within(curve: Sequence[tuple[float, float, float]], pct: float) -> tuple[float, float] | None:
@@ -41,3 +43,14 @@ def first_within(curve: Sequence[tuple[float, float, float]], pct: float) -> tup
     ``curve``: ``(timesteps, wall s, mean per-scenario gap %)`` per evaluation, in order.
     """
     return next(((steps, wall) for steps, wall, gap in curve if gap <= pct), None)
+
+
+def largest_after_first_within(curve: Sequence[tuple[float, float, float]], pct: float) -> float | None:
+    """The largest per-scenario gap (%) of a learning curve's evaluations after its first within ``pct``.
+
+    ``curve`` as ``first_within``'s. None where no evaluation gets within ``pct`` or none comes after it:
+    the curve is stable at ``pct`` where the figure is at most ``pct``.
+    """
+    first = next((i for i, (_, _, gap) in enumerate(curve) if gap <= pct), None)
+    later = [] if first is None else [gap for _, _, gap in curve[first + 1:]]
+    return max(later) if later else None

@@ -10,6 +10,7 @@
     python scripts/from_scratch.py --validate RUN --worst 10    # ... and where their per-scenario gap comes from
     python scripts/from_scratch.py --validate RUN --lockup-within 0.5 [--on default]   # what a last lock-up is worth
     python scripts/from_scratch.py ... --average-weights 0.95   # validate and keep the weights' moving average
+    python scripts/from_scratch.py ... --settle-lr 0.3   # the learning rate x0.3 once validation is within 2 %
 
 No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
 ``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
@@ -43,7 +44,15 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import WITHIN_PCT, first_within, gaps, mean_scenario_gap_pct, scenario_gaps_pct
+from agents.gaps import (
+    STABILITY_WITHIN_PCT,
+    WITHIN_PCT,
+    first_within,
+    gaps,
+    largest_after_first_within,
+    mean_scenario_gap_pct,
+    scenario_gaps_pct,
+)
 from agents.rl.evaluation import policy_times, set_oracle_times
 from agents.rl.selection import SELECT_ON, selection_key
 from agents.rl.validation import (
@@ -280,7 +289,7 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
           hyperparams: Path | None = None, select_on: str = "mean_time",
           timesteps: int | None = None, env_id: str | None = None, native: bool = False,
           final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
-          average_decay: float | None = None) -> dict[str, Any]:
+          average_decay: float | None = None, settle_factor: float | None = None) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
@@ -296,6 +305,10 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     ``average_decay``: validate and keep the exponential moving average of the policy's weights with this
     decay per PPO update (``agents.rl.weight_average``) in place of the live weights; the training is the same,
     and the learning curve has the live weights' figure beside it (``live_validation_mean_scenario_gap_pct``).
+    ``settle_factor``: once a validation figure (the mean per-scenario gap of the weights validated) first gets
+    within ``agents.gaps.STABILITY_WITHIN_PCT``, every later update takes this factor of the learning rate
+    (``agents.rl.settle.SettlingSchedule``); the curve's ``learning_rate`` column and the record's
+    ``settled_at_timesteps`` say when.
     """
     t_start = time.perf_counter()
     import importlib
@@ -341,6 +354,13 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
         average = WeightAverage(model.policy, average_decay)
     else:
         average = None
+    if settle_factor is not None:
+        from agents.rl.settle import SettlingSchedule
+
+        settle = SettlingSchedule(model.lr_schedule, settle_factor)
+        model.lr_schedule = settle  # SB3 reads it at every update (BaseAlgorithm._update_learning_rate)
+    else:
+        settle = None
 
     def save(where: Path) -> None:
         model.save(where / "best_model.zip")
@@ -367,9 +387,13 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
                 if average is not None:  # the live weights' figure beside the average's, for the comparison
                     live = keeper.validation_times(_sb3_policy(self.model, obs_rms, env_config, continuous))
                     also = {"live_validation_mean_scenario_gap_pct": mean_scenario_gap_pct(live, keeper.val_oracle)}
+                if settle is not None:  # the rate the updates up to this evaluation took
+                    also = {**(also or {}), "learning_rate": settle(self.model._current_progress_remaining)}
                 with contextlib.nullcontext() if average is None else average.swapped_in():
-                    keeper.evaluate(self.num_timesteps, _sb3_policy(self.model, obs_rms, env_config, continuous),
-                                    save, also)
+                    row = keeper.evaluate(self.num_timesteps,
+                                          _sb3_policy(self.model, obs_rms, env_config, continuous), save, also)
+                if settle is not None:
+                    settle.observe(row["validation_mean_scenario_gap_pct"], self.num_timesteps)
             return time.perf_counter() < deadline
 
     model.learn(total_timesteps=total, callback=Validate())
@@ -382,7 +406,9 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     about = {"algo": f"sb3-{algo}", "env_id": env_id, "vec_env": "native" if native else "make_vec_env",
              "config_overrides": config or {},
              "hyperparams": str(hyperparams) if hyperparams else RECIPE_FILES.get((algo, env_id), ALGOS[algo][2]),
-             "seed": seed, **({} if average_decay is None else {"weight_average_decay": average_decay})}
+             "seed": seed, **({} if average_decay is None else {"weight_average_decay": average_decay}),
+             **({} if settle is None else {"settle_factor": settle.factor, "settle_within_pct": settle.within_pct,
+                                           "settled_at_timesteps": settle.settled_at})}
     return keeper.finish(load, final_sets, int(model.num_timesteps), about)
 
 
@@ -606,8 +632,9 @@ def summary(root: Path) -> str:
     """Markdown: per recipe (algorithm, env and overrides) the medians over its seeds under ``root``.
 
     Issue 27's columns: steps/s, the steps and minutes to within ``WITHIN_PCT`` on validation (the median
-    where every seed got there, else how many did), and both gap figures on the suites for the models kept
-    by 1 M steps (``--checkpoints``) and at the end.
+    where every seed got there, else how many did), both gap figures on the suites for the models kept
+    by 1 M steps (``--checkpoints``) and at the end, and the stability goal's figure: per seed, the largest
+    validation figure after its first within ``STABILITY_WITHIN_PCT`` ('-' for a seed with none after it).
     """
     groups: dict[str, list[tuple[dict[str, Any], list[tuple[float, float, float]]]]] = {}
     for run, r in _records(root):
@@ -627,8 +654,9 @@ def summary(root: Path) -> str:
                 f"{med([g['mean_scenario_gap_pct'] for g in got]):+.2f} %")
 
     lines = ["| recipe | env | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation) | "
-             "validation, kept | at 1 M steps: default | held-out | at the end: default | held-out | test |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "validation, kept | at 1 M steps: default | held-out | at the end: default | held-out | test | "
+             f"largest later gap after the first within {STABILITY_WITHIN_PCT:g} %, per seed |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label, runs in groups.items():
         within = []
         for pct in WITHIN_PCT:
@@ -637,6 +665,8 @@ def summary(root: Path) -> str:
             within.append(f"{med([h[0] for h in ok]) / 1e6:.1f} M, {med([h[1] for h in ok]) / 60:.1f} min"
                           if len(ok) == len(hits) else f"{len(ok)} of {len(hits)} seeds")
         records = [r for r, _ in runs]
+        later = [largest_after_first_within(curve, STABILITY_WITHIN_PCT) for _, curve in runs]
+        stability = " / ".join("-" if x is None else f"{x:.2f}" for x in later) + " %"
         at_1m = [next((c["suites"] for c in r.get("checkpoints", []) if c["budget_timesteps"] == 1_000_000), {})
                  for r in records]
         lines.append(f"| {label} | {len(runs)} | {med([r['timesteps'] / r['train_wall_s'] for r in records]):.0f} | "
@@ -644,7 +674,7 @@ def summary(root: Path) -> str:
                      f"{med([r['validation_best_mean_scenario_gap_pct'] for r in records]):+.2f} % | "
                      + " | ".join([suite_cell(at_1m, n) for n in ("default", "heldout")]
                                   + [suite_cell([r["suites"] for r in records], n)
-                                     for n in ("default", "heldout", "test")]) + " |")
+                                     for n in ("default", "heldout", "test")] + [stability]) + " |")
     return "\n".join(lines)
 
 
@@ -667,6 +697,8 @@ def _algo_label(record: dict[str, Any]) -> str:
         label += f" ({Path(hp).stem})"
     if record.get("weight_average_decay") is not None:
         label += f" (weight average {record['weight_average_decay']:g})"
+    if record.get("settle_factor") is not None:
+        label += f" (learning rate x{record['settle_factor']:g} within {record['settle_within_pct']:g} %)"
     return label
 
 
@@ -741,6 +773,9 @@ def main() -> None:
     ap.add_argument("--average-weights", type=float, default=None, metavar="DECAY",
                     help="validate and keep the moving average of the policy's weights, DECAY per PPO update "
                          "(e.g. 0.95; agents.rl.weight_average), in place of the live weights")
+    ap.add_argument("--settle-lr", type=float, default=None, metavar="FACTOR",
+                    help="once a validation figure first gets within 2 %% of the oracle, every later update takes "
+                         "FACTOR of the learning rate (e.g. 0.3; agents.rl.settle)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -785,7 +820,8 @@ def main() -> None:
     rec = train(args.algo, args.seed, args.minutes, args.eval_every,
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
                 args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native,
-                _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.average_weights)
+                _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.average_weights,
+                args.settle_lr)
     print(json.dumps(rec, indent=2))
 
 

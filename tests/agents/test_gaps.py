@@ -2,7 +2,13 @@
 
 import pytest
 
-from agents.gaps import gap_of_mean_time_pct, gaps, mean_scenario_gap_pct, scenario_gaps_pct
+from agents.gaps import (
+    gap_of_mean_time_pct,
+    gaps,
+    largest_after_first_within,
+    mean_scenario_gap_pct,
+    scenario_gaps_pct,
+)
 
 
 def test_a_short_scenario_counts_as_much_as_a_long_one():
@@ -19,3 +25,11 @@ def test_a_short_scenario_counts_as_much_as_a_long_one():
 
 def test_equal_times_have_no_gap():
     assert gap_of_mean_time_pct([3.0, 7.0], [3.0, 7.0]) == 0.0 == mean_scenario_gap_pct([3.0, 7.0], [3.0, 7.0])
+
+
+def test_largest_after_first_within_reads_only_the_evaluations_after_the_first_within():
+    curve = [(1, 1, 9.0), (2, 2, 1.9), (3, 3, 2.4), (4, 4, 1.0), (5, 5, 2.1)]
+    assert largest_after_first_within(curve, 2.0) == 2.4  # the 9 % before the first within 2 % does not count
+    assert largest_after_first_within(curve, 1.0) == 2.1
+    assert largest_after_first_within(curve, 0.5) is None  # never within 0.5 %
+    assert largest_after_first_within(curve[:2], 2.0) is None  # nothing after it

@@ -237,6 +237,44 @@ def test_train_validates_and_keeps_the_weight_average_and_trains_on_the_live_wei
     assert any(not torch.allclose(kept[k], after[1][k]) for k in params)
 
 
+def test_train_settles_the_learning_rate_after_the_first_validation_within_2_pct(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+
+    from agents.rl.validation import EvaluationSet
+    from tcenv.config.presets import load_preset
+    from tcenv.config.scenario import Scenario
+
+    fs = _script()
+    hp = tmp_path / "tiny.yml"
+    hp.write_text("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 256\n  policy: 'MlpPolicy'\n"
+                  "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n  batch_size: 64\n"
+                  "  learning_rate: 0.001\n")
+    monkeypatch.setattr(fs, "evaluation_set", lambda config: EvaluationSet.on_vehicle(
+        "validation", load_preset("paper-14t"), [Scenario(target_speed_kmh=10.0)]))
+    monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array([2.0]))
+    # the evaluations at 64, 128, 192 and 256 steps: +10 %, +1.5 % (the first within 2 %), +10 %, +5 %
+    scripted = iter(np.array([t]) for t in (2.2, 2.03, 2.2, 2.1))
+    monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
+    rates = []
+    ppo_train = PPO.train
+
+    def recorded_train(self):
+        ppo_train(self)  # SB3 sets the optimizer's rate from lr_schedule at the start of each update
+        rates.append(self.policy.optimizer.param_groups[0]["lr"])
+
+    monkeypatch.setattr(PPO, "train", recorded_train)
+    rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on="mean_scenario_gap",
+                   checkpoints=(), settle_factor=0.25)
+    # the first update follows the +10 % evaluation, the three after it the +1.5 % one and later
+    assert rates == pytest.approx([1e-3, 2.5e-4, 2.5e-4, 2.5e-4])
+    assert (rec["settle_factor"], rec["settle_within_pct"], rec["settled_at_timesteps"]) == (0.25, 2.0, 128)
+    rows = (tmp_path / "run" / "learning_curve.csv").read_text().splitlines()
+    assert rows[0].endswith(",learning_rate")
+    assert [float(r.split(",")[-1]) for r in rows[1:]] == pytest.approx([1e-3, 1e-3, 2.5e-4, 2.5e-4])
+    assert fs._algo_label(rec).endswith("(learning rate x0.25 within 2 %)")
+
+
 def test_breakdown_bands_the_per_scenario_gaps_by_the_oracles_time_and_lists_the_worst():
     from tcenv.config.scenario import Scenario
 
@@ -335,8 +373,8 @@ def test_summary_gives_each_recipes_medians_over_its_seeds(tmp_path):
         return {"gap_mean_time_pct": gap, "mean_scenario_gap_pct": 2.0 * gap, "failed": 0}
 
     # three seeds of one recipe: validation curves (timesteps, wall s, per-scenario gap %) and final figures
-    curves = {0: [(2e5, 60, 9.0), (4e5, 120, 4.0), (6e5, 180, 1.5)], 1: [(2e5, 30, 4.5), (4e5, 60, 1.9)],
-              2: [(2e5, 90, 6.0), (4e5, 180, 3.0), (6e5, 270, 0.9)]}
+    curves = {0: [(2e5, 60, 9.0), (4e5, 120, 4.0), (6e5, 180, 1.5), (8e5, 240, 2.5), (1e6, 300, 1.2)],
+              1: [(2e5, 30, 4.5), (4e5, 60, 1.9)], 2: [(2e5, 90, 6.0), (4e5, 180, 3.0), (6e5, 270, 0.9)]}
     for seed, curve in curves.items():
         run = tmp_path / f"s{seed}"
         run.mkdir()
@@ -350,6 +388,7 @@ def test_summary_gives_each_recipes_medians_over_its_seeds(tmp_path):
              "checkpoints": [{"budget_timesteps": 1_000_000, "suites": {"default": figures(5.0 + seed)}}]}))
     row = fs.summary(tmp_path).splitlines()[2]
     # steps/s 1000, 2000, 3000; within 5 % at 0.4, 0.2 and 0.4 M steps (2, 0.5 and 3 min); within 2 % all
-    # three (0.6, 0.4, 0.6 M); within 1 % one of three; at 1 M steps only the default suite was run
+    # three (0.6, 0.4, 0.6 M); within 1 % one of three; at 1 M steps only the default suite was run; after
+    # its first within 2 % seed 0 goes back to 2.5 %, the others have no later evaluation
     assert row == ("| sb3-ppo | v3 action_shape=joint | 3 | 2000 | 0.4 M, 2.0 min / 0.6 M, 3.0 min / 1 of 3 seeds | "
-                   "+1.50 % | +6.00 % / +12.00 % | - | +2.00 % / +4.00 % | +2.00 % / +4.00 % | - |")
+                   "+1.20 % | +6.00 % / +12.00 % | - | +2.00 % / +4.00 % | +2.00 % / +4.00 % | - | 2.50 / - / - % |")
