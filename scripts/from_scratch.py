@@ -11,6 +11,7 @@
     python scripts/from_scratch.py --validate RUN --lockup-within 0.5 [--on default]   # what a last lock-up is worth
     python scripts/from_scratch.py ... --average-weights 0.95   # validate and keep the weights' moving average
     python scripts/from_scratch.py ... --settle-lr 0.3   # the learning rate x0.3 once validation is within 2 %
+    python scripts/from_scratch.py ... --settle-ent 0    # ... or no entropy bonus from then on
 
 No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
 ``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
@@ -289,7 +290,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
           hyperparams: Path | None = None, select_on: str = "mean_time",
           timesteps: int | None = None, env_id: str | None = None, native: bool = False,
           final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
-          average_decay: float | None = None, settle_factor: float | None = None) -> dict[str, Any]:
+          average_decay: float | None = None, settle: tuple[float, float] | None = None
+          ) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
@@ -305,10 +307,10 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     ``average_decay``: validate and keep the exponential moving average of the policy's weights with this
     decay per PPO update (``agents.rl.weight_average``) in place of the live weights; the training is the same,
     and the learning curve has the live weights' figure beside it (``live_validation_mean_scenario_gap_pct``).
-    ``settle_factor``: once a validation figure (the mean per-scenario gap of the weights validated) first gets
-    within ``agents.gaps.STABILITY_WITHIN_PCT``, every later update takes this factor of the learning rate
-    (``agents.rl.settle.SettlingSchedule``); the curve's ``learning_rate`` column and the record's
-    ``settled_at_timesteps`` say when.
+    ``settle``: ``(lr_factor, ent_factor)``; once a validation figure (the mean per-scenario gap of the weights
+    validated) first gets within ``agents.gaps.STABILITY_WITHIN_PCT``, every later update takes these factors
+    of the learning rate and of the entropy coefficient (``agents.rl.settle.Settle``); the curve's
+    ``learning_rate`` and ``ent_coef`` columns and the record's ``settled_at_timesteps`` say when.
     """
     t_start = time.perf_counter()
     import importlib
@@ -354,13 +356,14 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
         average = WeightAverage(model.policy, average_decay)
     else:
         average = None
-    if settle_factor is not None:
-        from agents.rl.settle import SettlingSchedule
+    if settle is not None:
+        from agents.rl.settle import Settle
 
-        settle = SettlingSchedule(model.lr_schedule, settle_factor)
-        model.lr_schedule = settle  # SB3 reads it at every update (BaseAlgorithm._update_learning_rate)
+        settling: Settle | None = Settle(*settle)
+        model.lr_schedule = settling.schedule(model.lr_schedule)  # read at every update (_update_learning_rate)
+        ent_coef = float(model.ent_coef)
     else:
-        settle = None
+        settling = None
 
     def save(where: Path) -> None:
         model.save(where / "best_model.zip")
@@ -387,13 +390,15 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
                 if average is not None:  # the live weights' figure beside the average's, for the comparison
                     live = keeper.validation_times(_sb3_policy(self.model, obs_rms, env_config, continuous))
                     also = {"live_validation_mean_scenario_gap_pct": mean_scenario_gap_pct(live, keeper.val_oracle)}
-                if settle is not None:  # the rate the updates up to this evaluation took
-                    also = {**(also or {}), "learning_rate": settle(self.model._current_progress_remaining)}
+                if settling is not None:  # the settings the updates up to this evaluation took
+                    also = {**(also or {}), "learning_rate": self.model.lr_schedule(
+                        self.model._current_progress_remaining), "ent_coef": float(self.model.ent_coef)}
                 with contextlib.nullcontext() if average is None else average.swapped_in():
                     row = keeper.evaluate(self.num_timesteps,
                                           _sb3_policy(self.model, obs_rms, env_config, continuous), save, also)
-                if settle is not None:
-                    settle.observe(row["validation_mean_scenario_gap_pct"], self.num_timesteps)
+                if settling is not None and settling.observe(row["validation_mean_scenario_gap_pct"],
+                                                             self.num_timesteps):
+                    self.model.ent_coef = settling.ent_coef(ent_coef)  # PPO.train reads the attribute
             return time.perf_counter() < deadline
 
     model.learn(total_timesteps=total, callback=Validate())
@@ -407,8 +412,9 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
              "config_overrides": config or {},
              "hyperparams": str(hyperparams) if hyperparams else RECIPE_FILES.get((algo, env_id), ALGOS[algo][2]),
              "seed": seed, **({} if average_decay is None else {"weight_average_decay": average_decay}),
-             **({} if settle is None else {"settle_factor": settle.factor, "settle_within_pct": settle.within_pct,
-                                           "settled_at_timesteps": settle.settled_at})}
+             **({} if settling is None else {
+                 "settle_lr_factor": settling.lr_factor, "settle_ent_factor": settling.ent_factor,
+                 "settle_within_pct": settling.within_pct, "settled_at_timesteps": settling.settled_at})}
     return keeper.finish(load, final_sets, int(model.num_timesteps), about)
 
 
@@ -697,8 +703,10 @@ def _algo_label(record: dict[str, Any]) -> str:
         label += f" ({Path(hp).stem})"
     if record.get("weight_average_decay") is not None:
         label += f" (weight average {record['weight_average_decay']:g})"
-    if record.get("settle_factor") is not None:
-        label += f" (learning rate x{record['settle_factor']:g} within {record['settle_within_pct']:g} %)"
+    if record.get("settle_within_pct") is not None:
+        factors = [f"{what} x{record[key]:g}" for what, key in (("learning rate", "settle_lr_factor"),
+                                                                ("entropy", "settle_ent_factor")) if record[key] != 1]
+        label += f" ({', '.join(factors)} within {record['settle_within_pct']:g} %)"
     return label
 
 
@@ -776,6 +784,8 @@ def main() -> None:
     ap.add_argument("--settle-lr", type=float, default=None, metavar="FACTOR",
                     help="once a validation figure first gets within 2 %% of the oracle, every later update takes "
                          "FACTOR of the learning rate (e.g. 0.3; agents.rl.settle)")
+    ap.add_argument("--settle-ent", type=float, default=None, metavar="FACTOR",
+                    help="... and FACTOR of the entropy coefficient (e.g. 0: no entropy bonus once within 2 %%)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -821,7 +831,9 @@ def main() -> None:
                 args.out / (args.name or f"sb3-{args.algo}-seed{args.seed}"), args.config, args.hyperparams,
                 args.select_on, None if args.timesteps is None else int(args.timesteps), args.env_id, args.native,
                 _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.average_weights,
-                args.settle_lr)
+                None if args.settle_lr is None and args.settle_ent is None
+                else (1.0 if args.settle_lr is None else args.settle_lr,
+                      1.0 if args.settle_ent is None else args.settle_ent))
     print(json.dumps(rec, indent=2))
 
 

@@ -248,7 +248,7 @@ def test_train_settles_the_learning_rate_after_the_first_validation_within_2_pct
     hp = tmp_path / "tiny.yml"
     hp.write_text("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 256\n  policy: 'MlpPolicy'\n"
                   "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n  batch_size: 64\n"
-                  "  learning_rate: 0.001\n")
+                  "  learning_rate: 0.001\n  ent_coef: 0.01\n")
     monkeypatch.setattr(fs, "evaluation_set", lambda config: EvaluationSet.on_vehicle(
         "validation", load_preset("paper-14t"), [Scenario(target_speed_kmh=10.0)]))
     monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array([2.0]))
@@ -256,23 +256,27 @@ def test_train_settles_the_learning_rate_after_the_first_validation_within_2_pct
     scripted = iter(np.array([t]) for t in (2.2, 2.03, 2.2, 2.1))
     monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
-    rates = []
+    rates, ent = [], []
     ppo_train = PPO.train
 
     def recorded_train(self):
         ppo_train(self)  # SB3 sets the optimizer's rate from lr_schedule at the start of each update
         rates.append(self.policy.optimizer.param_groups[0]["lr"])
+        ent.append(self.ent_coef)
 
     monkeypatch.setattr(PPO, "train", recorded_train)
     rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on="mean_scenario_gap",
-                   checkpoints=(), settle_factor=0.25)
+                   checkpoints=(), settle=(0.25, 0.0))
     # the first update follows the +10 % evaluation, the three after it the +1.5 % one and later
-    assert rates == pytest.approx([1e-3, 2.5e-4, 2.5e-4, 2.5e-4])
-    assert (rec["settle_factor"], rec["settle_within_pct"], rec["settled_at_timesteps"]) == (0.25, 2.0, 128)
+    assert rates == pytest.approx([1e-3, 2.5e-4, 2.5e-4, 2.5e-4]) and ent == [0.01, 0.0, 0.0, 0.0]
+    assert (rec["settle_lr_factor"], rec["settle_ent_factor"], rec["settle_within_pct"],
+            rec["settled_at_timesteps"]) == (0.25, 0.0, 2.0, 128)
     rows = (tmp_path / "run" / "learning_curve.csv").read_text().splitlines()
-    assert rows[0].endswith(",learning_rate")
-    assert [float(r.split(",")[-1]) for r in rows[1:]] == pytest.approx([1e-3, 1e-3, 2.5e-4, 2.5e-4])
-    assert fs._algo_label(rec).endswith("(learning rate x0.25 within 2 %)")
+    assert rows[0].endswith(",learning_rate,ent_coef")
+    assert [float(x) for r in rows[1:] for x in r.split(",")[-2:]] == pytest.approx(
+        [1e-3, 0.01, 1e-3, 0.01, 2.5e-4, 0.0, 2.5e-4, 0.0])
+    assert fs._algo_label(rec).endswith("(learning rate x0.25, entropy x0 within 2 %)")
+    assert fs._algo_label({**rec, "settle_lr_factor": 1.0}).endswith("(entropy x0 within 2 %)")
 
 
 def test_breakdown_bands_the_per_scenario_gaps_by_the_oracles_time_and_lists_the_worst():
