@@ -13,6 +13,11 @@ but it also holds near-tied actions near-tied, and the deterministic policy that
 argmax, which flips between tied actions from one update to the next. Once the policy drives within 2 % of
 the oracle there is no collapse left to prevent.
 
+Measured on the recipe (docs/results.md 0.21.0): the first figure within 2 % is a dip, and the jump after it
+comes whatever the next updates' rate or bonus; alone neither settling meets the goal. With a learning rate
+of 1e-3 until then and the weights' average (``agents.rl.weight_average``) it holds in two seeds of three.
+An option, not the recipe.
+
 ``Settle`` is the trigger (``observe`` takes each validation figure); ``Settle.schedule`` wraps an SB3
 learning-rate schedule (a callable of the progress remaining, 1 -> 0, as ``BaseAlgorithm.lr_schedule``),
 which the algorithm applies at each update; ``Settle.ent_coef`` is the coefficient to set after the trigger.

@@ -28,6 +28,23 @@ def test_v3s_recipe_file_has_v1s_settings():
         assert fs.hyperparameters("ppo", env_id=env_id) == v3
 
 
+def test_the_rate_ablation_changes_the_rate_only_and_every_ablation_file_holds_ppos_keys():
+    import yaml
+    from stable_baselines3 import PPO
+
+    fs = _script()
+    recipe = fs.hyperparameters("ppo", env_id="tcenv/Acceleration-v3")
+    lr = fs.hyperparameters("ppo", ROOT / "agents/rl/hyperparams/ablations/v3_lr_1e-3.yml", "tcenv/Acceleration-v3")
+    assert {k: v for k, v in lr.items() if recipe.get(k) != v} == {"learning_rate": 1e-3}
+    # every ablation file is an RL Zoo entry whose keys SB3's PPO takes (the vector size, length, policy and
+    # normalisation are RL Zoo's own keys)
+    accepted = set(inspect.signature(PPO).parameters)
+    zoo_keys = {"n_envs", "n_timesteps", "policy", "normalize", "env_kwargs"}
+    for path in sorted((ROOT / "agents/rl/hyperparams/ablations").glob("*.yml")):
+        for env_id, entry in yaml.safe_load(path.read_text()).items():
+            assert set(entry) - zoo_keys <= accepted, (path.name, env_id)
+
+
 def test_checkpoints_are_checked():
     fs = _script()
     assert fs._checkpoints("1e6, 2e6") == (1_000_000, 2_000_000) and fs._checkpoints("") == ()
