@@ -312,6 +312,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     of the learning rate and of the entropy coefficient (``agents.rl.settle.Settle``); the curve's
     ``learning_rate`` and ``ent_coef`` columns and the record's ``settled_at_timesteps`` say when.
     """
+    if settle is not None and algo == "sac":  # SAC tunes its entropy coefficient itself ("auto")
+        raise ValueError("settle: an option of PPO's (ppo, ppo_mask), not of sac")
     t_start = time.perf_counter()
     import importlib
 
@@ -785,7 +787,9 @@ def main() -> None:
                     help="once a validation figure first gets within 2 %% of the oracle, every later update takes "
                          "FACTOR of the learning rate (e.g. 0.3; agents.rl.settle)")
     ap.add_argument("--settle-ent", type=float, default=None, metavar="FACTOR",
-                    help="... and FACTOR of the entropy coefficient (e.g. 0: no entropy bonus once within 2 %%)")
+                    help="once a validation figure first gets within 2 %% of the oracle, every later update takes "
+                         "FACTOR of the entropy coefficient (e.g. 0: no entropy bonus from then on; with --settle-lr "
+                         "both; ppo and ppo_mask)")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")

@@ -294,6 +294,8 @@ def test_train_settles_the_learning_rate_after_the_first_validation_within_2_pct
         [1e-3, 0.01, 1e-3, 0.01, 2.5e-4, 0.0, 2.5e-4, 0.0])
     assert fs._algo_label(rec).endswith("(learning rate x0.25, entropy x0 within 2 %)")
     assert fs._algo_label({**rec, "settle_lr_factor": 1.0}).endswith("(entropy x0 within 2 %)")
+    with pytest.raises(ValueError, match="settle: an option of PPO's"):  # SAC tunes its own entropy
+        fs.train("sac", 0, 10.0, 64, tmp_path / "sac", settle=(0.5, 1.0))
 
 
 def test_breakdown_bands_the_per_scenario_gaps_by_the_oracles_time_and_lists_the_worst():
