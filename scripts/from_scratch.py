@@ -642,7 +642,8 @@ def summary(root: Path) -> str:
     Issue 27's columns: steps/s, the steps and minutes to within ``WITHIN_PCT`` on validation (the median
     where every seed got there, else how many did), both gap figures on the suites for the models kept
     by 1 M steps (``--checkpoints``) and at the end, and the stability goal's figure: per seed, the largest
-    validation figure after its first within ``STABILITY_WITHIN_PCT`` ('-' for a seed with none after it).
+    validation figure after its first within ``STABILITY_WITHIN_PCT`` ('-' for a seed never within it, or
+    with no evaluation after it).
     """
     groups: dict[str, list[tuple[dict[str, Any], list[tuple[float, float, float]]]]] = {}
     for run, r in _records(root):
