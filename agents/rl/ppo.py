@@ -20,7 +20,7 @@ import numpy as np
 from agents.base import Policy
 from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
-from tcenv.envs.actions import decode_actions, decode_for_readout, relative_to_absolute
+from tcenv.envs.actions import decode_actions, decode_for_readout, lockup_delays, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import ObservationBuilder, config_observation_entries
@@ -101,6 +101,8 @@ class PPOPolicy(Policy):
         self._observer: ObservationBuilder | None = None
         self._next_decision_s: np.ndarray = np.zeros(0)
         self._held: np.ndarray | None = None  # the commands of the latest decision, per vehicle
+        self._lockup_from_s: np.ndarray = np.zeros(0)  # per vehicle, when its held lock-up command takes effect
+        self._lockup_before: np.ndarray = np.zeros(0)  # and the lock-up command until then
 
     @classmethod
     def from_model(cls, model: Any, obs_rms: Any, env_config: EnvConfig, meta: dict[str, Any] | None = None,
@@ -110,6 +112,7 @@ class PPOPolicy(Policy):
         pol.path = path  # None: a model in memory, with no files to fingerprint
         pol.model, pol.obs_rms, pol.env_config, pol._sim, pol._observer = model, obs_rms, env_config, None, None
         pol._next_decision_s, pol._held = np.zeros(0), None
+        pol._lockup_from_s, pol._lockup_before = np.zeros(0), np.zeros(0)
         pol.meta = dict(meta or {})
         return pol
 
@@ -154,6 +157,10 @@ class PPOPolicy(Policy):
         # whatever the period the simulator is driven at (the benchmark's 0.1 s; v3 trains at 0.5 s)
         self._next_decision_s = np.zeros(sim.n)
         self._held = None
+        # with engage offsets (EnvConfig.lockup_engage_offsets_s) a decision's lock-up command takes effect from
+        # its offset; until then the previous command stays, as in the env
+        self._lockup_from_s = np.zeros(sim.n)
+        self._lockup_before = np.zeros(sim.n)
 
     def observe(self, sim: Simulator) -> np.ndarray:
         if self._observer is None:
@@ -168,16 +175,32 @@ class PPOPolicy(Policy):
             raise RuntimeError("PPOPolicy.act before reset(sim)")
         due = readout.time >= self._next_decision_s - DECISION_TOLERANCE_S
         if self._held is not None and not np.any(due):
-            return self._held.copy()
-        u = self._decide(readout)
+            return self._held_now(readout.time)
+        u, delays = self._decide(readout)
         if self._held is None:
             self._held = u
         self._held[due] = u[due]
         self._next_decision_s[due] = readout.time[due] + self.env_config.control_period_s
-        return self._held.copy()
+        if delays is not None:
+            period = self.env_config.command_period_s or self.env_config.control_period_s
+            self._lockup_before[due] = readout.lockup_command[due]
+            self._lockup_from_s[due] = readout.time[due] + delays[due] * period
+        return self._held_now(readout.time)
 
-    def _decide(self, readout: Readout) -> np.ndarray:
-        """The model's commands ``[gear, lock-up, throttle]`` for every vehicle from the state now."""
+    def _held_now(self, time_s: np.ndarray) -> np.ndarray:
+        """The held commands at ``time_s``, each lock-up command only from its engage offset on."""
+        assert self._held is not None
+        u = self._held.copy()
+        waiting = time_s < self._lockup_from_s - DECISION_TOLERANCE_S
+        if np.any(waiting):
+            u[waiting, 1] = self._lockup_before[waiting]
+        return u
+
+    def _decide(self, readout: Readout) -> tuple[np.ndarray, np.ndarray | None]:
+        """The model's commands ``[gear, lock-up, throttle]`` for every vehicle from the state now.
+
+        And the command periods before each lock-up command takes effect (``lockup_delays``; None: none).
+        """
         assert self._sim is not None
         kwargs: dict[str, Any] = {}
         if self._masked:
@@ -185,17 +208,21 @@ class PPOPolicy(Policy):
             # fall on a masked action (its logit was never trained), which the simulator refuses, a hold
             kwargs["action_masks"] = action_masks(self._sim, self.env_config.throttle_levels,
                                                   self.env_config.gear_action, self.env_config.lockup_action,
-                                                  self.env_config.action_shape)
+                                                  self.env_config.action_shape,
+                                                  len(self.env_config.lockup_engage_offsets_s))
         action, _ = self.model.predict(self.observe(self._sim), deterministic=True, **kwargs)
         # one joint index per vehicle, or its three components
         a = np.asarray(action).reshape(-1) if self.env_config.action_shape == "joint" else \
             np.asarray(action).reshape(-1, 3)
         if self.meta.get("relative_gear", False) and self.env_config.gear_action == "absolute":
             # a 0.3 model: the SB3 adapter turned its relative gears into absolute ones from the target gear
-            return decode_actions(relative_to_absolute(a, readout.target_gear), False, self.env_config.throttle_levels)
+            return decode_actions(relative_to_absolute(a, readout.target_gear), False,
+                                  self.env_config.throttle_levels), None
         # a v1 model's relative gear steps from the gear the simulator heads for, as in the env; a model of a
         # Continuous id (SAC, say; ``meta["continuous"]``) acts in its Box
-        return decode_for_readout(a, bool(self.meta.get("continuous", False)), self.env_config, readout)
+        continuous = bool(self.meta.get("continuous", False))
+        return (decode_for_readout(a, continuous, self.env_config, readout),
+                None if continuous else lockup_delays(a, self.env_config))
 
 
 def load_ppo_policy(path: str | Path | None = None) -> PPOPolicy:

@@ -46,7 +46,10 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     throttle ``(a2 + 1)/2``. ``action_shape="joint"`` (opt-in, discrete ids) gives ``Discrete(G * C * K)``
     instead, one index per combination, ``index = (gear * C + lock-up) * K + throttle level`` in the
     components above (``tcenv.envs.actions.joint_to_factored``; ``action_masks()`` then has G * C * K
-    entries). NaN, infinity, a wrong shape or (discrete)
+    entries). ``lockup_engage_offsets_s`` (opt-in; discrete ids, absolute lock-up, a command period) gives
+    the lock-up component C = 1 + its length: 0 released, then 1, 2, ... engaged from each offset into the
+    control period (0.0, 0.1, ... s), the previous lock-up command holding until then, so that a 0.5 s
+    policy closes the clutch on the 0.1 s grid. NaN, infinity, a wrong shape or (discrete)
     a value that is not an integer of the space raise ``ValueError`` naming the action and the space.
 
     ## Transmission controller protections

@@ -3,7 +3,9 @@
 Also the one home of the joint action (one index per combination of the components,
 ``EnvConfig.action_shape = "joint"``), of the relative gear action (down / hold / up from the current
 target gear), which the Stable-Baselines3 adapter and the imitation warm start use, and of the relative
-lock-up action (release / hold / engage from the current lock-up command).
+lock-up action (release / hold / engage from the current lock-up command), and of the engage offsets
+(``EnvConfig.lockup_engage_offsets_s``: the absolute lock-up component's engaged values, each taking effect
+a number of command periods into the control period, ``lockup_delays``).
 """
 
 from __future__ import annotations
@@ -34,29 +36,43 @@ def gear_choices(gear_action: str) -> int:
     return N_RELATIVE if gear_action == "relative" else N_GEARS
 
 
-def lockup_choices(lockup_action: str) -> int:
-    """How many values the discrete lock-up component has: released / engaged, or release / hold / engage."""
-    return N_RELATIVE if lockup_action == "relative" else N_LOCKUP_ABSOLUTE
+def lockup_choices(lockup_action: str, engage_offsets: int = 1) -> int:
+    """How many values the discrete lock-up component has: released / engaged, or release / hold / engage.
+
+    ``engage_offsets``: how many engaged values the absolute component has (``EnvConfig.lockup_engage_offsets_s``).
+    """
+    return N_RELATIVE if lockup_action == "relative" else N_LOCKUP_ABSOLUTE - 1 + int(engage_offsets)
 
 
-def action_nvec(throttle_levels: int, gear_action: str = "absolute", lockup_action: str = "absolute"
-                ) -> tuple[int, int, int]:
+def action_nvec(throttle_levels: int, gear_action: str = "absolute", lockup_action: str = "absolute",
+                engage_offsets: int = 1) -> tuple[int, int, int]:
     """The sizes of the discrete components: (gear, lock-up, throttle level)."""
-    return gear_choices(gear_action), lockup_choices(lockup_action), int(throttle_levels)
+    return gear_choices(gear_action), lockup_choices(lockup_action, engage_offsets), int(throttle_levels)
+
+
+def config_nvec(config: EnvConfig) -> tuple[int, int, int]:
+    """``action_nvec`` of an env config."""
+    return action_nvec(config.throttle_levels, config.gear_action, config.lockup_action,
+                       len(config.lockup_engage_offsets_s))
 
 
 def action_space(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
-                 lockup_action: str = "absolute", action_shape: str = "factored") -> spaces.Space:
+                 lockup_action: str = "absolute", action_shape: str = "factored", engage_offsets: int = 1
+                 ) -> spaces.Space:
     """``MultiDiscrete([6 or 3, 2 or 3, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``.
 
     ``action_shape="joint"``: ``Discrete(G * C * K)``, one index per combination (``joint_to_factored``).
+    ``engage_offsets``: the absolute lock-up component's engaged values (C = 1 + engage_offsets).
     """
     if continuous:
         if action_shape == "joint":
             raise ConfigError("env.action_shape = 'joint' needs a discrete id: the Continuous ids act in a Box "
                               "(allowed: 'factored')")
+        if engage_offsets != 1:
+            raise ConfigError("env.lockup_engage_offsets_s needs a discrete id: the Continuous ids act in a Box "
+                              "(allowed: [0.0])")
         return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
-    nvec = action_nvec(throttle_levels, gear_action, lockup_action)
+    nvec = action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets)
     if action_shape == "joint":
         return spaces.Discrete(math.prod(nvec))
     return spaces.MultiDiscrete(list(nvec))
@@ -122,19 +138,22 @@ def absolute_to_relative_lockup(lockup: np.ndarray, current_lockup: np.ndarray) 
 
 
 def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
-                lockup_action: str = "absolute") -> str:
+                lockup_action: str = "absolute", engage_offsets: int = 1) -> str:
     if continuous:
         return "Box(-1, 1, (3,)), finite"
-    return (f"MultiDiscrete([{gear_choices(gear_action)}, {lockup_choices(lockup_action)}, {throttle_levels}]), "
-            f"integers")
+    return (f"MultiDiscrete([{gear_choices(gear_action)}, {lockup_choices(lockup_action, engage_offsets)}, "
+            f"{throttle_levels}]), integers")
 
 
 def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str = "absolute",
                    target_gear: np.ndarray | None = None, lockup_action: str = "absolute",
-                   lockup_command: np.ndarray | None = None, action_shape: str = "factored") -> np.ndarray:
+                   lockup_command: np.ndarray | None = None, action_shape: str = "factored",
+                   engage_offsets: int = 1) -> np.ndarray:
     """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3).
 
     ``action_shape="joint"``: actions (N,) of ``Discrete(G * C * K)``, decoded as their factored triples.
+    ``engage_offsets``: the absolute lock-up component's engaged values; each is the command 1 (when it takes
+    effect is ``lockup_delays``'s).
 
     ``gear_action="relative"``: the gear component is down / hold / up from ``target_gear`` (N,), in
     the continuous space ``a0 < -1/3`` / between / ``a0 > 1/3``. ``lockup_action="relative"``: the
@@ -144,8 +163,8 @@ def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, 
     outside [-1, 1] are clipped to the box.
     """
     if action_shape == "joint":
-        actions = joint_to_factored(actions, action_nvec(throttle_levels, gear_action, lockup_action))
-    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action, lockup_action)
+        actions = joint_to_factored(actions, action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets))
+    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action, lockup_action, engage_offsets)
     if gear_action == "relative":
         commands[:, 0] = relative_to_absolute_gear(commands[:, 0], np.asarray(target_gear))
     if lockup_action == "relative":
@@ -160,7 +179,35 @@ def decode_for_readout(actions: np.ndarray, continuous: bool, config: EnvConfig,
     simulator's: the gear it heads for (``pending_gear``) and the lock-up command.
     """
     return decode_actions(actions, continuous, config.throttle_levels, config.gear_action, readout.pending_gear,
-                          config.lockup_action, readout.lockup_command, config.action_shape)
+                          config.lockup_action, readout.lockup_command, config.action_shape,
+                          len(config.lockup_engage_offsets_s))
+
+
+def lockup_delay_periods(config: EnvConfig) -> np.ndarray:
+    """Per value of the absolute lock-up component, the command periods before it takes effect (int array).
+
+    Released from the period's start, then engaged from each of ``config.lockup_engage_offsets_s``; until
+    then the previous lock-up command stays.
+    """
+    offsets = config.lockup_engage_offsets_s
+    period = config.command_period_s or config.control_period_s
+    return np.array([0, *(round(t / period) for t in offsets)], dtype=np.int64)
+
+
+def lockup_delays(actions: np.ndarray, config: EnvConfig) -> np.ndarray | None:
+    """(N,) command periods before each action's lock-up command takes effect; None with one engage offset.
+
+    ``actions``: valid discrete actions of the config's space (decoded by ``decode_actions`` first, which
+    names a bad one).
+    """
+    if len(config.lockup_engage_offsets_s) == 1:
+        return None
+    a = np.asarray(actions)
+    if config.action_shape == "joint":
+        values = joint_to_factored(a, config_nvec(config))[:, 1]
+    else:
+        values = a.reshape(-1, 3)[:, 1].astype(np.int64)
+    return lockup_delay_periods(config)[values]
 
 
 def _relative_from_box(a0: np.ndarray) -> np.ndarray:
@@ -172,12 +219,13 @@ def _relative_from_box_one(a: float) -> float:
 
 
 def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str,
-                     lockup_action: str) -> np.ndarray:
+                     lockup_action: str, engage_offsets: int = 1) -> np.ndarray:
     """Commands with the gear and lock-up columns still the action's (0/1/2 where relative)."""
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
-    n_lockup = lockup_choices(lockup_action)
-    space = (continuous, throttle_levels, gear_action, lockup_action)  # its text only for an error message
+    n_lockup = lockup_choices(lockup_action, engage_offsets)
+    # its text only for an error message
+    space = (continuous, throttle_levels, gear_action, lockup_action, engage_offsets)
     a = np.asarray(actions)
     if a.ndim != 2 or a.shape[1] != 3 or not np.issubdtype(a.dtype, np.number):
         raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one row of 3 numbers per env, "
@@ -205,21 +253,31 @@ def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int
     if np.any(ai < 0) or np.any(ai >= np.array([n_gear, n_lockup, throttle_levels])):
         raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{n_gear}, {n_lockup}, {throttle_levels}])")
     gear_col = ai[:, 0].astype(np.float64) + (0.0 if relative else 1.0)
-    return np.column_stack([gear_col, ai[:, 1].astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
+    # an absolute lock-up value from 1 up is engaged, whichever its offset
+    lockup_col = ai[:, 1] if lockup_action == "relative" else np.minimum(ai[:, 1], 1)
+    return np.column_stack([gear_col, lockup_col.astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
 
 
 def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray,
                       gear_action: str = "absolute", target_gear: int = 1, lockup_action: str = "absolute",
-                      lockup_command: int = 0, action_shape: str = "factored") -> None:
-    """``decode_actions`` for one action in Python floats, written into the command row ``out``."""
+                      lockup_command: int = 0, action_shape: str = "factored", engage_offsets: int = 1) -> int:
+    """``decode_actions`` for one action in Python floats, written into the command row ``out``.
+
+    Returns the discrete lock-up component's value (what ``lockup_delay_periods`` indexes; 0 for a Box action).
+    """
     if action_shape == "joint":
-        action = _joint_one(action, action_nvec(throttle_levels, gear_action, lockup_action))
-    gear, lockup, throttle = _decode_one(action, continuous, throttle_levels, gear_action, lockup_action)
+        action = _joint_one(action, action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets))
+    gear, lockup, throttle = _decode_one(action, continuous, throttle_levels, gear_action, lockup_action,
+                                         engage_offsets)
+    value = 0 if continuous else int(lockup)
     if gear_action == "relative":
         gear = float(min(max(target_gear + int(gear) - 1, 1), N_GEARS))
     if lockup_action == "relative":
         lockup = float(min(max(lockup_command + int(lockup) - 1, 0), 1))
+    elif lockup > 1.0:  # an engaged value of a later offset
+        lockup = 1.0
     out[:] = (gear, lockup, throttle)  # one numpy call: at N = 1 each costs more than the arithmetic
+    return value
 
 
 def _joint_one(action: Any, nvec: tuple[int, int, int]) -> list[int]:
@@ -243,13 +301,14 @@ def _joint_one(action: Any, nvec: tuple[int, int, int]) -> list[int]:
     return [i // per_gear, (i % per_gear) // nvec[2], i % nvec[2]]
 
 
-def _decode_one(action: Any, continuous: bool, throttle_levels: int, gear_action: str, lockup_action: str
-                ) -> tuple[float, float, float]:
-    """One action of the space as ``(gear or relative index, lock-up or relative index, throttle)`` floats."""
+def _decode_one(action: Any, continuous: bool, throttle_levels: int, gear_action: str, lockup_action: str,
+                engage_offsets: int = 1) -> tuple[float, float, float]:
+    """One action of the space as ``(gear or relative index, lock-up value or relative index, throttle)`` floats."""
     relative = gear_action == "relative"
     n_gear = gear_choices(gear_action)
-    n_lockup = lockup_choices(lockup_action)
-    space = (continuous, throttle_levels, gear_action, lockup_action)  # its text only for an error message
+    n_lockup = lockup_choices(lockup_action, engage_offsets)
+    # its text only for an error message
+    space = (continuous, throttle_levels, gear_action, lockup_action, engage_offsets)
     try:
         a = action.tolist() if isinstance(action, np.ndarray) else list(action)
     except TypeError:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -74,6 +75,13 @@ class EnvConfig(Config):
             gear, lock-up and throttle) or ``"joint"`` (opt-in, discrete ids only: ``Discrete(G * C * K)``,
             one index per combination, so that a policy's distribution can favour a combination, such as an
             upshift with the lock-up released, over its parts; ``tcenv.envs.actions.joint_to_factored``).
+        lockup_engage_offsets_s: when within the control period an engage command takes effect (s): the
+            absolute lock-up component's values are released, then engaged from each of these offsets (every
+            version's ``(0.0,)``: released / engaged, from the period's start). Until its offset the previous
+            lock-up command stays, so a policy of a 0.5 s period can close the clutch on the command period's
+            0.1 s grid, where the finish-line lock-up of a short climb pays (``scripts/period_floor.py``).
+            Opt-in, discrete ids with the absolute lock-up action only; ascending from 0, each a whole number
+            of command periods below the control period (``tcenv.envs.actions.lockup_delay_periods``).
         observation_features: ``"basic"`` (v0-v2: the 18 entries of ``tcenv.envs.observation.OBSERVATION``)
             or ``"tractive"`` (v3's: those and 8 tractive features, ``TRACTIVE_OBSERVATION``: the steady
             full-throttle accelerations of the target gear and its neighbours with the converter and
@@ -122,6 +130,7 @@ class EnvConfig(Config):
     gear_action: str = choice("absolute", ("absolute", "relative"))
     lockup_action: str = choice("absolute", ("absolute", "relative"))
     action_shape: str = choice("factored", ("factored", "joint"))
+    lockup_engage_offsets_s: tuple[float, ...] = numbers((0.0,), lo=0.0, hi=1.0, min_len=1, max_len=10, unit="s")
     observation_features: str = choice("basic", ("basic", "tractive"))
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
@@ -156,6 +165,26 @@ class EnvConfig(Config):
             if abs(k - round(k)) > 1e-9 or round(k) < 1:
                 raise ConfigError(f"{self.key('command_period_s')} = {self.command_period_s} is out of range: allowed "
                                   f"a whole fraction of control_period_s = {self.control_period_s}")
+        self._check_engage_offsets()
+
+    def _check_engage_offsets(self) -> None:
+        offsets = self.lockup_engage_offsets_s
+        key = self.key("lockup_engage_offsets_s")
+        if offsets[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(offsets)):
+            raise ConfigError(f"{key} = {list(offsets)} is out of range: allowed strictly ascending offsets from 0.0")
+        if len(offsets) == 1:
+            return
+        if self.lockup_action != "absolute":
+            raise ConfigError(f"{key} = {list(offsets)} needs lockup_action = 'absolute' (allowed with "
+                              f"{self.lockup_action!r}: [0.0])")
+        if self.command_period_s is None:
+            raise ConfigError(f"{key} = {list(offsets)} needs a command_period_s (allowed without one: [0.0])")
+        for t in offsets:
+            k = t / self.command_period_s
+            if abs(k - round(k)) > 1e-9 or t >= self.control_period_s - 1e-9:
+                raise ConfigError(f"{key} = {list(offsets)} is out of range: allowed whole multiples of "
+                                  f"command_period_s = {self.command_period_s} below control_period_s = "
+                                  f"{self.control_period_s}")
 
     @property
     def submissions_per_period(self) -> int:
@@ -175,12 +204,15 @@ class EnvConfig(Config):
             data["scenario"] = Scenario.from_mapping(data["scenario"])
         if "random_soils" in data:
             data["random_soils"] = tuple(data["random_soils"])
+        if isinstance(data.get("lockup_engage_offsets_s"), list):
+            data["lockup_engage_offsets_s"] = tuple(data["lockup_engage_offsets_s"])
         return super().from_mapping(data, prefix)  # type: ignore[return-value]
 
     def to_mapping(self) -> dict[str, Any]:
         out = super().to_mapping()
         out["scenario"] = self.scenario.to_mapping()
         out["random_soils"] = list(self.random_soils)
+        out["lockup_engage_offsets_s"] = list(self.lockup_engage_offsets_s)
         return out
 
 

@@ -20,7 +20,7 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
-from tcenv.envs.actions import action_space, decode_action_one, decode_actions
+from tcenv.envs.actions import action_space, decode_action_one, decode_actions, lockup_delay_periods, lockup_delays
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.info import InfoReader
 from tcenv.envs.masks import action_masks
@@ -77,6 +77,9 @@ class AccelerationCore:
         self.dt_submission = self.dt / self.submissions
         self.budget = config.time_budget_s
         self.k = config.throttle_levels
+        self.engage_offsets = len(config.lockup_engage_offsets_s)
+        # per lock-up value, the command periods before it takes effect (None: all from the period's start)
+        self.delay_periods = lockup_delay_periods(config).tolist() if self.engage_offsets > 1 else None
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
         self.max_steps = config.max_episode_steps
@@ -124,7 +127,7 @@ class AccelerationCore:
 
     def action_space(self) -> spaces.Space:
         return action_space(self.continuous, self.k, self.config.gear_action, self.config.lockup_action,
-                            self.config.action_shape)
+                            self.config.action_shape, self.engage_offsets)
 
     # --- scenarios ------------------------------------------------------------------------------
 
@@ -267,20 +270,36 @@ class AccelerationCore:
     def decode(self, actions: np.ndarray) -> np.ndarray:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
         return decode_actions(actions, self.continuous, self.k, self.config.gear_action, self.target_gear(),
-                              self.config.lockup_action, self.sim.I[:, L.I_LU_CMD], self.config.action_shape)
+                              self.config.lockup_action, self.sim.I[:, L.I_LU_CMD], self.config.action_shape,
+                              self.engage_offsets)
+
+    def lockup_delays(self, actions: np.ndarray) -> np.ndarray | None:
+        """(N,) command periods before each action's lock-up command takes effect, for ``advance`` (None: none)."""
+        return lockup_delays(actions, self.config)
 
     def target_gear(self) -> np.ndarray:
         """The gear each vehicle is heading for: the latest gear command not refused (relative actions step from it)."""
         return self.sim.I[:, L.I_PENDING]
 
-    def advance(self, commands: np.ndarray) -> StepOutcome:
-        """One control period of every vehicle."""
+    def advance(self, commands: np.ndarray, lockup_delays: np.ndarray | None = None) -> StepOutcome:
+        """One control period of every vehicle.
+
+        ``lockup_delays`` (N,): the command periods during which each vehicle's previous lock-up command
+        stays before the new one (``decode``'s; None: none).
+        """
         S = self.sim.S
         t0 = S[:, L.S_T].copy()
         self.commands[:] = commands
         u = np.ascontiguousarray(commands, dtype=np.float64)
-        for _ in range(self.submissions):
-            self.sim.advance_valid(u, self.dt_submission)
+        if lockup_delays is not None and np.any(lockup_delays > 0):
+            new_lockup = u[:, 1].copy()
+            previous = self.sim.I[:, L.I_LU_CMD].astype(np.float64)
+            for j in range(self.submissions):
+                u[:, 1] = np.where(j < lockup_delays, previous, new_lockup)
+                self.sim.advance_valid(u, self.dt_submission)
+        else:
+            for _ in range(self.submissions):
+                self.sim.advance_valid(u, self.dt_submission)
         self.steps += 1
         reached = np.isfinite(S[:, L.S_T_TARGET])
         stalled = self.sim.I[:, L.I_STALLED] == 1
@@ -331,13 +350,21 @@ class AccelerationCore:
         U = sim.U
         before = sim.I[0].tolist() if self.last_irow is None else self.last_irow
         lockup_action = self.config.lockup_action
-        decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action, before[L.I_PENDING],
-                          lockup_action, before[L.I_LU_CMD] if lockup_action == "relative" else 0,
-                          self.config.action_shape)
+        value = decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action,
+                                  before[L.I_PENDING], lockup_action,
+                                  before[L.I_LU_CMD] if lockup_action == "relative" else 0,
+                                  self.config.action_shape, self.engage_offsets)
         self.commands[0] = U[0]
         t0 = float(sim.S[0, L.S_T]) if self.last_row is None else self.last_row[L.S_T]
-        for _ in range(self.submissions):
-            sim.advance_valid(U, self.dt_submission)
+        delay = 0 if self.delay_periods is None else int(self.delay_periods[value])
+        if delay:
+            new_lockup = float(U[0, 1])
+            for j in range(self.submissions):
+                U[0, 1] = float(before[L.I_LU_CMD]) if j < delay else new_lockup
+                sim.advance_valid(U, self.dt_submission)
+        else:
+            for _ in range(self.submissions):
+                sim.advance_valid(U, self.dt_submission)
         steps = self.steps_one + 1
         self.steps_one = steps
         self.steps[0] = steps
@@ -380,4 +407,4 @@ class AccelerationCore:
     def action_masks(self) -> np.ndarray:
         """(N, G + C + K) booleans for MaskablePPO, (N, G * C * K) joint (``tcenv.envs.masks.action_masks``)."""
         return action_masks(self.sim, self.k, self.config.gear_action, self.config.lockup_action,
-                            self.config.action_shape)
+                            self.config.action_shape, self.engage_offsets)

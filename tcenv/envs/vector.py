@@ -108,15 +108,18 @@ class AccelerationVectorEnv(VectorEnv):
             if a.shape != (self.num_envs, 3):
                 raise ValueError(f"actions of shape {a.shape}: allowed ({self.num_envs}, 3), one action per env")
         commands = self.core.decode(a)
+        delays = self.core.lockup_delays(a)
         sim = self.core.sim
         just_reset = np.nonzero(self.prev_done)[0] if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
             np.zeros(0, dtype=int)
         if just_reset.size:
             self._reset_idx(just_reset)
             commands[just_reset] = self.core.commands[just_reset]
+            if delays is not None:
+                delays[just_reset] = 0
             keep_s, keep_i = sim.S[just_reset].copy(), sim.I[just_reset].copy()
             keep_steps, keep_phi = self.core.steps[just_reset].copy(), self.core.prev_phi[just_reset].copy()
-        reward, terminated, terms = self.core.advance(commands)
+        reward, terminated, terms = self.core.advance(commands, delays)
         if just_reset.size:
             # the sub-environments reset at this step return their start, not a stepped state
             sim.S[just_reset], sim.I[just_reset] = keep_s, keep_i
