@@ -12,6 +12,13 @@ a gear skipped) until a round finds nothing faster. The result is a sequence a p
 
     python scripts/period_floor.py --suites default,heldout --blocks 5,2      # 0.5 s and 0.2 s
     python scripts/period_floor.py --preset fmtv --blocks 5
+    python scripts/period_floor.py --blocks 5 --engage-offsets   # ... and the lock-up engaged inside a block
+
+``--engage-offsets``: each block size's best sequence again with its lock-up engagements moved inside their
+blocks (``EnvConfig.lockup_engage_offsets_s`` at every 0.1 s: an engagement at a block's start delayed by
+1 to B-1 periods, or brought forward into the block before), each move kept where it is faster, until
+none is; gears and throttle stay blocked. A sequence a policy of that period with engage offsets could
+drive, so an upper bound of what the offsets leave.
 
 Under the benchmark's rules with ``--protections`` (v1's), the fixed 5 ms integration; gaps to the oracle
 both ways (the gap of the mean time, the mean per-scenario gap).
@@ -53,43 +60,90 @@ def expand(blocks: np.ndarray, block: int) -> np.ndarray:
     return np.repeat(blocks, block, axis=0)
 
 
+def replay_each(sim: Simulator, scenario: Scenario, sequences: Sequence[np.ndarray]) -> np.ndarray:
+    """Times (s; NaN where unreached) of per-period sequences ``(T_i, 3)``, each from the scenario's start."""
+    times = []
+    for i in range(0, len(sequences), BATCH):
+        chunk = sequences[i:i + BATCH]
+        cmds = np.empty((max(len(c) for c in chunk), BATCH, 3))
+        for j in range(BATCH):
+            c = chunk[min(j, len(chunk) - 1)]
+            cmds[:len(c), j], cmds[len(c):, j] = c, c[-1]
+        t, _ = replay(sim, [scenario] * BATCH, cmds, CONTROL_PERIOD_S)
+        times.append(t[:len(chunk)])
+    return np.concatenate(times)
+
+
 def block_search(sim: Simulator, scenario: Scenario, starts: Sequence[np.ndarray], block: int,
-                 max_rounds: int = 40) -> float:
-    """The fastest time (s) found over blocked sequences from ``starts`` (inf where none reaches the target)."""
+                 max_rounds: int = 40) -> tuple[float, np.ndarray | None]:
+    """The fastest time (s) found over blocked sequences from ``starts`` (inf where none reaches the target).
+
+    And that sequence's per-block commands (None where none reaches it).
+    """
     best_t, best = np.inf, None
     pool = list(starts)
     for _ in range(max_rounds):
-        improved = False
-        for i in range(0, len(pool), BATCH):
-            chunk = pool[i:i + BATCH]
-            length = max(len(c) for c in chunk) * block
-            cmds = np.empty((length, BATCH, 3))
-            for j in range(BATCH):
-                e = expand(chunk[min(j, len(chunk) - 1)], block)
-                cmds[:len(e), j], cmds[len(e):, j] = e, e[-1]
-            t, _ = replay(sim, [scenario] * BATCH, cmds, CONTROL_PERIOD_S)
-            t = t[:len(chunk)]
-            if np.any(np.isfinite(t)) and np.nanmin(t) < best_t - 1e-9:
-                j = int(np.nanargmin(t))
-                best_t, best, improved = float(t[j]), chunk[j], True
+        t = replay_each(sim, scenario, [expand(p, block) for p in pool])
+        improved = bool(np.any(np.isfinite(t))) and float(np.nanmin(t)) < best_t - 1e-9
+        if improved:
+            j = int(np.nanargmin(t))
+            best_t, best = float(t[j]), pool[j]
         if not improved or best is None:
             break
         end = int(np.ceil(best_t / (CONTROL_PERIOD_S * block)))
         pool = candidates(best, min(end, len(best) - 1), max_shift=2, finish_periods=6)
+    return best_t, best
+
+
+def engage_offset_search(sim: Simulator, scenario: Scenario, blocks: np.ndarray, block: int,
+                         max_rounds: int = 3) -> float:
+    """The fastest time (s) of the blocked sequence ``blocks`` with its lock-up engagements moved inside blocks.
+
+    An engagement at a block's start (the lock-up column going 0 -> 1) is delayed by 1 to ``block - 1``
+    periods, or started that many periods into the block before; gears and throttle stay as they are.
+    """
+    best = expand(blocks, block)
+    best_t = float(replay_each(sim, scenario, [best])[0])
+    for _ in range(max_rounds):
+        improved = False
+        lockup = best[:, 1]
+        edges = [k for k in range(block, len(best), block) if lockup[k] == 1 and lockup[k - 1] == 0]
+        for k in edges:
+            moved = []
+            for d in range(1, block):
+                later = best.copy()
+                later[k:k + d, 1] = 0.0
+                earlier = best.copy()
+                earlier[k - block + d:k, 1] = 1.0
+                moved += [later, earlier]
+            t = replay_each(sim, scenario, moved)
+            if np.any(np.isfinite(t)) and float(np.nanmin(t)) < best_t - 1e-9:
+                j = int(np.nanargmin(t))
+                best_t, best, improved = float(t[j]), moved[j], True
+        if not improved:
+            break
     return best_t
 
 
-def floor_rows(config: DrivelineConfig, scenarios: list[Scenario], blocks: Sequence[int]) -> dict[str, np.ndarray]:
-    """Per scenario the oracle's, the reference's and each block size's best time (s)."""
+def floor_rows(config: DrivelineConfig, scenarios: list[Scenario], blocks: Sequence[int],
+               engage_offsets: bool = False) -> dict[str, np.ndarray]:
+    """Per scenario the oracle's, the reference's and each block size's best time (s).
+
+    ``engage_offsets``: also each block size's with the lock-up engaged inside blocks (``engage_offset_search``).
+    """
     ref = ReferencePolicy().solve_many(config, scenarios, SUBSTEP_S, True, "fixed")
     orc = OraclePolicy().solve_many(config, scenarios, SUBSTEP_S, True, "fixed")
     out = {"oracle": np.array([np.nan if o.time_s is None else o.time_s for o in orc], dtype=float),
            "reference": np.array([np.nan if r.time_s is None else r.time_s for r in ref], dtype=float)}
     sim = Simulator(config, n=BATCH, substep_s=SUBSTEP_S, protections=True, integrator="fixed")
     for b in blocks:
-        out[f"block {b}"] = np.array([
-            block_search(sim, sc, blocked_starts(np.asarray(r.commands, dtype=float).reshape(-1, 3), b), b)
-            for sc, r in zip(scenarios, ref, strict=True)])
+        found = [block_search(sim, sc, blocked_starts(np.asarray(r.commands, dtype=float).reshape(-1, 3), b), b)
+                 for sc, r in zip(scenarios, ref, strict=True)]
+        out[f"block {b}"] = np.array([t for t, _ in found])
+        if engage_offsets:
+            out[f"block {b} offsets"] = np.array([
+                t if seq is None else min(t, engage_offset_search(sim, sc, seq, b))
+                for sc, (t, seq) in zip(scenarios, found, strict=True)])
     return out
 
 
@@ -98,19 +152,24 @@ def main() -> None:  # noqa: D103
     ap.add_argument("--preset", default="paper-14t")
     ap.add_argument("--suites", default="default,heldout")
     ap.add_argument("--blocks", default="5,2", help="block sizes in 0.1 s periods (5: v3's 0.5 s)")
+    ap.add_argument("--engage-offsets", action="store_true",
+                    help="also each block size with the lock-up engaged inside its blocks (0.1 s offsets)")
     args = ap.parse_args()
     blocks = [int(b) for b in args.blocks.split(",")]
     config = load_preset(args.preset)
     for suite in args.suites.split(","):
         scenarios = list(load_suite(suite).scenarios)
-        rows = floor_rows(config, scenarios, blocks)
+        rows = floor_rows(config, scenarios, blocks, args.engage_offsets)
         oracle = rows["oracle"]
         print(f"\n{suite} on {args.preset}, v1's rules: gap to the oracle (gap of the mean time / mean per-scenario "
               "gap)\n\n| sequence | gap to oracle |\n|---|---|")
         for name, t in rows.items():
             if name != "oracle":
-                print(f"| {name} ({CONTROL_PERIOD_S * int(name.split()[1]):.1f} s) " if name.startswith("block")
-                      else f"| {name} (0.1 s) ", end="")
+                if name.startswith("block"):
+                    offsets = ", lock-up engaged at 0.1 s" if name.endswith("offsets") else ""
+                    print(f"| {name} ({CONTROL_PERIOD_S * int(name.split()[1]):.1f} s{offsets}) ", end="")
+                else:
+                    print(f"| {name} (0.1 s) ", end="")
                 print(f"| {gap_of_mean_time_pct(t, oracle):+.2f} % / {mean_scenario_gap_pct(t, oracle):+.2f} % |")
         names = [n for n in rows if n != "oracle"]
         print("\n| scenario | oracle s | " + " | ".join(f"{n} s" for n in names) + " |\n|---|---|"

@@ -38,5 +38,25 @@ def test_search_is_never_slower_than_its_starts():
     starts = pf.blocked_starts(_sequence(), 5)
     cmds = np.stack([pf.expand(s, 5) for s in starts], axis=1)
     t_starts, _ = replay(Simulator("paper-14t", n=2, substep_s=0.005, protections=True), [sc] * 2, cmds, 0.1)
-    best = pf.block_search(sim, sc, starts, 5, max_rounds=3)
+    best, blocks = pf.block_search(sim, sc, starts, 5, max_rounds=3)
     assert np.isfinite(best) and best <= np.nanmin(t_starts) + 1e-12
+    # the sequence found drives in that time
+    assert pf.replay_each(sim, sc, [pf.expand(blocks, 5)])[0] == best
+
+
+def test_engage_offsets_move_each_engagement_inside_the_blocks_around_it():
+    pf = load_script("period_floor")
+    sc = Scenario(target_speed_kmh=15.0)
+    sim = Simulator("paper-14t", n=pf.BATCH, substep_s=0.005, protections=True)
+    blocks = pf.blocked_starts(_sequence(), 5)[0]  # the lock-up from the block at 1.5 s (its first period's)
+    seq = pf.expand(blocks, 5)
+    assert seq[14, 1] == 0 and seq[15, 1] == 1
+    # one round by hand: the engagement at 1.5 s from 1.1 ... 1.9 s, every other command as it was
+    by_hand = []
+    for start in [11, 12, 13, 14, 16, 17, 18, 19]:
+        s = seq.copy()
+        s[:, 1] = (np.arange(len(s)) >= start).astype(float)
+        by_hand.append(s)
+    expected = min(float(np.nanmin(pf.replay_each(sim, sc, by_hand))), float(pf.replay_each(sim, sc, [seq])[0]))
+    assert pf.engage_offset_search(sim, sc, blocks, 5, max_rounds=1) == expected
+    assert expected < pf.replay_each(sim, sc, [seq])[0]  # some offset pays on this sequence
