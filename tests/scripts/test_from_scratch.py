@@ -33,9 +33,11 @@ def test_the_rate_ablation_changes_the_rate_only_and_every_ablation_file_holds_p
     from stable_baselines3 import PPO
 
     fs = _script()
-    recipe = fs.hyperparameters("ppo", env_id="tcenv/Acceleration-v3")
-    lr = fs.hyperparameters("ppo", ROOT / "agents/rl/hyperparams/ablations/v3_lr_1e-3.yml", "tcenv/Acceleration-v3")
-    assert {k: v for k, v in lr.items() if recipe.get(k) != v} == {"learning_rate": 1e-3}
+    for version in (3, 6):
+        env_id = f"tcenv/Acceleration-v{version}"
+        recipe = fs.hyperparameters("ppo", env_id=env_id)
+        lr = fs.hyperparameters("ppo", ROOT / f"agents/rl/hyperparams/ablations/v{version}_lr_1e-3.yml", env_id)
+        assert {k: v for k, v in lr.items() if recipe.get(k) != v} == {"learning_rate": 1e-3}
     # every ablation file is an RL Zoo entry whose keys SB3's PPO takes (the vector size, length, policy and
     # normalisation are RL Zoo's own keys)
     accepted = set(inspect.signature(PPO).parameters)
