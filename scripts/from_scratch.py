@@ -5,6 +5,10 @@
     python scripts/from_scratch.py --algo ppo_mask      # sb3-contrib MaskablePPO, the env's action masks
     python scripts/from_scratch.py --algo sac           # SAC on tcenv/AccelerationContinuous-v1
     python scripts/from_scratch.py --env-id tcenv/Acceleration-v3 --native --seed 0   # v3's recipe (0.15.0)
+    python scripts/from_scratch.py --env-id tcenv/Acceleration-v3 --native --seed 0 --select-on mean_scenario_gap \
+        --config '{"observation_lockup_reach": true, "action_shape": "joint"}' \
+        --hyperparams agents/rl/hyperparams/ablations/v3_lr_1e-3.yml --average-weights 0.95 --settle-lr 0.3
+                                                        # the README's recipe (0.22.0)
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
     python scripts/from_scratch.py --validate RUN [RUN ...] [--config JSON]   # best models on a validation set
     python scripts/from_scratch.py --validate RUN --worst 10    # ... and where their per-scenario gap comes from

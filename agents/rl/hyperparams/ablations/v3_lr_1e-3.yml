@@ -7,7 +7,10 @@
 #       --hyperparams agents/rl/hyperparams/ablations/v3_lr_1e-3.yml \
 #       --config '{"observation_lockup_reach": true, "action_shape": "joint"}' [--settle-lr 0.3]
 # docs/results.md (0.21.0) has the result: alone it jumps further (to 3 %); with --average-weights 0.95
-# --settle-lr 0.3 two seeds of three stay within 2 % after their first figure within it.
+# --settle-lr 0.3 two seeds of three stay within 2 % after their first figure within it. With those two
+# options it is the README's recipe since 0.22.0 (validation kept +0.57 % over five seeds, against +0.87 %
+# for from_scratch_v3.yml alone); from_scratch_v3.yml stays 0.19.0's recipe, which the other libraries'
+# scripts read (scripts/rlgames_ppo.py, scripts/torchrl_ppo.py).
 tcenv/Acceleration-v3:
   n_envs: 32
   n_timesteps: !!float 5.5e6
