@@ -285,7 +285,7 @@ class AccelerationCore:
         """One control period of every vehicle.
 
         ``lockup_delays`` (N,): the command periods during which each vehicle's previous lock-up command
-        stays before the new one (``decode``'s; None: none).
+        stays before the new one (the method ``lockup_delays``'s; None: none).
         """
         S = self.sim.S
         t0 = S[:, L.S_T].copy()
