@@ -13,12 +13,13 @@ a gear skipped) until a round finds nothing faster. The result is a sequence a p
     python scripts/period_floor.py --suites default,heldout --blocks 5,2      # 0.5 s and 0.2 s
     python scripts/period_floor.py --preset fmtv --blocks 5
     python scripts/period_floor.py --blocks 5 --engage-offsets   # ... and the lock-up engaged inside a block
+    python scripts/period_floor.py --blocks 5 --engage-offsets --offsets-s 0.3   # ... at 0.3 s only
 
 ``--engage-offsets``: each block size's best sequence again with its lock-up engagements moved inside their
 blocks (``EnvConfig.lockup_engage_offsets_s`` at every 0.1 s: an engagement at a block's start delayed by
 1 to B-1 periods, or brought forward into the block before), each move kept where it is faster, until
-none is; gears and throttle stay blocked. A sequence a policy of that period with engage offsets could
-drive, so an upper bound of what the offsets leave.
+none is; gears and throttle stay blocked (``--offsets-s``: only those offsets, in either direction). A
+sequence a policy of that period with engage offsets could drive, so an upper bound of what the offsets leave.
 
 Under the benchmark's rules with ``--protections`` (v1's), the fixed 5 ms integration; gaps to the oracle
 both ways (the gap of the mean time, the mean per-scenario gap).
@@ -96,11 +97,12 @@ def block_search(sim: Simulator, scenario: Scenario, starts: Sequence[np.ndarray
 
 
 def engage_offset_search(sim: Simulator, scenario: Scenario, blocks: np.ndarray, block: int,
-                         max_rounds: int = 3) -> float:
+                         max_rounds: int = 3, delays: Sequence[int] | None = None) -> float:
     """The fastest time (s) of the blocked sequence ``blocks`` with its lock-up engagements moved inside blocks.
 
     An engagement at a block's start (the lock-up column going 0 -> 1) is delayed by 1 to ``block - 1``
     periods, or started that many periods into the block before; gears and throttle stay as they are.
+    ``delays``: only these numbers of periods (default 1 to ``block - 1``).
     """
     best = expand(blocks, block)
     best_t = float(replay_each(sim, scenario, [best])[0])
@@ -110,7 +112,7 @@ def engage_offset_search(sim: Simulator, scenario: Scenario, blocks: np.ndarray,
         edges = [k for k in range(block, len(best), block) if lockup[k] == 1 and lockup[k - 1] == 0]
         for k in edges:
             moved = []
-            for d in range(1, block):
+            for d in (range(1, block) if delays is None else delays):
                 later = best.copy()
                 later[k:k + d, 1] = 0.0
                 earlier = best.copy()
@@ -126,10 +128,11 @@ def engage_offset_search(sim: Simulator, scenario: Scenario, blocks: np.ndarray,
 
 
 def floor_rows(config: DrivelineConfig, scenarios: list[Scenario], blocks: Sequence[int],
-               engage_offsets: bool = False) -> dict[str, np.ndarray]:
+               engage_offsets: bool = False, delays: Sequence[int] | None = None) -> dict[str, np.ndarray]:
     """Per scenario the oracle's, the reference's and each block size's best time (s).
 
-    ``engage_offsets``: also each block size's with the lock-up engaged inside blocks (``engage_offset_search``).
+    ``engage_offsets``: also each block size's with the lock-up engaged inside blocks (``engage_offset_search``,
+    with its ``delays``).
     """
     ref = ReferencePolicy().solve_many(config, scenarios, SUBSTEP_S, True, "fixed")
     orc = OraclePolicy().solve_many(config, scenarios, SUBSTEP_S, True, "fixed")
@@ -142,7 +145,7 @@ def floor_rows(config: DrivelineConfig, scenarios: list[Scenario], blocks: Seque
         out[f"block {b}"] = np.array([t for t, _ in found])
         if engage_offsets:
             out[f"block {b} offsets"] = np.array([
-                t if seq is None else min(t, engage_offset_search(sim, sc, seq, b))
+                t if seq is None else min(t, engage_offset_search(sim, sc, seq, b, delays=delays))
                 for sc, (t, seq) in zip(scenarios, found, strict=True)])
     return out
 
@@ -154,12 +157,16 @@ def main() -> None:  # noqa: D103
     ap.add_argument("--blocks", default="5,2", help="block sizes in 0.1 s periods (5: v3's 0.5 s)")
     ap.add_argument("--engage-offsets", action="store_true",
                     help="also each block size with the lock-up engaged inside its blocks (0.1 s offsets)")
+    ap.add_argument("--offsets-s", default=None, metavar="S1,S2",
+                    help="with --engage-offsets: only these offsets (s, multiples of 0.1; default: all in a block)")
     args = ap.parse_args()
+    delays = None if args.offsets_s is None else [round(float(t) / CONTROL_PERIOD_S)
+                                                  for t in args.offsets_s.split(",")]
     blocks = [int(b) for b in args.blocks.split(",")]
     config = load_preset(args.preset)
     for suite in args.suites.split(","):
         scenarios = list(load_suite(suite).scenarios)
-        rows = floor_rows(config, scenarios, blocks, args.engage_offsets)
+        rows = floor_rows(config, scenarios, blocks, args.engage_offsets, delays)
         oracle = rows["oracle"]
         print(f"\n{suite} on {args.preset}, v1's rules: gap to the oracle (gap of the mean time / mean per-scenario "
               "gap)\n\n| sequence | gap to oracle |\n|---|---|")

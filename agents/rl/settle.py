@@ -15,8 +15,8 @@ the oracle there is no collapse left to prevent.
 
 Measured on the recipe (docs/results.md 0.21.0): the first figure within 2 % is a dip, and the jump after it
 comes whatever the next updates' rate or bonus; alone neither settling meets the goal. With a learning rate
-of 1e-3 until then and the weights' average (``agents.rl.weight_average``) it holds in two seeds of three.
-An option, not the recipe.
+of 1e-3 until then and the weights' average (``agents.rl.weight_average``) it holds in two seeds of three;
+that combination (``--settle-lr 0.3``) is the README's recipe since 0.22.0.
 
 ``Settle`` is the trigger (``observe`` takes each validation figure); ``Settle.schedule`` wraps an SB3
 learning-rate schedule (a callable of the progress remaining, 1 -> 0, as ``BaseAlgorithm.lr_schedule``),

@@ -154,11 +154,14 @@ def test_the_benchmark_drives_a_policy_as_the_env_does():
     rng = np.random.default_rng(1)
     env = gym.make("tcenv/Acceleration-v3", config=CONFIG).unwrapped
     finished = 0
+    delayed = 0  # engagements with a delay taken while the lock-up was released, in the episodes compared
     for _ in range(4):
         run = random_run(rng, 120)
         env.reset(seed=0)
         for a in run:
+            released = env.core.sim.I[0, L.I_LU_CMD] == 0
             _, _, terminated, truncated, info = env.step(int(a))
+            delayed += int(released and joint_to_factored([a], NVEC)[0, 1] >= 2)
             if terminated or truncated:
                 break
         policy = PPOPolicy.from_model(Replay(run), None, env.config, {"continuous": False})
@@ -170,6 +173,4 @@ def test_the_benchmark_drives_a_policy_as_the_env_does():
             assert res.target_time[0] == info["target_time_s"]
         else:
             assert not res.reached[0]
-    assert finished >= 2
-    # the engaged values with a delay were taken in these runs
-    assert np.isin(joint_to_factored(run, NVEC)[:, 1], [2, 3, 4, 5]).any()
+    assert finished >= 2 and delayed >= 4

@@ -60,3 +60,7 @@ def test_engage_offsets_move_each_engagement_inside_the_blocks_around_it():
     expected = min(float(np.nanmin(pf.replay_each(sim, sc, by_hand))), float(pf.replay_each(sim, sc, [seq])[0]))
     assert pf.engage_offset_search(sim, sc, blocks, 5, max_rounds=1) == expected
     assert expected < pf.replay_each(sim, sc, [seq])[0]  # some offset pays on this sequence
+    # one delay only, 0.2 s: the engagement from 1.2 s (brought forward) or 1.7 s (delayed)
+    times = pf.replay_each(sim, sc, [by_hand[1], by_hand[5]])
+    only = min(float(np.nanmin(times)), float(pf.replay_each(sim, sc, [seq])[0]))
+    assert pf.engage_offset_search(sim, sc, blocks, 5, max_rounds=1, delays=[2]) == only
