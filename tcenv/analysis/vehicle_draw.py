@@ -3,7 +3,8 @@
 A draw scales the centre's engine (power, rated speed, the shape of its full-load curve), redraws its
 converter within the paper's minimal data (``eta1``, ``i1``, ``Kh0``, and ``K0`` from a drawn stall speed,
 so that the converter stays matched to the drawn engine), stretches the ratio spread about top gear, and
-scales the final drive, the mass and the tyre; clutch capacities and friction follow the peak torque.
+scales the final drive (where the ranges say so, also with the load: mass over peak torque), the mass and
+the tyre; clutch capacities and friction follow the peak torque.
 Every drawn vehicle is a ``DrivelineConfig`` that passed the configuration checks and built its physics;
 a draw that does not (a cubic converter outside its validity bound) is drawn again. The draws of a set
 come from its own seed, so a set is the same vehicles on every machine.
@@ -34,10 +35,39 @@ class VehicleDraw:
 
 
 def draw_factors(ranges: VehicleRanges, rng: np.random.Generator) -> dict[str, Any]:
-    """One uniform draw of every range, and a torque curve (in ``VehicleRanges.range_names()`` order)."""
-    out: dict[str, Any] = {name: float(rng.uniform(*getattr(ranges, name))) for name in ranges.range_names()}
+    """One draw of every range (log-uniform where ``ranges.log_uniform`` says), and a torque curve.
+
+    In ``VehicleRanges.range_names()`` order, the torque curve after the ranges of the train set's keys and
+    before the optional ones, so that a set without them draws what it drew before they existed.
+    """
+    out: dict[str, Any] = {}
+    names = ranges.drawn_names()
+    optional = [n for n in names if n in ranges.optional_names()]
+    for name in [n for n in names if n not in optional]:
+        out[name] = _draw_range(getattr(ranges, name), name in ranges.log_uniform, rng)
     out["torque_curve"] = ranges.torque_curves[int(rng.integers(len(ranges.torque_curves)))]
+    for name in optional:
+        out[name] = _draw_range(getattr(ranges, name), name in ranges.log_uniform, rng)
     return out
+
+
+def _draw_range(bounds: tuple[float, float], log: bool, rng: np.random.Generator) -> float:
+    lo, hi = bounds
+    if log:
+        return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    return float(rng.uniform(lo, hi))
+
+
+def final_drive_factor(factors: dict[str, Any]) -> float:
+    """The final drive over the centre's: ``final_drive_scale * (mass_scale / torque_scale) ** exponent``.
+
+    ``torque_scale = power_scale / rated_speed_scale`` (the peak torque's); the exponent is 0 where the
+    draw has no ``final_drive_load_exponent``. With 1 the first gear's tractive force per weight is the
+    centre's times ``final_drive_scale`` over the tyre's scale.
+    """
+    s_torque = factors["power_scale"] / factors["rated_speed_scale"]
+    exponent = factors.get("final_drive_load_exponent", 0.0)
+    return float(factors["final_drive_scale"] * (factors["mass_scale"] / s_torque) ** exponent)
 
 
 def build_vehicle(centre: DrivelineConfig, factors: dict[str, Any], name: str) -> DrivelineConfig:
@@ -72,7 +102,7 @@ def build_vehicle(centre: DrivelineConfig, factors: dict[str, Any], name: str) -
                           k0=k0)
     top = gb.ratios[-1]
     ratios = tuple(top * (r / top) ** factors["ratio_spread_scale"] for r in gb.ratios)
-    gearbox = gb.replace(ratios=ratios, final_drive=gb.final_drive * factors["final_drive_scale"])
+    gearbox = gb.replace(ratios=ratios, final_drive=gb.final_drive * final_drive_factor(factors))
     s_r, s_m = factors["wheel_radius_scale"], factors["mass_scale"]
     vehicle = v.replace(mass_kg=v.mass_kg * s_m, wheel_radius_m=v.wheel_radius_m * s_r,
                         wheel_inertia_kgm2=v.wheel_inertia_kgm2 * s_m * s_r**2)

@@ -18,7 +18,11 @@ A set's TOML file::
     outside_of = "train"       # optional: reject draws inside that set's ranges
 
 Ranges are scale factors of the centre's values (``*_scale``: 1 is the centre) or absolute values in the
-unit the key names; each is ``[low, high]``, drawn uniformly.
+unit the key names; each is ``[low, high]``, drawn uniformly, or log-uniformly where ``log_uniform`` names
+it (a mass range of 10-130 t would otherwise hold few vehicles below 40 t). ``final_drive_load_exponent``,
+optional, makes the final drive follow the load: the drawn final drive is multiplied by ``(mass_scale /
+torque_scale) ** exponent`` (1 keeps the centre's tractive force per weight: a heavier vehicle on the same
+engine gets a lower gearing, as a hauler has).
 """
 
 from __future__ import annotations
@@ -53,8 +57,8 @@ class VehicleRanges(Config):
     """
 
     section: ClassVar[str] = "ranges"
-    mass_scale: tuple[float, float] = _pair((0.7, 1.4), 0.2, 5.0, doc="kerb mass / the centre's")
-    power_scale: tuple[float, float] = _pair((0.75, 1.35), 0.2, 5.0, doc="rated power / the centre's")
+    mass_scale: tuple[float, float] = _pair((0.7, 1.4), 0.2, 20.0, doc="kerb mass / the centre's")
+    power_scale: tuple[float, float] = _pair((0.75, 1.35), 0.2, 10.0, doc="rated power / the centre's")
     rated_speed_scale: tuple[float, float] = _pair((0.9, 1.1), 0.5, 2.0, doc="rated speed / the centre's")
     #: the shapes of the full-load curve drawn from (sets of Leiderman's coefficients)
     torque_curves: tuple[str, ...] = ("di-diesel", "di-diesel-classic", "prechamber-diesel")
@@ -68,21 +72,46 @@ class VehicleRanges(Config):
     ratio_spread_scale: tuple[float, float] = _pair((0.8, 1.25), 0.3, 3.0,
                                                     doc="exponent on the ratios relative to top gear: "
                                                         "spread (1st / 6th) ** scale")
-    final_drive_scale: tuple[float, float] = _pair((0.85, 1.2), 0.2, 5.0, doc="final drive / the centre's")
+    final_drive_scale: tuple[float, float] = _pair((0.85, 1.2), 0.2, 10.0,
+                                                   doc="final drive / the centre's (before the load's factor)")
     wheel_radius_scale: tuple[float, float] = _pair((0.9, 1.1), 0.3, 3.0, doc="tyre radius / the centre's")
     shift_ramp_s: tuple[float, float] = _pair((0.2, 0.45), 0.01, 5.0, unit="s", doc="clutch-to-clutch ramp")
     lockup_engage_s: tuple[float, float] = _pair((0.2, 0.5), 0.01, 5.0, unit="s", doc="lock-up engagement")
+    #: optional (None: the final drive is the centre's times ``final_drive_scale`` alone); drawn after the others
+    final_drive_load_exponent: tuple[float, float] | None = numbers(
+        None, lo=0.0, hi=2.0, min_len=2, max_len=2, optional=True,
+        doc="the final drive also times (mass_scale / torque_scale) ** exponent")
+    #: the ranges drawn log-uniformly (their lows above 0), the others uniformly
+    log_uniform: tuple[str, ...] = ()
 
     @classmethod
     def range_names(cls) -> list[str]:
-        """The numeric ``[low, high]`` fields, in order."""
-        return [f.name for f in dataclasses.fields(cls) if f.name != "torque_curves"]
+        """The numeric ``[low, high]`` fields, in order (the optional ones included)."""
+        return [f.name for f in dataclasses.fields(cls) if f.name not in ("torque_curves", "log_uniform")]
+
+    @classmethod
+    def optional_names(cls) -> list[str]:
+        """The ranges a set may leave out (default None); drawn after the others and the torque curve."""
+        return [f.name for f in dataclasses.fields(cls) if f.name in cls.range_names() and f.default is None]
+
+    def drawn_names(self) -> list[str]:
+        """The ranges this instance draws: ``range_names()`` without the optional ones left at None."""
+        return [name for name in self.range_names() if getattr(self, name) is not None]
 
     def check(self) -> None:
-        for name in self.range_names():
+        for name in self.drawn_names():
             lo, hi = getattr(self, name)
             if lo > hi:
                 raise ConfigError(f"{self.key(name)} = [{lo}, {hi}] is out of range: allowed low <= high")
+        logs = self.log_uniform
+        if isinstance(logs, str) or not all(n in self.drawn_names() for n in logs):
+            raise ConfigError(f"{self.key('log_uniform')} = {logs!r} is not allowed: allowed a list of "
+                              f"{self.drawn_names()}")
+        for name in logs:
+            if getattr(self, name)[0] <= 0.0:
+                raise ConfigError(f"{self.key(name)} = {list(getattr(self, name))} is out of range for a "
+                                  f"log-uniform draw ({self.key('log_uniform')}): allowed 0 < low")
+        object.__setattr__(self, "log_uniform", tuple(logs))
         curves = self.torque_curves
         if isinstance(curves, str) or not curves or not all(c in LEIDERMAN_COEFFICIENTS for c in curves):
             raise ConfigError(f"{self.key('torque_curves')} = {curves!r} is not allowed: allowed a non-empty "
@@ -91,15 +120,16 @@ class VehicleRanges(Config):
 
     def contains(self, factors: dict[str, Any]) -> bool:
         """Whether every drawn factor (``tcenv.analysis.vehicle_draw.VehicleDraw.factors``) lies in these ranges."""
-        for name in self.range_names():
+        for name in self.drawn_names():
             lo, hi = getattr(self, name)
-            if not lo <= factors[name] <= hi:
+            if not lo <= factors.get(name, 0.0) <= hi:
                 return False
         return factors["torque_curve"] in self.torque_curves
 
     def to_mapping(self) -> dict[str, Any]:
         out = super().to_mapping()
         out["torque_curves"] = list(self.torque_curves)
+        out["log_uniform"] = list(self.log_uniform)
         return out
 
 

@@ -5,7 +5,13 @@ import pytest
 
 from tcenv import units
 from tcenv.analysis.matching import stall_speed
-from tcenv.analysis.vehicle_draw import build_vehicle, draw_factors, draw_vehicle, vehicle_set_members
+from tcenv.analysis.vehicle_draw import (
+    build_vehicle,
+    draw_factors,
+    draw_vehicle,
+    final_drive_factor,
+    vehicle_set_members,
+)
 from tcenv.config.fields import ConfigError
 from tcenv.config.presets import load_preset
 from tcenv.config.vehicle_sets import VehicleRanges, load_vehicle_set
@@ -74,3 +80,59 @@ def test_an_invalid_draw_is_drawn_again():
     kh0 = [m.factors["converter_kh0"] for m in drawn]
     assert max(kh0) > 2.93  # draws above the tightest bound were kept where their eta1 / i1 allowed them
     assert all(m.factors["converter_kh0"] < 3 * m.factors["converter_eta1"] / m.factors["converter_i1"] for m in drawn)
+
+
+def test_a_set_without_the_optional_ranges_draws_as_before_them():
+    # the ranges in order from the generator, then the torque curve; nothing drawn for the optional ones
+    ranges = VehicleRanges()
+    f = draw_factors(ranges, np.random.default_rng(11))
+    rng = np.random.default_rng(11)
+    expected = {name: rng.uniform(*getattr(ranges, name)) for name in ranges.drawn_names()}
+    expected["torque_curve"] = ranges.torque_curves[int(rng.integers(len(ranges.torque_curves)))]
+    assert f == expected and "final_drive_load_exponent" not in f
+    cfg = build_vehicle(CENTRE, f, "probe")
+    assert cfg.gearbox.final_drive == pytest.approx(CENTRE.gearbox.final_drive * f["final_drive_scale"])
+
+
+def test_the_final_drive_follows_the_load():
+    f = {**draw_factors(VehicleRanges(), np.random.default_rng(2)), "mass_scale": 6.0, "power_scale": 1.5,
+         "rated_speed_scale": 0.8, "final_drive_scale": 1.1, "final_drive_load_exponent": 1.0}
+    cfg = build_vehicle(CENTRE, f, "hauler")
+    torque_scale = 1.5 / 0.8
+    assert final_drive_factor(f) == pytest.approx(1.1 * 6.0 / torque_scale)
+    assert cfg.gearbox.final_drive == pytest.approx(CENTRE.gearbox.final_drive * 1.1 * 6.0 / torque_scale)
+    # exponent 1: top gear's (the spread turns about it) rated tractive force per weight is the centre's times
+    # final_drive_scale over the tyre's scale
+    d, d0 = cfg.build(), CENTRE.build()
+
+    def force_per_weight(drive, config):
+        return (config.engine.max_power_kw * 1e3 / float(drive.engine.omega_rated) * drive.gearbox.overall_ratios[-1]
+                / drive.body.wheel_radius / config.vehicle.mass_kg)
+
+    assert force_per_weight(d, cfg) / force_per_weight(d0, CENTRE) == pytest.approx(
+        1.1 / f["wheel_radius_scale"], rel=1e-9)
+    half = build_vehicle(CENTRE, {**f, "final_drive_load_exponent": 0.5}, "x")
+    assert half.gearbox.final_drive == pytest.approx(CENTRE.gearbox.final_drive * 1.1 * (6.0 / torque_scale) ** 0.5)
+
+
+def test_a_log_uniform_range_is_drawn_so():
+    ranges = load_vehicle_set("train-wide").ranges
+    rng = np.random.default_rng(4)
+    m = np.array([draw_factors(ranges, rng)["mass_scale"] for _ in range(4000)])
+    lo, hi = ranges.mass_scale
+    assert lo <= m.min() and m.max() <= hi
+    # log-uniform: the median at the geometric mean, each decade's share by its log-length
+    assert np.median(m) == pytest.approx(np.sqrt(lo * hi), rel=0.05)
+    assert np.mean(m < 2.0) == pytest.approx(np.log(2.0 / lo) / np.log(hi / lo), abs=0.03)
+    p = np.array([draw_factors(ranges, rng)["power_scale"] for _ in range(2000)])
+    assert np.median(p) == pytest.approx(np.mean(ranges.power_scale), rel=0.05)  # uniform
+
+
+def test_the_wide_set_reaches_a_hauler_top_speed():
+    members = vehicle_set_members(load_vehicle_set("train-wide"), CENTRE)
+    assert len(members) == 256
+    masses = np.array([m.config.vehicle.mass_kg for m in members])
+    assert masses.min() >= 0.7 * 14000 and masses.max() <= 9.0 * 14000 and np.mean(masses > 60000) > 0.15
+    for m in members[:16]:
+        m.config.build()
+        assert load_vehicle_set("train-wide").ranges.contains(m.factors)
