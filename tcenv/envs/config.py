@@ -15,6 +15,11 @@ def _default_scenario() -> Scenario:
     return Scenario(name="flat-0-60", target_speed_kmh=60.0)
 
 
+#: the least a random target lies above its episode's start speed, km/h (scaled with the vehicle's top speed
+#: where ``random_follow_vehicle``)
+TARGET_ABOVE_START_KMH = 10.0
+
+
 @dataclasses.dataclass(frozen=True)
 class EnvConfig(Config):
     """Arguments of ``tcenv/Acceleration-v0`` and ``tcenv/AccelerationContinuous-v0``.
@@ -51,6 +56,12 @@ class EnvConfig(Config):
             drawn target first, the targets spread over their range as the suites' do, the grades mostly low.
         random_standing_start_probability: the share of random episodes that start at rest, whatever
             ``random_start_speed_kmh`` says (the suites mostly start at rest, a measure-zero point of a range).
+        random_follow_vehicle: where the env drives many vehicles (``vehicles``), scale each vehicle's
+            random draws to it: the start and target speed ranges and the 10 km/h margin between start and
+            target by its top speed over the centre preset's (flat road, no payload), the payload range by
+            its mass over the centre's. The centre's own draws are unchanged, and a 120 t hauler with a top
+            speed of 19 km/h draws targets of 2-15 km/h, not 12-80 km/h it cannot reach. Off: every vehicle
+            draws from the ranges as given (v4-v6).
         suite: a named scenario suite to sample episodes from (overrides scenario and randomize).
         shaping: add potential-based shaping ``gamma*Phi(s') - Phi(s)`` with
             ``Phi = -(v_target - v)/shaping_accel_m_s2`` (an estimate of the time still needed, s);
@@ -121,6 +132,7 @@ class EnvConfig(Config):
     random_target_top_speed_fraction: float | None = number(0.95, lo=0.1, hi=1.0, optional=True)
     random_target_first_probability: float = number(0.0, lo=0.0, hi=1.0)
     random_standing_start_probability: float = number(0.0, lo=0.0, hi=1.0)
+    random_follow_vehicle: bool = flag(False)
     suite: str | None = text(None)
     shaping: bool = flag(False)
     shaping_potential: str = choice("speed", ("speed", "envelope"))
@@ -139,13 +151,16 @@ class EnvConfig(Config):
     info: str = choice("full", ("full", "thin", "none"))
 
     def check(self) -> None:
+        if self.random_follow_vehicle and self.vehicles is None:
+            raise ConfigError(f"{self.key('random_follow_vehicle')} = True needs {self.key('vehicles')}: a vehicle set "
+                              "whose vehicles the draws follow (one vehicle draws from the ranges as given)")
         for name in ("random_grade_pct", "random_payload_kg", "random_start_speed_kmh", "random_target_speed_kmh"):
             lo, hi = getattr(self, name)
             if lo > hi:
                 raise ConfigError(f"{self.key(name)} = [{lo}, {hi}] is out of range: allowed low <= high")
         # a draw's start stays 10 km/h below its target (the start range's top is cut per draw), so only
         # the start range's low end must leave that room
-        if self.random_start_speed_kmh[0] + 10.0 > self.random_target_speed_kmh[1]:
+        if self.random_start_speed_kmh[0] + TARGET_ABOVE_START_KMH > self.random_target_speed_kmh[1]:
             raise ConfigError(f"{self.key('random_start_speed_kmh')} = {list(self.random_start_speed_kmh)} is out "
                               f"of range: allowed a low end at least 10 km/h below random_target_speed_kmh's high "
                               f"end {self.random_target_speed_kmh[1]}")

@@ -21,7 +21,7 @@ from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
 from tcenv.envs.actions import action_space, decode_action_one, decode_actions, lockup_delay_periods, lockup_delays
-from tcenv.envs.config import EnvConfig
+from tcenv.envs.config import TARGET_ABOVE_START_KMH, EnvConfig
 from tcenv.envs.info import InfoReader
 from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import ObservationBuilder
@@ -63,8 +63,13 @@ class AccelerationCore:
     """N vehicles, their episodes and the environment's faces of them (see the module docstring)."""
 
     def __init__(self, config: EnvConfig, n: int, continuous: bool, version: int = 0,
-                 vehicle: DrivelineConfig | None = None, curves: list[TractiveCurve] | None = None) -> None:
-        """``vehicle``: the vehicle driven (default ``config.preset``); ``curves``: its tractive curves where known."""
+                 vehicle: DrivelineConfig | None = None, curves: list[TractiveCurve] | None = None,
+                 draw_scales: tuple[float, float] = (1.0, 1.0)) -> None:
+        """``vehicle``: the vehicle driven (default ``config.preset``); ``curves``: its tractive curves where known.
+
+        ``draw_scales``: what its random draws' speeds and payloads are multiplied by (``random_follow_vehicle``:
+        its top speed and mass over the centre preset's, from ``tcenv.envs.fleet``; 1 and 1 otherwise).
+        """
         self.config = config
         self.n = n
         self.continuous = continuous
@@ -77,6 +82,7 @@ class AccelerationCore:
         self.dt_submission = self.dt / self.submissions
         self.budget = config.time_budget_s
         self.k = config.throttle_levels
+        self.speed_scale, self.payload_scale = draw_scales
         self.engage_offsets = len(config.lockup_engage_offsets_s)
         # per lock-up value, the command periods before it takes effect (None: all from the period's start)
         self.delay_periods = lockup_delay_periods(config).tolist() if self.engage_offsets > 1 else None
@@ -160,21 +166,21 @@ class AccelerationCore:
         # v0 and v1 (probability 0) draw nothing here, so that their scenario sequences stay as they were
         if c.random_target_first_probability and rng.random() < c.random_target_first_probability:
             return self._draw_target_first(rng)
-        (s_lo, s_hi), (t_lo, t_hi) = c.random_start_speed_kmh, c.random_target_speed_kmh
+        (s_lo, s_hi), (t_lo, t_hi), margin, (p_lo, p_hi) = self._draw_ranges()
         for _ in range(1000):
             grade = float(rng.uniform(*c.random_grade_pct))
             soil = str(c.random_soils[int(rng.integers(len(c.random_soils)))])
-            payload = float(rng.uniform(*c.random_payload_kg))
+            payload = float(rng.uniform(p_lo, p_hi))
             top = t_hi
             if c.random_target_top_speed_fraction is not None:
                 top = min(t_hi, c.random_target_top_speed_fraction * self._top_speed_kmh(grade, soil, payload))
-            start_hi = min(s_hi, top - 10.0)
+            start_hi = min(s_hi, top - margin)
             if top < t_lo or start_hi < s_lo:
                 continue  # no reachable target with these conditions: draw them again
             start = float(rng.uniform(s_lo, start_hi))
             if c.random_standing_start_probability and rng.random() < c.random_standing_start_probability:
                 start = 0.0
-            target = float(rng.uniform(max(t_lo, start + 10.0), top))
+            target = float(rng.uniform(max(t_lo, start + margin), top))
             return Scenario(name="random", grade_pct=grade, soil=soil, payload_kg=payload, start_speed_kmh=start,
                             start_gear=self._start_gear(start), target_speed_kmh=target, time_limit_s=self.budget)
         raise ConfigError("env.random_*: 1000 draws of grade, soil and payload gave no target the vehicle can reach "
@@ -189,16 +195,16 @@ class AccelerationCore:
         conditions that cannot reach the target at the lowest grade are drawn again.
         """
         c = self.config
-        (g_lo, g_hi), (s_lo, s_hi), (t_lo, t_hi) = (c.random_grade_pct, c.random_start_speed_kmh,
-                                                    c.random_target_speed_kmh)
+        g_lo, g_hi = c.random_grade_pct
+        (s_lo, s_hi), (t_lo, t_hi), margin, (p_lo, p_hi) = self._draw_ranges()
         fraction = c.random_target_top_speed_fraction or 1.0
         if self._steepest is None:
             self._steepest = SteepestGrade(self.sim.driveline, curves=self._tractive_curves())
         d = self.sim.driveline
         for _ in range(1000):
             soil = str(c.random_soils[int(rng.integers(len(c.random_soils)))])
-            payload = float(rng.uniform(*c.random_payload_kg))
-            target = float(rng.uniform(max(t_lo, s_lo + 10.0), t_hi))
+            payload = float(rng.uniform(p_lo, p_hi))
+            target = float(rng.uniform(max(t_lo, s_lo + margin), t_hi))
             sl = d.soil(soil)
             alpha = self._steepest(d.body.mass + payload, target * KMH_TO_M_S / fraction, sl.rolling_coefficient,
                                    sl.adhesion)
@@ -206,7 +212,7 @@ class AccelerationCore:
             if hi < g_lo:
                 continue  # not even the lowest grade lets these conditions reach the target: draw again
             grade = float(rng.uniform(g_lo, hi))
-            start = float(rng.uniform(s_lo, min(s_hi, target - 10.0)))
+            start = float(rng.uniform(s_lo, min(s_hi, target - margin)))
             if c.random_standing_start_probability and rng.random() < c.random_standing_start_probability:
                 start = 0.0
             return Scenario(name="random", grade_pct=grade, soil=soil, payload_kg=payload, start_speed_kmh=start,
@@ -214,6 +220,16 @@ class AccelerationCore:
         raise ConfigError("env.random_*: 1000 draws of soil, payload and target gave none the vehicle can reach "
                           f"on a grade of at least {g_lo} % "
                           f"(random_target_speed_kmh = {list(c.random_target_speed_kmh)})")
+
+    def _draw_ranges(self) -> tuple[tuple[float, float], tuple[float, float], float, tuple[float, float]]:
+        """The random draws' start and target speed ranges (km/h), their margin (km/h) and payload range (kg).
+
+        The config's, times ``draw_scales`` (1 and 1 unless ``random_follow_vehicle`` gave others).
+        """
+        c, k, m = self.config, self.speed_scale, self.payload_scale
+        (s_lo, s_hi), (t_lo, t_hi), (p_lo, p_hi) = (c.random_start_speed_kmh, c.random_target_speed_kmh,
+                                                    c.random_payload_kg)
+        return (s_lo * k, s_hi * k), (t_lo * k, t_hi * k), TARGET_ABOVE_START_KMH * k, (p_lo * m, p_hi * m)
 
     def _tractive_curves(self) -> list[TractiveCurve]:
         """The driveline's full-throttle wheel-force curves, computed once for the three users below.

@@ -8,8 +8,9 @@ the members it has driven, and the curves are kept once per process for all envs
 
 from __future__ import annotations
 
-from tcenv.analysis.tractive import TractiveCurve, tractive_curves
+from tcenv.analysis.tractive import TopSpeed, TractiveCurve, tractive_curves
 from tcenv.analysis.vehicle_draw import VehicleDraw, vehicle_set_members
+from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.fields import ConfigError
 from tcenv.config.presets import load_preset, preset_path
 from tcenv.config.vehicle_sets import VehicleSet, load_vehicle_set
@@ -18,8 +19,10 @@ from tcenv.envs.core import AccelerationCore
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS
 
 #: per process: (the vehicle set, all of it, and the centre preset's file) -> the members, and their curves
+#: (member -1: the centre's)
 _MEMBERS: dict[tuple[str, str], list[VehicleDraw]] = {}
 _CURVES: dict[tuple[str, str, int], list[TractiveCurve]] = {}
+CENTRE = -1
 
 
 def _fleet_key(vehicle_set: VehicleSet, preset: str) -> tuple[str, str]:
@@ -59,9 +62,28 @@ class Fleet:
                               f"(vehicle set {self.vehicle_set.key})")
         if k not in self._cores:
             vehicle = self.members[k].config
-            key = (*self._key, k)
-            if key not in _CURVES:
-                _CURVES[key] = tractive_curves(vehicle.build(), n=TRACTIVE_CURVE_POINTS)
+            scales = self.draw_scales(k) if self.config.random_follow_vehicle else (1.0, 1.0)
             self._cores[k] = AccelerationCore(self.config, 1, self.continuous, self.version, vehicle=vehicle,
-                                              curves=_CURVES[key])
+                                              curves=self._curves(k), draw_scales=scales)
         return self._cores[k]
+
+    def draw_scales(self, k: int) -> tuple[float, float]:
+        """Member ``k``'s top speed (flat road, no payload) and mass over the centre preset's.
+
+        What its random draws' speeds and payloads are scaled by where ``random_follow_vehicle`` is on.
+        """
+        centre = load_preset(self.config.preset)
+        vehicle = self.members[k].config
+        return (self._top_speed(vehicle, k) / self._top_speed(centre, CENTRE),
+                vehicle.vehicle.mass_kg / centre.vehicle.mass_kg)
+
+    def _curves(self, k: int) -> list[TractiveCurve]:
+        key = (*self._key, k)
+        if key not in _CURVES:
+            vehicle = load_preset(self.config.preset) if k == CENTRE else self.members[k].config
+            _CURVES[key] = tractive_curves(vehicle.build(), n=TRACTIVE_CURVE_POINTS)
+        return _CURVES[key]
+
+    def _top_speed(self, vehicle: DrivelineConfig, k: int) -> float:
+        d = vehicle.build()
+        return TopSpeed(d, curves=self._curves(k))(d.body.mass, 0.0, d.soil("road").rolling_coefficient)

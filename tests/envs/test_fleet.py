@@ -117,8 +117,8 @@ def test_the_native_vector_env_refuses_many_vehicles_and_names_the_way():
 
 def test_a_bad_vehicle_set_file_names_the_key(tmp_path):
     p = tmp_path / "fleet.toml"
-    p.write_text('name = "f"\nversion = "1"\ncount = 2\nseed = 0\n[ranges]\npower_scale = [0.9, 9.0]\n')
-    with pytest.raises(ConfigError, match=r"fleet.toml: ranges.power_scale\[1\] = 9.0 is out of range: allowed"):
+    p.write_text('name = "f"\nversion = "1"\ncount = 2\nseed = 0\n[ranges]\npower_scale = [0.9, 19.0]\n')
+    with pytest.raises(ConfigError, match=r"fleet.toml: ranges.power_scale\[1\] = 19.0 is out of range: allowed"):
         gym.make(V4, config={"vehicles": str(p)})
     p.write_text('name = "f"\nversion = "1"\ncount = 2\nseed = 0\n[ranges]\nmass_scale = [0.9, 1.0]\n')
     env = gym.make(V4, config={"vehicles": str(p)}).unwrapped
@@ -149,3 +149,77 @@ def test_two_sets_of_one_name_draw_their_own_vehicles(tmp_path):
     assert all(m.config.vehicle.mass_kg < 0.8 * 14000.0 + 1e-6 for m in fa.members)
     assert all(m.config.vehicle.mass_kg >= 1.3 * 14000.0 for m in fb.members)
     assert fb.core(1).sim.config.vehicle.mass_kg == fb.members[1].config.vehicle.mass_kg
+
+
+WIDE = {"vehicles": "train-wide", "random_follow_vehicle": True}
+
+
+def _top_speed_kmh(config):
+    from tcenv.analysis.tractive import slope_speed
+
+    d = config.build()
+    return slope_speed(d, 0.0, d.soil("road").rolling_coefficient).v * units.M_S_TO_KMH
+
+
+def test_random_draws_follow_the_vehicle():
+    env = gym.make("tcenv/Acceleration-v6", config=WIDE).unwrapped
+    members = env.fleet.members
+    k = int(np.argmax([m.config.vehicle.mass_kg for m in members]))  # the heaviest, about 120 t
+    speed, payload = env.fleet.draw_scales(k)
+    centre = load_preset("paper-14t")
+    assert speed == pytest.approx(_top_speed_kmh(members[k].config) / _top_speed_kmh(centre), rel=1e-6)
+    assert payload == pytest.approx(members[k].config.vehicle.mass_kg / centre.vehicle.mass_kg)
+    assert speed < 0.5 and payload > 8.0
+    c = env.config
+    starts, targets, payloads = [], [], []
+    for seed in range(60):
+        env.reset(seed=seed, options={"vehicle": k})
+        s = env.scenario
+        starts.append(s.start_speed_kmh)
+        targets.append(s.target_speed_kmh)
+        payloads.append(s.payload_kg)
+    starts, targets, payloads = np.array(starts), np.array(targets), np.array(payloads)
+    assert np.all(targets >= c.random_target_speed_kmh[0] * speed - 1e-9)
+    assert np.all(targets <= c.random_target_speed_kmh[1] * speed + 1e-9)
+    assert np.all(targets - starts >= 10.0 * speed - 1e-9) and np.all(starts >= 0.0)
+    assert np.all(payloads <= c.random_payload_kg[1] * payload) and payloads.max() > c.random_payload_kg[1]
+    # every drawn target is one the vehicle reaches: below its top speed on the drawn conditions
+    assert targets.max() < _top_speed_kmh(members[k].config)
+
+
+def test_following_the_vehicle_needs_many():
+    with pytest.raises(ConfigError, match=r"env.random_follow_vehicle = True needs env.vehicles"):
+        gym.make("tcenv/Acceleration-v3", config={"random_follow_vehicle": True})
+
+
+def test_without_the_option_every_vehicle_draws_from_the_ranges_as_given():
+    off = gym.make("tcenv/Acceleration-v6", config={"vehicles": "train-wide"}).unwrapped
+    k = int(np.argmax([m.config.vehicle.mass_kg for m in off.fleet.members]))
+    off.reset(seed=0, options={"vehicle": k})
+    assert (off.core.speed_scale, off.core.payload_scale) == (1.0, 1.0)
+    targets = []
+    for seed in range(30):
+        off.reset(seed=seed, options={"vehicle": k})
+        targets.append(off.scenario.target_speed_kmh)
+    assert min(targets) >= off.config.random_target_speed_kmh[0]
+
+
+def test_a_vehicle_equal_to_the_centre_draws_the_centres_scenarios(tmp_path):
+    # every range at the centre's value: the member is paper-14t (K0 recomputed from its own stall speed)
+    p = tmp_path / "centre.toml"
+    p.write_text('name = "centre"\nversion = "1"\ndescription = "x"\ncount = 2\nseed = 0\n[ranges]\n'
+                 "mass_scale = [1, 1]\npower_scale = [1, 1]\nrated_speed_scale = [1, 1]\n"
+                 'torque_curves = ["di-diesel"]\nconverter_eta1 = [0.86, 0.86]\nconverter_i1 = [0.83, 0.83]\n'
+                 "converter_kh0 = [2.5, 2.5]\nstall_speed_fraction = [0.8, 0.8]\nratio_spread_scale = [1, 1]\n"
+                 "final_drive_scale = [1, 1]\nwheel_radius_scale = [1, 1]\nshift_ramp_s = [0.3, 0.3]\n"
+                 "lockup_engage_s = [0.3, 0.3]\nfinal_drive_load_exponent = [1, 1]\n")
+    on = gym.make("tcenv/Acceleration-v6", config={"vehicles": str(p), "random_follow_vehicle": True}).unwrapped
+    off = gym.make("tcenv/Acceleration-v6", config={"vehicles": str(p)}).unwrapped
+    assert on.fleet.draw_scales(0) == pytest.approx((1.0, 1.0), rel=1e-9)
+    for seed in range(20):
+        on.reset(seed=seed)
+        off.reset(seed=seed)
+        a, b = on.scenario, off.scenario
+        assert (a.grade_pct, a.soil, a.start_gear) == pytest.approx((b.grade_pct, b.soil, b.start_gear))
+        assert (a.start_speed_kmh, a.target_speed_kmh, a.payload_kg) == pytest.approx(
+            (b.start_speed_kmh, b.target_speed_kmh, b.payload_kg), rel=1e-9, abs=1e-9)
