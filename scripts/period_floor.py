@@ -8,7 +8,9 @@ found), holds it in blocks of ``B`` periods (each block takes the command at its
 period, both tried), and improves the blocked sequence by the reference's own local search
 (``candidates``: each change moved by 1-2 blocks, the lock-up closed or opened from one of the last blocks,
 a gear skipped) until a round finds nothing faster. The result is a sequence a policy of period
-``B * 0.1 s`` could drive, so its gap to the oracle bounds that period's floor from above.
+``B * 0.1 s`` could drive, so its gap to the oracle bounds that period's floor from above. The oracle's
+run is blocked and searched the same way, and the faster of the two kept: a reference that toggles gears
+the protections refuse (as on vi-heavy's flat-0-10) reaches no target once blocked.
 
     python scripts/period_floor.py --suites default,heldout --blocks 5,2      # 0.5 s and 0.2 s
     python scripts/period_floor.py --preset fmtv --blocks 5
@@ -39,7 +41,7 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.presets import load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
-from tcenv.sim.run import replay
+from tcenv.sim.run import accelerate, replay
 from tcenv.sim.simulator import Simulator
 
 BATCH = 64  # candidates replayed per simulator call
@@ -96,6 +98,17 @@ def block_search(sim: Simulator, scenario: Scenario, starts: Sequence[np.ndarray
     return best_t, best
 
 
+def fastest_blocked(sim: Simulator, scenario: Scenario, sequences: Sequence[np.ndarray],
+                    block: int) -> tuple[float, np.ndarray | None]:
+    """``block_search`` from each per-period sequence's blocked starts on its own; the fastest result.
+
+    Each search on its own, so that the first sequence's result is always one of those compared (a second
+    start can only make the floor faster), and a sequence that reaches no target once blocked hides nothing.
+    """
+    return min((block_search(sim, scenario, blocked_starts(c, block), block) for c in sequences),
+               key=lambda found: found[0])
+
+
 def engage_offset_search(sim: Simulator, scenario: Scenario, blocks: np.ndarray, block: int,
                          max_rounds: int = 3, delays: Sequence[int] | None = None) -> float:
     """The fastest time (s) of the blocked sequence ``blocks`` with its lock-up engagements moved inside blocks.
@@ -138,10 +151,12 @@ def floor_rows(config: DrivelineConfig, scenarios: list[Scenario], blocks: Seque
     orc = OraclePolicy().solve_many(config, scenarios, SUBSTEP_S, True, "fixed")
     out = {"oracle": np.array([np.nan if o.time_s is None else o.time_s for o in orc], dtype=float),
            "reference": np.array([np.nan if r.time_s is None else r.time_s for r in ref], dtype=float)}
+    run = accelerate(OraclePolicy(), scenarios, config, substep_s=SUBSTEP_S, protections=True)
+    oracle_commands = [run.commands[:max(int(run.end_index[k]), 1), k] for k in range(len(scenarios))]
     sim = Simulator(config, n=BATCH, substep_s=SUBSTEP_S, protections=True, integrator="fixed")
     for b in blocks:
-        found = [block_search(sim, sc, blocked_starts(np.asarray(r.commands, dtype=float).reshape(-1, 3), b), b)
-                 for sc, r in zip(scenarios, ref, strict=True)]
+        found = [fastest_blocked(sim, sc, [np.asarray(r.commands, dtype=float).reshape(-1, 3), oc], b)
+                 for sc, r, oc in zip(scenarios, ref, oracle_commands, strict=True)]
         out[f"block {b}"] = np.array([t for t, _ in found])
         if engage_offsets:
             out[f"block {b} offsets"] = np.array([

@@ -64,3 +64,17 @@ def test_engage_offsets_move_each_engagement_inside_the_blocks_around_it():
     times = pf.replay_each(sim, sc, [by_hand[1], by_hand[5]])
     only = min(float(np.nanmin(times)), float(pf.replay_each(sim, sc, [seq])[0]))
     assert pf.engage_offset_search(sim, sc, blocks, 5, max_rounds=1, delays=[2]) == only
+
+
+def test_a_start_that_reaches_nothing_once_blocked_hides_no_other():
+    pf = load_script("period_floor")
+    sc = Scenario(target_speed_kmh=15.0)
+    sim = Simulator("paper-14t", n=pf.BATCH, substep_s=0.005, protections=True)
+    idle = _sequence()
+    idle[:, 2] = 0.0  # closed throttle: never reaches the target, blocked or not
+    assert np.isnan(pf.replay_each(sim, sc, [pf.expand(pf.blocked_starts(idle, 5)[0], 5)])[0])
+    alone = pf.block_search(sim, sc, pf.blocked_starts(_sequence(), 5), 5)
+    t, blocks = pf.fastest_blocked(sim, sc, [idle, _sequence()], 5)
+    assert np.isfinite(t) and t == alone[0]
+    np.testing.assert_array_equal(blocks, alone[1])
+    assert pf.fastest_blocked(sim, sc, [_sequence(), idle], 5)[0] == alone[0]
