@@ -1,8 +1,9 @@
 """Zero-shot: policies on vehicles they were not trained on, beside each vehicle's oracle.
 
 Each vehicle group is a preset (a real held-out vehicle) or a vehicle set (``tcenv/vehicle_sets``:
-``interpolation`` inside the training ranges, ``extrapolation`` outside them, drawn around ``--centre``).
-Every vehicle runs the default and the held-out suite (``vi-heavy``, slower than their targets: ``hauler``)
+``interpolation`` inside the training ranges, ``extrapolation`` outside them, ``haulers`` of 70-126 t
+inside ``train-wide``'s, all drawn around ``--centre``). Every vehicle runs the default and the held-out
+suite (``vi-heavy`` and ``haulers``, slower than their targets: ``hauler``)
 under v4's rules (the TCU protections, the adaptive integrator); the oracle searches each vehicle's
 scenarios (cached on disk). Both gap figures per group and suite: the gap of the mean time and the mean of
 the per-scenario gaps (a failure counts as the time limit, for the oracle too); a scenario the oracle does
@@ -36,8 +37,8 @@ from tcenv.envs.config import env_config
 
 SUITES = ("default", "heldout")
 #: vehicles too slow for the shipped suites' targets run a suite of their own
-SUITES_BY_GROUP = {"vi-heavy": ("hauler",)}
-DEFAULT_GROUPS = ("paper-14t", "fmtv", "vi-heavy", "interpolation", "extrapolation")
+SUITES_BY_GROUP = {"vi-heavy": ("hauler",), "haulers": ("hauler",)}
+DEFAULT_GROUPS = ("paper-14t", "fmtv", "vi-heavy", "interpolation", "extrapolation", "haulers")
 RULES_VERSION = 4  # the env version whose rules (protections, integrator) the runs follow
 
 

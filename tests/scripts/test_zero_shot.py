@@ -12,6 +12,10 @@ def test_groups_are_a_sets_members_or_a_preset():
     inter = zs.group_vehicles("interpolation", "paper-14t")
     assert [v.name for v in inter] == [f"interpolation-{k:03d}" for k in range(8)]
     assert [v.name for v in zs.group_vehicles("fmtv", "paper-14t")] == ["fmtv"]
+    # the test haulers run the hauler suite (the default suite's targets lie above their top speeds)
+    haulers = zs.group_vehicles("haulers", "paper-14t")
+    assert len(haulers) == 8 and min(v.vehicle.mass_kg for v in haulers) >= 5.0 * 14000
+    assert zs.SUITES_BY_GROUP["haulers"] == ("hauler",) and "haulers" in zs.DEFAULT_GROUPS
 
 
 def test_rows_count_failures_apart_from_what_the_oracle_cannot_reach(monkeypatch):
