@@ -14,6 +14,7 @@ the protections refuse (as on vi-heavy's flat-0-10) reaches no target once block
 
     python scripts/period_floor.py --suites default,heldout --blocks 5,2      # 0.5 s and 0.2 s
     python scripts/period_floor.py --preset fmtv --blocks 5
+    python scripts/period_floor.py --vehicle-set haulers --suites hauler --blocks 5   # a set's members, each
     python scripts/period_floor.py --blocks 5 --engage-offsets   # ... and the lock-up engaged inside a block
     python scripts/period_floor.py --blocks 5 --engage-offsets --offsets-s 0.3   # ... at 0.3 s only
 
@@ -37,10 +38,12 @@ import numpy as np
 from agents.gaps import gap_of_mean_time_pct, mean_scenario_gap_pct
 from agents.search.oracle import OraclePolicy
 from agents.search.reference import CONTROL_PERIOD_S, ReferencePolicy, candidates
+from tcenv.analysis.vehicle_draw import vehicle_set_members
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.presets import load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
+from tcenv.config.vehicle_sets import load_vehicle_set
 from tcenv.sim.run import accelerate, replay
 from tcenv.sim.simulator import Simulator
 
@@ -165,9 +168,19 @@ def floor_rows(config: DrivelineConfig, scenarios: list[Scenario], blocks: Seque
     return out
 
 
+def vehicles_of(preset: str, vehicle_set: str | None) -> list[tuple[str, DrivelineConfig]]:
+    """``[(label, vehicle)]``: the preset, or the members of ``vehicle_set`` drawn around it (their names)."""
+    centre = load_preset(preset)
+    if vehicle_set is None:
+        return [(preset, centre)]
+    return [(d.config.name, d.config) for d in vehicle_set_members(load_vehicle_set(vehicle_set), centre)]
+
+
 def main() -> None:  # noqa: D103
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--preset", default="paper-14t")
+    ap.add_argument("--vehicle-set", default=None,
+                    help="the members of this vehicle set around --preset, each on the suites, in place of the preset")
     ap.add_argument("--suites", default="default,heldout")
     ap.add_argument("--blocks", default="5,2", help="block sizes in 0.1 s periods (5: v3's 0.5 s)")
     ap.add_argument("--engage-offsets", action="store_true",
@@ -178,13 +191,19 @@ def main() -> None:  # noqa: D103
     delays = None if args.offsets_s is None else [round(float(t) / CONTROL_PERIOD_S)
                                                   for t in args.offsets_s.split(",")]
     blocks = [int(b) for b in args.blocks.split(",")]
-    config = load_preset(args.preset)
+    vehicles = vehicles_of(args.preset, args.vehicle_set)
+    where = args.preset if args.vehicle_set is None else f"{args.vehicle_set} ({len(vehicles)} around {args.preset})"
     for suite in args.suites.split(","):
         scenarios = list(load_suite(suite).scenarios)
-        rows = floor_rows(config, scenarios, blocks, args.engage_offsets, delays)
-        oracle = rows["oracle"]
-        print(f"\n{suite} on {args.preset}, v1's rules: gap to the oracle (gap of the mean time / mean per-scenario "
-              "gap)\n\n| sequence | gap to oracle |\n|---|---|")
+        per_vehicle = [floor_rows(config, scenarios, blocks, args.engage_offsets, delays) for _, config in vehicles]
+        rows = {name: np.concatenate([r[name] for r in per_vehicle]) for name in per_vehicle[0]}
+        labels = [sc.name if len(vehicles) == 1 else f"{label}/{sc.name}" for label, _ in vehicles for sc in scenarios]
+        # a scenario the oracle does not reach has no gap to it: left out of both figures, and counted
+        reached = np.isfinite(rows["oracle"])
+        oracle = rows["oracle"][reached]
+        left_out = f"; {int(np.sum(~reached))} the oracle does not reach left out" if not reached.all() else ""
+        print(f"\n{suite} on {where}, v1's rules: gap to the oracle (gap of the mean time / mean per-scenario "
+              f"gap{left_out})\n\n| sequence | gap to oracle |\n|---|---|")
         for name, t in rows.items():
             if name != "oracle":
                 if name.startswith("block"):
@@ -192,12 +211,13 @@ def main() -> None:  # noqa: D103
                     print(f"| {name} ({CONTROL_PERIOD_S * int(name.split()[1]):.1f} s{offsets}) ", end="")
                 else:
                     print(f"| {name} (0.1 s) ", end="")
-                print(f"| {gap_of_mean_time_pct(t, oracle):+.2f} % / {mean_scenario_gap_pct(t, oracle):+.2f} % |")
+                print(f"| {gap_of_mean_time_pct(t[reached], oracle):+.2f} % / "
+                      f"{mean_scenario_gap_pct(t[reached], oracle):+.2f} % |")
         names = [n for n in rows if n != "oracle"]
         print("\n| scenario | oracle s | " + " | ".join(f"{n} s" for n in names) + " |\n|---|---|"
               + "---|" * len(names))
-        for k, sc in enumerate(scenarios):
-            print(f"| {sc.name} | {oracle[k]:.2f} | " + " | ".join(f"{rows[n][k]:.2f}" for n in names) + " |")
+        for k, label in enumerate(labels):
+            print(f"| {label} | {rows['oracle'][k]:.2f} | " + " | ".join(f"{rows[n][k]:.2f}" for n in names) + " |")
 
 
 if __name__ == "__main__":

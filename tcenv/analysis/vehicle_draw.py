@@ -137,8 +137,15 @@ def draw_vehicle(centre: DrivelineConfig, ranges: VehicleRanges, rng: np.random.
 def vehicle_set_members(vehicle_set: VehicleSet, centre: DrivelineConfig) -> list[VehicleDraw]:
     """The ``count`` vehicles of ``vehicle_set`` around ``centre``, drawn from the set's seed in order.
 
-    Member ``k`` is named ``"<set>-<k>"``; the same set and centre give the same members everywhere.
+    Member ``k`` is named ``"<set>-<k>"``; the same set and centre give the same members everywhere. A union's
+    members are its parts' (each drawn from its own seed), in order, renamed so.
     """
+    if vehicle_set.parts:
+        drawn = [m for part in vehicle_set.parts for m in vehicle_set_members(part, centre)]
+        return [VehicleDraw(m.config.replace(name=f"{vehicle_set.name}-{k:03d}"), m.factors)
+                for k, m in enumerate(drawn)]
+    if vehicle_set.ranges is None:
+        raise ConfigError(f"vehicle set {vehicle_set.key} has neither ranges nor parts")
     rng = np.random.default_rng(vehicle_set.seed)
     return [draw_vehicle(centre, vehicle_set.ranges, rng, f"{vehicle_set.name}-{k:03d}", vehicle_set.outside)
             for k in range(vehicle_set.count)]

@@ -17,6 +17,10 @@ A set's TOML file::
     ranges_from = "train"      # or a [ranges] table of its own
     outside_of = "train"       # optional: reject draws inside that set's ranges
 
+A union of sets has ``name``, ``version``, ``description`` and ``parts = ["train", "train-wide"]`` only: its
+members are the parts' members in order (each part drawn from its own seed), so a training set can weight
+one class of vehicles by holding it twice, once on its own and once inside a wider set.
+
 Ranges are scale factors of the centre's values (``*_scale``: 1 is the centre) or absolute values in the
 unit the key names; each is ``[low, high]``, drawn uniformly, or log-uniformly where ``log_uniform`` names
 it (a mass range of 10-130 t would otherwise hold few vehicles below 40 t). ``final_drive_load_exponent``,
@@ -135,15 +139,19 @@ class VehicleRanges(Config):
 
 @dataclasses.dataclass(frozen=True)
 class VehicleSet:
-    """``count`` vehicles drawn from ``ranges`` with ``seed``; ``outside``: a box no member lies inside."""
+    """``count`` vehicles drawn from ``ranges`` with ``seed``; ``outside``: a box no member lies inside.
+
+    A union (``parts``): the parts' members in order; its ``ranges`` is None and ``count`` their sum.
+    """
 
     name: str
     version: str
     description: str
     count: int
     seed: int
-    ranges: VehicleRanges
+    ranges: VehicleRanges | None
     outside: VehicleRanges | None = None
+    parts: tuple[VehicleSet, ...] = ()
 
     @property
     def key(self) -> str:
@@ -181,6 +189,8 @@ def load_vehicle_set(name_or_path: str | Path) -> VehicleSet:
     """A shipped vehicle set by name (``train``, ``interpolation``, ``extrapolation``) or a TOML path."""
     path = _set_path(name_or_path)
     data = read_toml(path)
+    if "parts" in data:
+        return _load_union(path, data)
     head = {k: v for k, v in data.items() if k in ("name", "version", "description", "count", "seed")}
     try:
         reject_unknown(data, ["name", "version", "description", "count", "seed", "ranges", "ranges_from",
@@ -197,3 +207,22 @@ def load_vehicle_set(name_or_path: str | Path) -> VehicleSet:
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     return VehicleSet(meta.name, meta.version, meta.description, meta.count, meta.seed, ranges, outside)
+
+
+def _load_union(path: Path, data: dict[str, Any]) -> VehicleSet:
+    try:
+        reject_unknown(data, ["name", "version", "description", "parts"], "")
+        for key in ("name", "version"):
+            if key not in data:
+                raise ConfigError(f"a vehicle set needs '{key}'")
+        names = data["parts"]
+        if isinstance(names, str) or not isinstance(names, list) or not names:
+            raise ConfigError(f"parts = {names!r} is not allowed: allowed a non-empty list of vehicle sets")
+        parts = tuple(load_vehicle_set(str(n)) for n in names)
+        if any(part.parts for part in parts):
+            raise ConfigError(f"parts = {names!r}: a part is a union itself; allowed sets with ranges")
+        meta = _SetFile.from_mapping({k: v for k, v in data.items() if k in ("name", "version", "description")}
+                                     | {"count": sum(part.count for part in parts)})
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    return VehicleSet(meta.name, meta.version, meta.description, meta.count, 0, None, None, parts)

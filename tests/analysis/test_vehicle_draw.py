@@ -136,3 +136,13 @@ def test_the_wide_set_reaches_a_hauler_top_speed():
     for m in members[:16]:
         m.config.build()
         assert load_vehicle_set("train-wide").ranges.contains(m.factors)
+
+
+def test_a_unions_members_are_its_parts_in_order_renamed():
+    mix = vehicle_set_members(load_vehicle_set("train-mix"), CENTRE)
+    parts = (vehicle_set_members(load_vehicle_set("train"), CENTRE)
+             + vehicle_set_members(load_vehicle_set("train-wide"), CENTRE))
+    assert [m.config.name for m in mix[:2]] == ["train-mix-000", "train-mix-001"] and len(mix) == len(parts) == 512
+    for m, p in zip(mix, parts, strict=True):
+        assert m.factors == p.factors
+        assert m.config.replace(name=p.config.name).to_mapping() == p.config.to_mapping()

@@ -7,7 +7,8 @@ from tcenv.config.vehicle_sets import VehicleRanges, available_vehicle_sets, loa
 
 
 def test_the_shipped_sets_load_and_refer_to_the_training_ranges():
-    assert available_vehicle_sets() == ["extrapolation", "haulers", "interpolation", "train", "train-wide"]
+    assert available_vehicle_sets() == ["extrapolation", "haulers", "interpolation", "train", "train-mix",
+                                        "train-wide"]
     train, inter, extra = (load_vehicle_set(n) for n in ("train", "interpolation", "extrapolation"))
     assert train.ranges == VehicleRanges()  # the file states the dataclass's defaults
     assert inter.ranges == train.ranges and inter.seed != train.seed and inter.outside is None
@@ -85,3 +86,21 @@ def test_a_set_needs_its_count_and_seed(tmp_path):
         load_vehicle_set(_write(tmp_path, 'name = "m"\nversion = "1"\nseed = 0\nranges_from = "train"\n'))
     with pytest.raises(ConfigError, match=r"count = 0 is out of range: allowed 1 <= value"):
         load_vehicle_set(_write(tmp_path, HEAD.replace("count = 4", "count = 0") + 'ranges_from = "train"\n'))
+
+
+def test_a_union_holds_its_parts():
+    mix = load_vehicle_set("train-mix")
+    assert [p.key for p in mix.parts] == ["train@1", "train-wide@1"] and mix.count == 512 and mix.ranges is None
+    assert mix.key == "train-mix@1"
+
+
+@pytest.mark.parametrize(("body", "match"), [
+    ('parts = []\n', r"parts = \[\] is not allowed: allowed a non-empty list of vehicle sets"),
+    ('parts = "train"\n', r"parts = 'train' is not allowed"),
+    ('parts = ["train-mix"]\n', r"a part is a union itself"),
+    ('parts = ["nowhere"]\n', r"vehicle set 'nowhere' not found"),
+    ('parts = ["train"]\ncount = 3\n', r"unknown key 'count'"),
+])
+def test_a_bad_union_names_the_key(tmp_path, body, match):
+    with pytest.raises(ConfigError, match=match):
+        load_vehicle_set(_write(tmp_path, 'name = "u"\nversion = "1"\ndescription = "x"\n' + body))
