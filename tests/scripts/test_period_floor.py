@@ -78,3 +78,11 @@ def test_a_start_that_reaches_nothing_once_blocked_hides_no_other():
     assert np.isfinite(t) and t == alone[0]
     np.testing.assert_array_equal(blocks, alone[1])
     assert pf.fastest_blocked(sim, sc, [_sequence(), idle], 5)[0] == alone[0]
+
+
+def test_a_vehicle_set_runs_each_member():
+    pf = load_script("period_floor")
+    assert [label for label, _ in pf.vehicles_of("paper-14t", None)] == ["paper-14t"]
+    members = pf.vehicles_of("paper-14t", "haulers")
+    assert [label for label, _ in members] == [f"haulers-{k:03d}" for k in range(8)]
+    assert all(cfg.name == label and cfg.vehicle.mass_kg >= 5 * 14000 for label, cfg in members)
