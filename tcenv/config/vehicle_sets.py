@@ -186,7 +186,7 @@ def _ranges_of(name: str, where: str) -> VehicleRanges:
 
 
 def load_vehicle_set(name_or_path: str | Path) -> VehicleSet:
-    """A shipped vehicle set by name (``train``, ``interpolation``, ``extrapolation``) or a TOML path."""
+    """A shipped vehicle set by name (``available_vehicle_sets()``: ``train``, ``train-wide``, ...) or a TOML path."""
     path = _set_path(name_or_path)
     data = read_toml(path)
     if "parts" in data:

@@ -19,10 +19,10 @@ from tcenv.envs.core import AccelerationCore
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS
 
 #: per process: (the vehicle set, all of it, and the centre preset's file) -> the members, and their curves
-#: (member -1: the centre's)
+#: (the centre preset's under _CENTRE)
 _MEMBERS: dict[tuple[str, str], list[VehicleDraw]] = {}
 _CURVES: dict[tuple[str, str, int], list[TractiveCurve]] = {}
-CENTRE = -1
+_CENTRE = -1  # the centre preset, in _CURVES' member index
 
 
 def _fleet_key(vehicle_set: VehicleSet, preset: str) -> tuple[str, str]:
@@ -74,13 +74,13 @@ class Fleet:
         """
         centre = load_preset(self.config.preset)
         vehicle = self.members[k].config
-        return (self._top_speed(vehicle, k) / self._top_speed(centre, CENTRE),
+        return (self._top_speed(vehicle, k) / self._top_speed(centre, _CENTRE),
                 vehicle.vehicle.mass_kg / centre.vehicle.mass_kg)
 
     def _curves(self, k: int) -> list[TractiveCurve]:
         key = (*self._key, k)
         if key not in _CURVES:
-            vehicle = load_preset(self.config.preset) if k == CENTRE else self.members[k].config
+            vehicle = load_preset(self.config.preset) if k == _CENTRE else self.members[k].config
             _CURVES[key] = tractive_curves(vehicle.build(), n=TRACTIVE_CURVE_POINTS)
         return _CURVES[key]
 
