@@ -126,6 +126,7 @@ class VehicleRanges(Config):
         """Whether every drawn factor (``tcenv.analysis.vehicle_draw.VehicleDraw.factors``) lies in these ranges."""
         for name in self.drawn_names():
             lo, hi = getattr(self, name)
+            # an optional range a draw did not have counts as 0 (no load-following exponent: 0)
             if not lo <= factors.get(name, 0.0) <= hi:
                 return False
         return factors["torque_curve"] in self.torque_curves

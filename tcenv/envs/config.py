@@ -162,8 +162,8 @@ class EnvConfig(Config):
         # the start range's low end must leave that room
         if self.random_start_speed_kmh[0] + TARGET_ABOVE_START_KMH > self.random_target_speed_kmh[1]:
             raise ConfigError(f"{self.key('random_start_speed_kmh')} = {list(self.random_start_speed_kmh)} is out "
-                              f"of range: allowed a low end at least 10 km/h below random_target_speed_kmh's high "
-                              f"end {self.random_target_speed_kmh[1]}")
+                              f"of range: allowed a low end at least {TARGET_ABOVE_START_KMH:g} km/h below "
+                              f"random_target_speed_kmh's high end {self.random_target_speed_kmh[1]}")
         if not isinstance(self.scenario, Scenario):
             raise ConfigError(f"{self.key('scenario')} must be a Scenario or a mapping")
         if not self.random_soils or not all(isinstance(s, str) for s in self.random_soils):

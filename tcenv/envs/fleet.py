@@ -51,6 +51,7 @@ class Fleet:
         self.members = fleet_members(self.vehicle_set, config.preset)
         self._key = _fleet_key(self.vehicle_set, config.preset)
         self._cores: dict[int, AccelerationCore] = {}
+        self._centre: tuple[float, float] | None = None  # the centre's top speed (m/s) and mass (kg)
 
     def __len__(self) -> int:
         return len(self.members)
@@ -72,10 +73,12 @@ class Fleet:
 
         What its random draws' speeds and payloads are scaled by where ``random_follow_vehicle`` is on.
         """
-        centre = load_preset(self.config.preset)
+        if self._centre is None:  # once per fleet: every member's scales divide by it
+            centre = load_preset(self.config.preset)
+            self._centre = (self._top_speed(centre, _CENTRE), centre.vehicle.mass_kg)
+        top, mass = self._centre
         vehicle = self.members[k].config
-        return (self._top_speed(vehicle, k) / self._top_speed(centre, _CENTRE),
-                vehicle.vehicle.mass_kg / centre.vehicle.mass_kg)
+        return self._top_speed(vehicle, k) / top, vehicle.vehicle.mass_kg / mass
 
     def _curves(self, k: int) -> list[TractiveCurve]:
         key = (*self._key, k)
