@@ -117,7 +117,9 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     with the episode's mass; ``tcenv.physics.vehicle.lockup_speed_gain``): 1 with the clutch closed, 0 where
     the engine's inertia alone would just carry the vehicle to the target, below 0 past it. Opt-in,
     ``lockup_reach_engagement``: ``dv`` also counts the speed gained while the clutch engages, entry 19's
-    acceleration over the lock-up's engagement time (``tcenv.envs.lockup_reach``).
+    acceleration over the lock-up's engagement time (``tcenv.envs.lockup_reach``). Opt-in,
+    ``observation_speed_scale = "vehicle"``: entries 0, 11, 30 and 31 divide by the vehicle's own speed at
+    rated engine speed in top gear, locked, in place of 30 m/s (paper-14t: 28.3 m/s; a 120 t hauler: 4.7 m/s).
 
     ## Rewards
 

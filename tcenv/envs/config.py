@@ -15,6 +15,8 @@ def _default_scenario() -> Scenario:
     return Scenario(name="flat-0-60", target_speed_kmh=60.0)
 
 
+#: ``EnvConfig.observation_speed_scale``'s settings: speeds over 30 m/s (every version's) or over the vehicle's own
+SPEED_SCALES = ("fixed", "vehicle")
 #: the least a random target lies above its episode's start speed, km/h (scaled with the vehicle's top speed
 #: where ``random_follow_vehicle``)
 TARGET_ABOVE_START_KMH = 10.0
@@ -102,6 +104,11 @@ class EnvConfig(Config):
             ``reset(options={"vehicle": k})``); None (v0-v3): ``preset`` itself.
         observation_context: append the vehicle context (``tcenv.envs.vehicle_context``, 6 entries of
             ``CONTEXT_OBSERVATION``) to the observation (v4's default; False hides it, CARL's hidden context).
+        observation_speed_scale: ``"fixed"`` (every version's: the observation's speeds, the vehicle's, the
+            target's and the context's gear speeds, over 30 m/s) or ``"vehicle"`` (opt-in: over the vehicle's
+            own speed at rated engine speed in top gear, locked; ``tcenv.envs.observation.speed_reference``),
+            so that a policy of many vehicles sees a 17 km/h hauler's speeds on the scale a 100 km/h truck
+            sees its own.
         observation_lockup_reach: append the lock-up reach (``tcenv.envs.lockup_reach``, 1 entry of
             ``LOCKUP_REACH_OBSERVATION``): the share of the speed gap to the target that closing the
             lock-up would leave, from the engine's momentum (the cue of the finish-line lock-up).
@@ -146,6 +153,7 @@ class EnvConfig(Config):
     observation_features: str = choice("basic", ("basic", "tractive"))
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
+    observation_speed_scale: str = choice("fixed", SPEED_SCALES)
     observation_lockup_reach: bool = flag(False)
     lockup_reach_engagement: bool = flag(False)
     info: str = choice("full", ("full", "thin", "none"))

@@ -118,7 +118,8 @@ class AccelerationCore:
                                            if config.observation_features == "tractive" else None,
                                            context=config.observation_context,
                                            lockup_reach=config.observation_lockup_reach,
-                                           lockup_reach_engagement=config.lockup_reach_engagement)
+                                           lockup_reach_engagement=config.lockup_reach_engagement,
+                                           speed_scale=config.observation_speed_scale)
         # the envelope potential's time-to-go table of each vehicle's episode (built at its reset): the
         # tractive features' own tables where the observation has them (the same curves and grid)
         envelope = config.shaping and config.shaping_potential == "envelope"

@@ -2,9 +2,11 @@
 
 Each entry is a physical quantity ``q`` in its unit, normalised as ``(q - offset) / scale`` and
 clipped to ``[low, high]``. A scale is a number or the name of a reference of the env
-(``omega_rated``, ``time_budget``). ``OBSERVATION`` is v0-v2's 18 entries; v3 appends the 8 tractive
-features of ``TRACTIVE_OBSERVATION`` (``EnvConfig.observation_features = "tractive"``), v4 the 6 of the
-vehicle context, ``CONTEXT_OBSERVATION`` (``EnvConfig.observation_context``), v5 the lock-up reach,
+(``omega_rated``, ``time_budget``, ``v_ref``: the speeds' scale, ``V_REF_M_S``, or where
+``EnvConfig.observation_speed_scale = "vehicle"`` the vehicle's own, ``speed_reference``).
+``OBSERVATION`` is v0-v2's 18 entries; v3 appends the 8 tractive features of ``TRACTIVE_OBSERVATION``
+(``EnvConfig.observation_features = "tractive"``), v4 the 6 of the vehicle context,
+``CONTEXT_OBSERVATION`` (``EnvConfig.observation_context``), v5 the lock-up reach,
 ``LOCKUP_REACH_OBSERVATION`` (``EnvConfig.observation_lockup_reach``). One compiled loop
 (``_observe``) builds the 18 for every vehicle of a simulator (the vector env) or for vehicle 0 (the
 single env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit
@@ -22,17 +24,17 @@ from gymnasium import spaces
 from numba import njit
 
 from tcenv.analysis.tractive import TractiveCurve, tractive_curves
-from tcenv.envs.config import EnvConfig
+from tcenv.envs.config import SPEED_SCALES, EnvConfig
 from tcenv.envs.lockup_reach import LockupReach
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS, TractiveFeatures
-from tcenv.envs.vehicle_context import VehicleContext
+from tcenv.envs.vehicle_context import VehicleContext, rated_gear_speeds
 from tcenv.physics.driveline import Driveline
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import compile_cache
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
-V_REF_M_S = 30.0  # speed scale of the observation
+V_REF_M_S = 30.0  # speed scale of the observation (``observation_speed_scale = "fixed"``)
 A_REF_M_S2 = 5.0  # acceleration scale
 F_REF = 0.5  # rolling-resistance coefficient scale
 PHI_REF = 1.5  # adhesion coefficient scale
@@ -50,7 +52,7 @@ class ObservationEntry(NamedTuple):
     name: str
     description: str  # the quantity, as the env docstring's table names it
     normalisation: str  # the normalisation with the quantity's unit, as the table writes it
-    scale: float | str  # a number, or the name of an env reference (``omega_rated``, ``time_budget``)
+    scale: float | str  # a number, or the name of an env reference (``omega_rated``, ``time_budget``, ``v_ref``)
     low: float
     high: float
     offset: float = 0.0
@@ -59,7 +61,7 @@ class ObservationEntry(NamedTuple):
 _E = ObservationEntry
 #: the observation, in order; quantities in SI (speeds m/s and rad/s, acceleration m/s^2, mass kg, time s)
 OBSERVATION: tuple[ObservationEntry, ...] = (
-    _E("speed", "vehicle speed", "v / 30 m/s", V_REF_M_S, 0.0, 2.0),
+    _E("speed", "vehicle speed", "v / 30 m/s", "v_ref", 0.0, 2.0),
     _E("engine_speed", "engine (impeller) speed", "omega_e / omega_rated", "omega_rated", 0.0, 1.5),
     _E("turbine_speed", "turbine speed", "omega_t / omega_rated", "omega_rated", -0.5, 1.5),
     _E("speed_ratio", "converter speed ratio", "omega_t / omega_e", 1.0, -1.0, 2.0),
@@ -70,7 +72,7 @@ OBSERVATION: tuple[ObservationEntry, ...] = (
     _E("lockup_fraction", "lock-up capacity fraction", "-", 1.0, 0.0, 1.0),
     _E("lockup_stuck", "lock-up stuck (engine = turbine)", "0 / 1", 1.0, 0.0, 1.0),
     _E("grade", "road grade", "% / 100", 1.0, -0.3, 1.0),
-    _E("target_speed", "target speed", "v_target / 30 m/s", V_REF_M_S, 0.0, 2.0),
+    _E("target_speed", "target speed", "v_target / 30 m/s", "v_ref", 0.0, 2.0),
     _E("time", "time", "t / time budget", "time_budget", 0.0, 1.0),
     _E("acceleration", "vehicle acceleration", "a / 5 m/s^2", A_REF_M_S2, -2.0, 2.0),
     _E("rolling_coefficient", "rolling-resistance coefficient", "f / 0.5", F_REF, 0.0, 1.0),
@@ -99,8 +101,8 @@ CONTEXT_OBSERVATION: tuple[ObservationEntry, ...] = (
     _E("stall_speed", "converter stall speed at full throttle", "omega_stall / omega_rated", 1.0, 0.0, 1.5),
     _E("stall_torque_ratio", "converter stall torque ratio", "Kh(0) / 3", KH_REF, 0.0, 2.0),
     _E("ratio_spread", "ratio spread, 1st / 6th gear", "spread / 10", SPREAD_REF, 0.0, 2.0),
-    _E("gear_speed", "speed at rated engine speed, target gear, locked", "v / 30 m/s", V_REF_M_S, 0.0, 3.0),
-    _E("gear_speed_up", "speed at rated engine speed, next gear up, locked", "v / 30 m/s", V_REF_M_S, 0.0, 3.0),
+    _E("gear_speed", "speed at rated engine speed, target gear, locked", "v / 30 m/s", "v_ref", 0.0, 3.0),
+    _E("gear_speed_up", "speed at rated engine speed, next gear up, locked", "v / 30 m/s", "v_ref", 0.0, 3.0),
 )
 #: v5's lock-up reach (``tcenv.envs.lockup_reach``), last (``EnvConfig.observation_lockup_reach``)
 LOCKUP_REACH_OBSERVATION: tuple[ObservationEntry, ...] = (
@@ -153,10 +155,26 @@ def config_observation_space(config: EnvConfig) -> spaces.Box:
                              config.observation_lockup_reach)
 
 
-def observation_scales(omega_rated: float, time_budget_s: float) -> np.ndarray:
-    """The divisor of every entry, with the env's references filled in."""
-    refs = {"omega_rated": omega_rated, "time_budget": time_budget_s}
-    return np.array([refs[o.scale] if isinstance(o.scale, str) else o.scale for o in OBSERVATION])
+def speed_reference(driveline: Driveline, speed_scale: str = "fixed") -> float:
+    """The speeds' scale ``v_ref`` (m/s) of an observation (``EnvConfig.observation_speed_scale``).
+
+    ``"fixed"``: ``V_REF_M_S`` for every vehicle. ``"vehicle"``: the vehicle's speed at its rated engine
+    speed in top gear, locked (``rated_gear_speeds``' last), so that a 120 t hauler whose top gear ends at
+    17 km/h sees its speeds, targets and gear speeds on the scale a truck of 100 km/h sees its own.
+    """
+    if speed_scale not in SPEED_SCALES:
+        raise ValueError(f"observation speed scale {speed_scale!r}: allowed one of {list(SPEED_SCALES)}")
+    return V_REF_M_S if speed_scale == "fixed" else float(rated_gear_speeds(driveline)[-1])
+
+
+def _scale(entry: ObservationEntry, refs: dict[str, float]) -> float:
+    return refs[entry.scale] if isinstance(entry.scale, str) else float(entry.scale)
+
+
+def observation_scales(omega_rated: float, time_budget_s: float, v_ref_m_s: float = V_REF_M_S) -> np.ndarray:
+    """The divisor of every entry of ``OBSERVATION``, with the env's references filled in."""
+    refs = {"omega_rated": omega_rated, "time_budget": time_budget_s, "v_ref": v_ref_m_s}
+    return np.array([_scale(o, refs) for o in OBSERVATION])
 
 
 @njit(cache=True, error_model="numpy")
@@ -236,7 +254,6 @@ _TR_LOW = np.array([o.low for o in TRACTIVE_OBSERVATION])
 _TR_HIGH = np.array([o.high for o in TRACTIVE_OBSERVATION])
 #: the column of the target gear's steady locked acceleration among the tractive features
 _TR_ACCEL_LOCKED = [o.name for o in TRACTIVE_OBSERVATION].index("accel_locked")
-_CX_SCALE = np.array([float(o.scale) for o in CONTEXT_OBSERVATION])
 _CX_LOW = np.array([o.low for o in CONTEXT_OBSERVATION])
 _CX_HIGH = np.array([o.high for o in CONTEXT_OBSERVATION])
 _LR_LOW, _LR_HIGH = LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high
@@ -254,7 +271,8 @@ class ObservationBuilder:
 
     def __init__(self, driveline: Driveline, time_budget_s: float, features: str, n: int,
                  curves: list[TractiveCurve] | None = None, context: bool = False,
-                 lockup_reach: bool = False, lockup_reach_engagement: bool = False) -> None:
+                 lockup_reach: bool = False, lockup_reach_engagement: bool = False,
+                 speed_scale: str = "fixed") -> None:
         if lockup_reach_engagement and not (lockup_reach and features == "tractive"):
             raise ValueError("lockup_reach_engagement needs the lock-up reach and the tractive features")
         self.features = features
@@ -263,7 +281,9 @@ class ObservationBuilder:
         self.size = len(self.table)
         self.context = VehicleContext(driveline) if context else None
         self.reach = LockupReach(driveline) if lockup_reach else None
-        self.scales = observation_scales(driveline.engine.omega_rated, time_budget_s)
+        v_ref = speed_reference(driveline, speed_scale)
+        self.scales = observation_scales(driveline.engine.omega_rated, time_budget_s, v_ref)
+        self._context_scales = np.array([_scale(o, {"v_ref": v_ref}) for o in CONTEXT_OBSERVATION])
         self.constants = observation_constants(self.scales, driveline.body.mass)
         self.tractive = None
         if features == "tractive":
@@ -293,7 +313,7 @@ class ObservationBuilder:
         if self.context is not None:
             at = N_OBS + (len(TRACTIVE_OBSERVATION) if self.tractive is not None else 0)
             q = self.context.values(sim.I, sim.X, start, stop)
-            out[:, at:at + len(CONTEXT_OBSERVATION)] = np.clip(q / _CX_SCALE, _CX_LOW, _CX_HIGH)
+            out[:, at:at + len(CONTEXT_OBSERVATION)] = np.clip(q / self._context_scales, _CX_LOW, _CX_HIGH)
         if self.reach is not None:
             # with the engagement: the target gear's steady locked acceleration (the tractive feature, m/s^2)
             # over the simulator's own lock-up engagement time

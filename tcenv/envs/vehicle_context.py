@@ -21,6 +21,16 @@ from tcenv.sim import layout as L
 N_CONTEXT = 6  # the entries in order: power per mass, stall speed, stall torque ratio, spread, two gear speeds
 
 
+def rated_gear_speeds(driveline: Driveline) -> np.ndarray:
+    """The vehicle speed (m/s) at the engine's rated speed in each gear, locked (index ``gear - 1``).
+
+    ``omega_rated * r / i_g``, ``i_g`` the gear's overall ratio (gearbox and final drive): where each gear's
+    speed range ends.
+    """
+    ratios = np.asarray(driveline.gearbox.overall_ratios, dtype=float)
+    return float(driveline.engine.omega_rated) * driveline.body.wheel_radius / ratios
+
+
 class VehicleContext:
     """The context entries of one driveline (unnormalised, in SI) for the vehicles of a simulator."""
 
@@ -31,8 +41,7 @@ class VehicleContext:
         self.stall_torque_ratio = float(c.stall_torque_ratio)
         ratios = np.asarray(gb.overall_ratios, dtype=float)
         self.spread = float(ratios[0] / ratios[-1])
-        # v (m/s) at the rated engine speed in gear g, locked: omega_rated * r / overall ratio; index g - 1
-        self.rated_speeds = float(e.omega_rated) * driveline.body.wheel_radius / ratios
+        self.rated_speeds = rated_gear_speeds(driveline)
 
     def values(self, I: np.ndarray, X: np.ndarray, start: int, stop: int) -> np.ndarray:
         """``(stop - start, N_CONTEXT)`` for vehicles ``start:stop`` (``I`` and ``X``: the simulator's arrays)."""

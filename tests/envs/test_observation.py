@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from tcenv.config.presets import load_preset
 from tcenv.envs.acceleration import AccelerationEnv
 from tcenv.envs.observation import (
     CONTEXT_OBSERVATION,
@@ -16,6 +17,7 @@ from tcenv.envs.observation import (
     observation_entries,
     observation_scales,
 )
+from tcenv.sim import layout as L
 
 
 def _docstring_rows():
@@ -71,3 +73,63 @@ def test_entries_are_their_quantities_over_their_scales():
     assert by_name["time"] == pytest.approx(20.0 / 60.0, rel=1e-6)
     assert by_name["speed_to_target"] == pytest.approx(36.0 / 50.0, rel=1e-6)
     np.testing.assert_array_equal(obs, env.core.observation_one())  # the scalar builder, bit for bit
+
+
+def _top_gear_speed_m_s(cfg):
+    # from the configuration's ratios and tyre and the engine's rated speed (a preset of a torque curve gives
+    # no rated speed of its own: it is the curve's), not the env's tables
+    return (cfg.build().engine.omega_rated * cfg.vehicle.wheel_radius_m
+            / (cfg.gearbox.ratios[-1] * cfg.gearbox.final_drive))
+
+
+@pytest.mark.parametrize("vehicle", [3, 300])  # a member of train (10-20 t) and one of train-wide (to 126 t)
+def test_the_vehicle_speed_scale_divides_the_speeds_by_the_vehicles_top_gear_speed(vehicle):
+    base = {"vehicles": "train-mix", "random_follow_vehicle": True}
+    envs = {s: gym.make("tcenv/Acceleration-v6", config={**base, "observation_speed_scale": s}).unwrapped
+            for s in ("fixed", "vehicle")}
+    table = observation_entries("tractive", context=True, lockup_reach=True)
+    names = [o.name for o in table]
+    speeds = [names.index(n) for n in ("speed", "target_speed", "gear_speed", "gear_speed_up")]
+    space = envs["fixed"].action_space
+    space.seed(vehicle)
+    actions = [space.sample() for _ in range(6)]
+    obs = {}
+    for s, env in envs.items():
+        rows = [env.reset(seed=vehicle, options={"vehicle": vehicle})[0]]
+        rows += [env.step(a)[0] for a in actions]
+        obs[s] = np.array(rows)
+    top = _top_gear_speed_m_s(envs["vehicle"].vehicle)
+    assert envs["vehicle"].vehicle.name == envs["fixed"].vehicle.name
+    # within the bounds (0..2, the gear speeds 0..3) both are the speeds over their scales
+    fixed, own = obs["fixed"][:, speeds].astype(float), obs["vehicle"][:, speeds].astype(float)
+    assert (own > 0).any()
+    np.testing.assert_allclose(own, np.minimum(fixed * 30.0 / top, [2.0, 2.0, 3.0, 3.0]), rtol=1e-5, atol=1e-7)
+    others = [k for k in range(len(names)) if k not in speeds]
+    np.testing.assert_allclose(obs["vehicle"][:, others], obs["fixed"][:, others], rtol=1e-5, atol=1e-7)
+    if vehicle == 300:  # a hauler: its top gear ends far below 30 m/s
+        assert top < 15.0
+
+
+def test_a_policy_observes_with_its_envs_speed_scale():
+    from agents.rl.ppo import PPOPolicy
+
+    cfg = {"preset": "vi-heavy", "vehicles": None, "observation_speed_scale": "vehicle"}
+    env = gym.make("tcenv/Acceleration-v6", config=cfg).unwrapped
+    env.reset(seed=0, options={"scenario": {"target_speed_kmh": 12.0}})
+    for _ in range(4):
+        env.step(env.action_space.sample())
+    policy = PPOPolicy.from_model(None, None, env.config)
+    policy.reset(env.core.sim)
+    np.testing.assert_array_equal(policy.observe(env.core.sim)[0], env.core.observation_one())
+    speed = [o.name for o in OBSERVATION].index("speed")
+    v = env.core.sim.S[0, L.S_WV] * env.core.sim.P[L.P_R]
+    assert v > 0.5
+    assert env.core.observation_one()[speed] == pytest.approx(v / _top_gear_speed_m_s(load_preset("vi-heavy")),
+                                                              rel=1e-5)
+
+
+def test_an_unknown_speed_scale_names_the_key_and_the_choices():
+    from tcenv.config.fields import ConfigError
+
+    with pytest.raises(ConfigError, match=r"observation_speed_scale.*'fixed'.*'vehicle'"):
+        gym.make("tcenv/Acceleration-v6", config={"observation_speed_scale": "own"})
