@@ -12,6 +12,7 @@
     python scripts/from_scratch.py --table out/from_scratch     # the markdown table of finished runs
     python scripts/from_scratch.py --validate RUN [RUN ...] [--config JSON]   # best models on a validation set
     python scripts/from_scratch.py --validate RUN --worst 10    # ... and where their per-scenario gap comes from
+    python scripts/from_scratch.py --validate RUN --budget 4e6  # ... the models kept by 4 M steps
     python scripts/from_scratch.py --validate RUN --lockup-within 0.5 [--on default]   # what a last lock-up is worth
     python scripts/from_scratch.py ... --average-weights 0.95   # validate and keep the weights' moving average
     python scripts/from_scratch.py ... --settle-lr 0.3   # the learning rate x0.3 once validation is within 2 %
@@ -452,7 +453,8 @@ SETS = ("validation", *FINAL_SETS)  # the sets --validate can run (models are ch
 
 
 def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = "validation",
-                     lockup_within_kmh: float | None = None) -> tuple[list[Any], np.ndarray, np.ndarray]:
+                     lockup_within_kmh: float | None = None,
+                     budget: int | None = None) -> tuple[list[Any], np.ndarray, np.ndarray]:
     """The scenarios, an SB3 run's best model's time on each and the oracle's (limits where failed).
 
     ``on="validation"``: the set drawn from the training distribution of v1 with ``config``'s overrides
@@ -460,7 +462,9 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     compared on one set; models are chosen on it. ``"default"`` / ``"heldout"``: that suite, to diagnose a
     chosen model; ``"test"``: the test set (``fresh_test_set``, which chooses nothing). The model acts in the
     action modes of its own run's overrides.
-    ``lockup_within_kmh``: the model with ``LockupNearTarget``'s rule on top.
+    ``lockup_within_kmh``: the model with ``LockupNearTarget``'s rule on top. ``budget``: the model the run
+    had kept by that many steps (its ``--checkpoints`` copy), so that runs of unequal lengths compare at
+    equal steps.
     """
     if on not in SETS:
         raise ValueError(f"on = {on!r}: allowed {', '.join(SETS)}")
@@ -477,8 +481,12 @@ def best_model_times(run: Path, config: dict[str, Any] | None = None, on: str = 
     cls_path, default_id, _ = ALGOS[record["algo"].removeprefix("sb3-")]
     env_id = record.get("env_id", default_id)  # the algorithm's id in records that do not name theirs
     module, _, cls_name = cls_path.partition(":")
-    model = getattr(importlib.import_module(module), cls_name).load(run / "best_model.zip", device="cpu")
-    norm = run / "vecnormalize.pkl"
+    prefix = "" if budget is None else f"checkpoint_{budget}_"
+    if not (run / f"{prefix}best_model.zip").is_file():
+        kept = sorted(int(c["budget_timesteps"]) for c in record.get("checkpoints", []))
+        raise SystemExit(f"{run}: no model kept by {budget} steps: allowed --budget one of {kept}")
+    model = getattr(importlib.import_module(module), cls_name).load(run / f"{prefix}best_model.zip", device="cpu")
+    norm = run / f"{prefix}vecnormalize.pkl"
     # the run's own overrides shape its observation (a hidden context, say): its envs are the ones to load onto
     overrides = record.get("config_overrides") or {}
     obs_rms = (VecNormalize.load(str(norm), DummyVecEnv([lambda: gym.make(env_id, config=overrides)])).obs_rms
@@ -809,6 +817,8 @@ def main() -> None:
                     help="with --validate: also the models with the lock-up commanded within KMH of the target")
     ap.add_argument("--worst", type=int, default=None,
                     help="with --validate: each run's per-scenario gaps by the oracle's time, and its N worst")
+    ap.add_argument("--budget", type=float, default=None, metavar="STEPS",
+                    help="with --validate: the models the runs had kept by STEPS (one of their --checkpoints)")
     args = ap.parse_args()
     if args.validate is not None:
         print(f"| run | {args.on} mean time s (oracle) | gap of mean / mean per-scenario gap / failed |\n|---|---|---|")
@@ -816,9 +826,11 @@ def main() -> None:
         variants = [None] if args.lockup_within is None else [None, args.lockup_within]
         for run in args.validate:
             for within in variants:
-                scenarios, t, oracle = best_model_times(run, args.config, args.on, within)
+                scenarios, t, oracle = best_model_times(run, args.config, args.on, within,
+                                                        None if args.budget is None else int(args.budget))
                 f = figures(scenarios, t, oracle)
-                label = f"{run}" if within is None else f"{run} + lock-up within {within:g} km/h"
+                label = f"{run}" if args.budget is None else f"{run} (kept by {args.budget / 1e6:g} M steps)"
+                label += "" if within is None else f" + lock-up within {within:g} km/h"
                 print(f"| {label} | {f['mean_time_s']:.3f} ({f['oracle_mean_time_s']:.3f}) | "
                       f"{f['gap_mean_time_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} % / {f['failed']} |")
                 if args.worst is not None:

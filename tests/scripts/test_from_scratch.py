@@ -371,6 +371,32 @@ def test_best_model_times_runs_a_named_suite_and_wraps_the_model_on_request(tmp_
     assert (times == 1.0).all() and (oracle == 2.0).all()
 
 
+def test_best_model_times_at_a_budget_runs_the_model_kept_by_then(tmp_path, monkeypatch):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from agents.rl import training
+
+    fs = _script()
+    venv = make_vec_env("tcenv/Acceleration-v1", n_envs=1)
+    # two models of different weights: the final one and the one kept by 100 steps
+    PPO("MlpPolicy", venv, n_steps=64, batch_size=64, device="cpu", seed=1).save(tmp_path / "best_model.zip")
+    early = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, device="cpu", seed=2)
+    early.save(tmp_path / "checkpoint_100_best_model.zip")
+    (tmp_path / "record.json").write_text(json.dumps({"algo": "sb3-ppo", "checkpoints": [{"budget_timesteps": 100}]}))
+    seen = []
+    monkeypatch.setattr(fs, "_run_times", lambda policy, sc, config: seen.append(policy) or np.ones(len(sc)))
+    monkeypatch.setattr(training, "oracle_times", lambda sc, config: np.full(len(sc), 2.0))
+    fs.best_model_times(tmp_path, None, "default", budget=100)
+    fs.best_model_times(tmp_path, None, "default")
+    weights = [{k: v.detach().numpy() for k, v in p.model.policy.state_dict().items()} for p in seen]
+    for k, v in early.policy.state_dict().items():
+        np.testing.assert_array_equal(weights[0][k], v.detach().numpy())
+    assert any((weights[1][k] != v.detach().numpy()).any() for k, v in early.policy.state_dict().items())
+    with pytest.raises(SystemExit, match=r"no model kept by 200 steps: allowed --budget one of \[100\]"):
+        fs.best_model_times(tmp_path, None, "default", budget=200)
+
+
 def test_best_model_times_acts_in_the_runs_own_action_modes(tmp_path, monkeypatch):
     # a run trained with the relative lock-up, validated on v1's own set: the set is v1's, the actions the run's
     from stable_baselines3 import PPO
