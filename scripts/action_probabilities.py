@@ -31,7 +31,7 @@ import tcenv  # noqa: F401  (registers the ids)
 from agents.rl.validation import validation_scenarios
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
-from tcenv.envs.observation import OBSERVATION, V_REF_M_S
+from tcenv.envs.observation import OBSERVATION, speed_reference
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.units import M_S_TO_KMH
 
@@ -106,6 +106,8 @@ def trace(run: Path, suite: str, scenario: str, every: int, validation: int | No
     if not (run / "agent.pt").is_file():
         probabilities = sb3_probabilities(run, env)
     obs, _ = env.reset(seed=0, options={"scenario": picked})
+    # the speed entry's scale: 30 m/s, or the vehicle's own (EnvConfig.observation_speed_scale)
+    v_ref = speed_reference(env.unwrapped.core.sim.driveline, env.unwrapped.config.observation_speed_scale)
     relative = env.unwrapped.config.gear_action == "relative"
     gear_head = "down / hold / up" if relative else " / ".join(str(g) for g in range(1, N_GEARS + 1))
     lockup_relative = env.unwrapped.config.lockup_action == "relative"
@@ -118,7 +120,7 @@ def trace(run: Path, suite: str, scenario: str, every: int, validation: int | No
         action = np.array([int(np.argmax(q)) for q in p])
         if step % every == 0:
             gear = obs[_NAMES.index("gear")] * (N_GEARS - 1) + 1
-            rows.append(f"| {step} | {obs[_NAMES.index('speed')] * V_REF_M_S * M_S_TO_KMH:.1f} | {gear:.0f} | "
+            rows.append(f"| {step} | {obs[_NAMES.index('speed')] * v_ref * M_S_TO_KMH:.1f} | {gear:.0f} | "
                         f"{obs[_NAMES.index('engine_speed')]:.2f} | {obs[_NAMES.index('lockup_fraction')]:.2f} | "
                         f"{' / '.join(f'{x:.3f}' for x in p[0])} | {' / '.join(f'{x:.3f}' for x in p_lockup)} | "
                         f"{action[2]} ({p[2].max():.2f}) |")
