@@ -116,8 +116,9 @@ def test_a_policy_observes_with_its_envs_speed_scale():
     cfg = {"preset": "vi-heavy", "vehicles": None, "observation_speed_scale": "vehicle"}
     env = gym.make("tcenv/Acceleration-v6", config=cfg).unwrapped
     env.reset(seed=0, options={"scenario": {"target_speed_kmh": 12.0}})
+    hold_open_full = (1 * 2 + 0) * 2 + 1  # v6's joint index (gear * C + lock-up) * K + throttle: hold, open, full
     for _ in range(4):
-        env.step(env.action_space.sample())
+        env.step(hold_open_full)
     policy = PPOPolicy.from_model(None, None, env.config)
     policy.reset(env.core.sim)
     np.testing.assert_array_equal(policy.observe(env.core.sim)[0], env.core.observation_one())
