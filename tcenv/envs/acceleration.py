@@ -134,8 +134,12 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     gaps above 10 m/s, and PPO learnt to idle). Opt-in, ``shaping_potential = "envelope"``: ``Phi = -T(v)``,
     the time the tractive envelope of the episode's grade, soil and mass needs from the speed ``v`` to the
     target (``tcenv.analysis.time_to_go``), so that a step's reward ``-dt + T(v) - T(v')`` is minus the
-    time it lost against that envelope. ``info`` carries the terms (``reward_time``, ``reward_stall``,
-    ``reward_shaping``).
+    time it lost against that envelope. Opt-in, ``reward_scale = "envelope"``: every term of an episode
+    divided by the envelope's time from its start to the target (s), so that the return is minus the
+    acceleration time in units of that time and every scenario's relative loss weighs alike, as the
+    benchmark's mean per-scenario gap counts it (one positive constant per episode: each episode's best
+    policy is unchanged). ``info`` carries the terms (``reward_time``, ``reward_stall``, ``reward_shaping``),
+    scaled alike.
 
     ## Info
 

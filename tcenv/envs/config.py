@@ -15,6 +15,8 @@ def _default_scenario() -> Scenario:
     return Scenario(name="flat-0-60", target_speed_kmh=60.0)
 
 
+#: ``EnvConfig.reward_scale``'s settings: rewards in seconds (every version's) or per episode over its envelope time
+REWARD_SCALES = ("seconds", "envelope")
 #: ``EnvConfig.observation_speed_scale``'s settings: speeds over 30 m/s (every version's) or over the vehicle's own
 SPEED_SCALES = ("fixed", "vehicle")
 #: the least a random target lies above its episode's start speed, km/h (scaled with the vehicle's top speed
@@ -76,6 +78,12 @@ class EnvConfig(Config):
         shaping_gamma: the discount the shaping assumes: 1 keeps the undiscounted return's ranking of
             policies exactly (v1's default), the agent's gamma its discounted return's.
         shaping_accel_m_s2: the acceleration that converts the speed gap into seconds (``"speed"`` only).
+        reward_scale: ``"seconds"`` (every version's: each reward term in seconds) or ``"envelope"`` (opt-in):
+            every term of an episode divided by the time the tractive envelope needs from its start speed to
+            its target (``tcenv.analysis.time_to_go``, s; at least one control period), so that the return
+            counts in units of that time and a 2 s climb's relative loss weighs what a 60 s run's does, as
+            the benchmark's mean per-scenario gap counts them. One positive constant per episode: each
+            episode's best policy is unchanged.
         protections: the transmission controller's protections (``tcenv.sim.simulator.Simulator``):
             no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
             no upshift that would put the gearbox input below it.
@@ -145,6 +153,7 @@ class EnvConfig(Config):
     shaping_potential: str = choice("speed", ("speed", "envelope"))
     shaping_gamma: float = number(1.0, lo=0.0, hi=1.0)
     shaping_accel_m_s2: float = number(1.0, lo=0.01, hi=20.0, unit="m/s^2")
+    reward_scale: str = choice("seconds", REWARD_SCALES)
     protections: bool = flag(False)
     gear_action: str = choice("absolute", ("absolute", "relative"))
     lockup_action: str = choice("absolute", ("absolute", "relative"))

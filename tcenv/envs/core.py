@@ -36,7 +36,10 @@ ROLLING_START_MAX_FRACTION = 0.95  # ... and below this fraction of the over-spe
 
 
 class RewardTerms(NamedTuple):
-    """The reward's terms per vehicle (arrays, or floats for one vehicle); ``info`` carries each."""
+    """The reward's terms per vehicle (arrays, or floats for one vehicle); ``info`` carries each.
+
+    In seconds as below, or with ``reward_scale = "envelope"`` over the episode's envelope time (1).
+    """
 
     time: Any  # minus the time this step took towards the target (s)
     stall: Any  # minus the unused time budget, once, when the engine stalls (s)
@@ -120,15 +123,21 @@ class AccelerationCore:
                                            lockup_reach=config.observation_lockup_reach,
                                            lockup_reach_engagement=config.lockup_reach_engagement,
                                            speed_scale=config.observation_speed_scale)
-        # the envelope potential's time-to-go table of each vehicle's episode (built at its reset): the
-        # tractive features' own tables where the observation has them (the same curves and grid)
-        envelope = config.shaping and config.shaping_potential == "envelope"
+        # the time-to-go table of each vehicle's episode (built at its reset) for the envelope potential and
+        # the envelope reward scale: the tractive features' own tables where the observation has them (the
+        # same curves and grid)
+        self._envelope_potential = config.shaping and config.shaping_potential == "envelope"
+        self._envelope_scale = config.reward_scale == "envelope"
+        envelope = self._envelope_potential or self._envelope_scale
         shared = self.observer.tractive if envelope else None
         self.time_to_go = (shared.time_to_go if shared is not None else
                            EnvelopeTimeToGo(d, curves=self._tractive_curves()) if envelope else None)
         self._own_ttg = envelope and shared is None
         self.ttg_tables = (shared.ttg_tables if shared is not None else
                            np.zeros((n, self.time_to_go.points if self.time_to_go else 0)))
+        # what each vehicle's reward terms are multiplied by in its episode (1/s with the envelope scale)
+        self.reward_scale = np.ones(n)
+        self.reward_scale_one = 1.0
 
     # --- spaces ---------------------------------------------------------------------------------
 
@@ -277,10 +286,22 @@ class AccelerationCore:
         self.commands[idx] = np.column_stack([[s.start_gear for s in scenarios], np.zeros(len(scenarios)),
                                               np.zeros(len(scenarios))])
         self.prev_phi[idx] = self.potential()[idx]
+        if self._envelope_scale:
+            self.reward_scale[idx] = 1.0 / self.envelope_time(idx)
         if self.n == 1:
             self.last_row = self.last_irow = None
             self.steps_one = 0
             self.prev_phi_one = float(self.prev_phi[0])
+            self.reward_scale_one = float(self.reward_scale[0])
+
+    def envelope_time(self, idx: Sequence[int] | np.ndarray) -> np.ndarray:
+        """The envelope's time (s) from vehicles ``idx``'s speeds now to their targets, at least one control period.
+
+        At their reset, ``reward_scale = "envelope"``'s unit of their episodes' rewards.
+        """
+        v = self.sim.S[idx, L.S_WV] * self.sim.P[L.P_R]
+        t = lookup(self.ttg_tables[idx], v, self.sim.X[idx, L.X_VTARGET])
+        return np.clip(t, self.dt, self.budget)
 
     # --- stepping -------------------------------------------------------------------------------
 
@@ -329,6 +350,9 @@ class AccelerationCore:
             phi = np.where(terminated, 0.0, self.potential())
             r_shape = self.config.shaping_gamma * phi - self.prev_phi
             self.prev_phi = phi
+        if self._envelope_scale:
+            k = self.reward_scale
+            r_time, r_stall, r_shape = r_time * k, r_stall * k, r_shape * k
         terms = RewardTerms(r_time, r_stall, r_shape)
         return StepOutcome(terms.total, terminated, terms)
 
@@ -340,7 +364,7 @@ class AccelerationCore:
         """
         v = self.sim.S[:, L.S_WV] * self.sim.P[L.P_R]
         v_target = self.sim.X[:, L.X_VTARGET]
-        if self.time_to_go is not None:
+        if self._envelope_potential:
             return -lookup(self.ttg_tables, v, v_target)
         return -np.maximum(v_target - v, 0.0) / self.config.shaping_accel_m_s2
 
@@ -348,7 +372,7 @@ class AccelerationCore:
         """``potential()[0]`` from vehicle 0's state row ``S[0]`` as a list, in Python floats."""
         v = row[L.S_WV] * float(self.sim.P[L.P_R])
         v_target = float(self.sim.X[0, L.X_VTARGET])
-        if self.time_to_go is not None:
+        if self._envelope_potential:
             return -lookup_one(self.ttg_tables[0], v, v_target)
         return -max(v_target - v, 0.0) / self.config.shaping_accel_m_s2
 
@@ -399,6 +423,9 @@ class AccelerationCore:
             r_shape = self.config.shaping_gamma * phi - self.prev_phi_one
             self.prev_phi_one = phi
             self.prev_phi[0] = phi
+        if self._envelope_scale:
+            k = self.reward_scale_one
+            r_time, r_stall, r_shape = r_time * k, r_stall * k, r_shape * k
         truncated = (not terminated) and steps >= self.max_steps
         terms = RewardTerms(r_time, r_stall, r_shape)
         self.last_row, self.last_irow = row, irow  # for the info of the same step

@@ -116,3 +116,50 @@ def test_random_scenarios_cover_the_targets_and_every_one_is_reachable():
     v1_high, options_high = (float(np.mean(t >= 50.0)) for t in targets.values())
     # v1: 3.5 % of 2000 draws above 50 km/h; with half drawn target first 19 % (docs/results.md)
     assert v1_high < 0.08 and 0.12 < options_high < 0.3
+
+
+@pytest.mark.parametrize(("env_id", "options"), [(V1, {}), (V1C, OPTIONS), ("tcenv/Acceleration-v3", {})])
+def test_the_envelope_reward_scale_divides_each_episode_by_its_envelope_time(env_id, options):
+    # v1's speed potential and its own tables; v1 continuous with the envelope potential; v3, whose tractive
+    # features hold the tables
+    rolling = Scenario(name="rolling-10-40", grade_pct=4.0, start_speed_kmh=10.0, start_gear=2,
+                       target_speed_kmh=40.0)
+    continuous = env_id == V1C
+    for scenario in (CLIMB, rolling):
+        if "v3" in env_id:  # two throttle levels, relative gears: the schedule's full throttle is level 1
+            def act(obs, _c):
+                return np.array([2 if obs[1] > 0.95 else 1, int(obs[3] > 0.85), 1])
+        else:
+            act = _schedule
+        base = gym.make(env_id, config=options)
+        scaled = gym.make(env_id, config={**options, "reward_scale": "envelope"})
+        runs = []
+        for env in (base, scaled):
+            obs, info = env.reset(seed=0, options={"scenario": scenario})
+            rewards, terms, done = [], [], False
+            while not done:
+                obs, r, te, tr, info = env.step(act(obs, continuous))
+                rewards.append(r)
+                terms.append((info["reward_time"], info["reward_stall"], info["reward_shaping"]))
+                done = te or tr
+            runs.append((np.array(rewards), np.array(terms), info))
+        (r_s, t_s, info_s), (r_e, t_e, info_e) = runs
+        assert info_s["is_success"] and info_e["target_time_s"] == info_s["target_time_s"]  # the same drive
+        # the unit: the envelope's time from the start speed to the target, from a table built here
+        table = _table_of(base, scenario)
+        v_t = scenario.target_speed_kmh * KMH_TO_M_S
+        t_env = float(np.interp(scenario.start_speed_kmh * KMH_TO_M_S, np.linspace(0.0, v_t, table.size), table))
+        assert 0.5 < t_env < info_s["target_time_s"]
+        np.testing.assert_allclose(r_e, r_s / t_env, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(t_e, t_s / t_env, rtol=1e-9, atol=1e-12)
+        # the time terms sum to minus the acceleration time in envelope times
+        assert t_e[:, 0].sum() == pytest.approx(-info_e["target_time_s"] / t_env, rel=1e-9)
+        if options:  # the envelope potential telescopes to T(v0): the return is 1 - t / T(v0)
+            assert r_e.sum() == pytest.approx(1.0 - info_e["target_time_s"] / t_env, rel=1e-9)
+
+
+def test_the_envelope_reward_scale_is_opt_in_and_names_its_choices():
+    for env_id in ("tcenv/Acceleration-v0", V1, "tcenv/Acceleration-v6"):
+        assert gym.make(env_id).unwrapped.config.reward_scale == "seconds"
+    with pytest.raises(ValueError, match=r"reward_scale.*'seconds'.*'envelope'"):
+        EnvConfig.from_mapping({"reward_scale": "relative"})

@@ -74,7 +74,10 @@ def assert_info_row(vinfo, i, info, where):
     # v3: the tractive features, whose time-to-go tables each vehicle builds at its reset
     (DISCRETE_V3, 3, ("target", "time"), {}), (CONTINUOUS_V3, 3, ("target", "time"), {}),
     # v3 with the envelope potential, which reads the tractive features' time-to-go tables
-    (DISCRETE_V3, 3, ("target", "time"), {"shaping_potential": "envelope"})])
+    (DISCRETE_V3, 3, ("target", "time"), {"shaping_potential": "envelope"}),
+    # the envelope reward scale, from each vehicle's own table at its reset (v1) or the features' (v3)
+    (DISCRETE_V1, 1, ("target", "time"), {"reward_scale": "envelope"}),
+    (DISCRETE_V3, 3, ("target", "time"), {"reward_scale": "envelope"})])
 def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
