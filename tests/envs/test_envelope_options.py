@@ -44,12 +44,12 @@ def _table_of(env, scenario):
                                       np.array([scenario.target_speed_kmh * KMH_TO_M_S]))[0]
 
 
-def _schedule(obs, continuous):
+def _schedule(obs, continuous, full_throttle_level=10):
     """Full throttle; up near rated engine speed, lock-up above speed ratio 0.85 (observation 1 and 3)."""
     up, lock = obs[1] > 0.95, obs[3] > 0.85
     if continuous:
         return np.array([1.0 if up else 0.0, 1.0 if lock else -1.0, 1.0], dtype=np.float32)
-    return np.array([2 if up else 1, int(lock), 10])
+    return np.array([2 if up else 1, int(lock), full_throttle_level])
 
 
 @pytest.mark.parametrize("env_id", [V1, V1C])
@@ -125,12 +125,8 @@ def test_the_envelope_reward_scale_divides_each_episode_by_its_envelope_time(env
     rolling = Scenario(name="rolling-10-40", grade_pct=4.0, start_speed_kmh=10.0, start_gear=2,
                        target_speed_kmh=40.0)
     continuous = env_id == V1C
+    full = 1 if "v3" in env_id else 10  # v3's two throttle levels: full throttle is level 1
     for scenario in (CLIMB, rolling):
-        if "v3" in env_id:  # two throttle levels, relative gears: the schedule's full throttle is level 1
-            def act(obs, _c):
-                return np.array([2 if obs[1] > 0.95 else 1, int(obs[3] > 0.85), 1])
-        else:
-            act = _schedule
         base = gym.make(env_id, config=options)
         scaled = gym.make(env_id, config={**options, "reward_scale": "envelope"})
         runs = []
@@ -138,7 +134,7 @@ def test_the_envelope_reward_scale_divides_each_episode_by_its_envelope_time(env
             obs, info = env.reset(seed=0, options={"scenario": scenario})
             rewards, terms, done = [], [], False
             while not done:
-                obs, r, te, tr, info = env.step(act(obs, continuous))
+                obs, r, te, tr, info = env.step(_schedule(obs, continuous, full))
                 rewards.append(r)
                 terms.append((info["reward_time"], info["reward_stall"], info["reward_shaping"]))
                 done = te or tr
