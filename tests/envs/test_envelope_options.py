@@ -159,3 +159,18 @@ def test_the_envelope_reward_scale_is_opt_in_and_names_its_choices():
         assert gym.make(env_id).unwrapped.config.reward_scale == "seconds"
     with pytest.raises(ValueError, match=r"reward_scale.*'seconds'.*'envelope'"):
         EnvConfig.from_mapping({"reward_scale": "relative"})
+
+
+def test_the_envelope_reward_scale_follows_each_fleet_vehicle():
+    # v6 drives one of the train set's vehicles per episode: the unit is that vehicle's envelope time
+    scenario = Scenario(name="grade8-0-20", grade_pct=8.0, target_speed_kmh=20.0)
+    hold_open_full = (1 * 2 + 0) * 2 + 1  # v6's joint index (gear * C + lock-up) * K + throttle: hold, open, full
+    for vehicle in (3, 200):
+        rewards = {}
+        for scale in ("seconds", "envelope"):
+            env = gym.make("tcenv/Acceleration-v6", config={"reward_scale": scale})
+            env.reset(seed=0, options={"vehicle": vehicle, "scenario": scenario})
+            rewards[scale] = np.array([env.step(hold_open_full)[1] for _ in range(6)])
+        t_env = float(_table_of(env, scenario)[0])  # this episode's vehicle's driveline, at rest
+        assert t_env > 0.5
+        np.testing.assert_allclose(rewards["envelope"], rewards["seconds"] / t_env, rtol=1e-9, atol=1e-12)
