@@ -80,10 +80,10 @@ class EnvConfig(Config):
         shaping_accel_m_s2: the acceleration that converts the speed gap into seconds (``"speed"`` only).
         reward_scale: ``"seconds"`` (every version's: each reward term in seconds) or ``"envelope"`` (opt-in):
             every term of an episode divided by the time the tractive envelope needs from its start speed to
-            its target (``tcenv.analysis.time_to_go``, s; at least one control period), so that the return
-            counts in units of that time and a 2 s climb's relative loss weighs what a 60 s run's does, as
-            the benchmark's mean per-scenario gap counts them. One positive constant per episode: each
-            episode's best policy is unchanged.
+            its target (``tcenv.analysis.time_to_go``, s; kept between one control period and the time
+            budget), so that the return counts in units of that time and a 2 s climb's relative loss weighs
+            what a 60 s run's does, as the benchmark's mean per-scenario gap counts them. One positive
+            constant per episode: each episode's best policy is unchanged.
         protections: the transmission controller's protections (``tcenv.sim.simulator.Simulator``):
             no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
             no upshift that would put the gearbox input below it.

@@ -295,9 +295,10 @@ class AccelerationCore:
             self.reward_scale_one = float(self.reward_scale[0])
 
     def envelope_time(self, idx: Sequence[int] | np.ndarray) -> np.ndarray:
-        """The envelope's time (s) from vehicles ``idx``'s speeds now to their targets, at least one control period.
+        """The envelope's time (s) from vehicles ``idx``'s speeds now to their targets, within [control period, budget].
 
-        At their reset, ``reward_scale = "envelope"``'s unit of their episodes' rewards.
+        At their reset, ``reward_scale = "envelope"``'s unit of their episodes' rewards: the floor keeps a start
+        at the target from dividing by zero, the budget is the longest an episode can count.
         """
         v = self.sim.S[idx, L.S_WV] * self.sim.P[L.P_R]
         t = lookup(self.ttg_tables[idx], v, self.sim.X[idx, L.X_VTARGET])
