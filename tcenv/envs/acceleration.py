@@ -168,7 +168,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     is drawn below ``random_target_top_speed_fraction`` = 95 % of the vehicle's steady top speed on the
     drawn grade and soil, so that it can be reached, and ``random_standing_start_probability`` of the
     episodes start at rest; ``random_target_first_probability`` of them, opt-in, draw the target first and
-    then a grade that can reach it), a sample of a suite (``suite=...``), or
+    then a grade that can reach it; each target uniform in its range, or, opt-in, ``random_target_distribution =
+    "log-uniform"``, uniform in its logarithm), a sample of a suite (``suite=...``), or
     ``reset(options={"scenario": Scenario | mapping | name})``.
 
     ## Episode End

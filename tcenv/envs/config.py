@@ -19,6 +19,9 @@ def _default_scenario() -> Scenario:
 REWARD_SCALES = ("seconds", "envelope")
 #: ``EnvConfig.observation_speed_scale``'s settings: speeds over 30 m/s (every version's) or over the vehicle's own
 SPEED_SCALES = ("fixed", "vehicle")
+#: ``EnvConfig.random_target_distribution``'s settings: a random target uniform in its range (every version's), or
+#: log-uniform, so that each doubling of the target weighs alike and the short climbs are drawn more often
+TARGET_DISTRIBUTIONS = ("uniform", "log-uniform")
 #: the least a random target lies above its episode's start speed, km/h (scaled with the vehicle's top speed
 #: where ``random_follow_vehicle``)
 TARGET_ABOVE_START_KMH = 10.0
@@ -58,6 +61,10 @@ class EnvConfig(Config):
             draw grade, soil and payload first and a target below that fraction of their top speed, which
             makes most targets low (a steep grade caps them; v1's median is 17 km/h, 3.5 % above 50 km/h);
             drawn target first, the targets spread over their range as the suites' do, the grades mostly low.
+        random_target_distribution: ``"uniform"`` (every version's: a random target uniform over its range, km/h)
+            or ``"log-uniform"`` (opt-in: uniform in the target's logarithm, so that 12-24 km/h is drawn as often
+            as 24-48 km/h; the short climbs, where the benchmark's per-scenario gap is largest, make more of the
+            episodes). Both draws use it, target first or not; the other draws are unchanged.
         random_standing_start_probability: the share of random episodes that start at rest, whatever
             ``random_start_speed_kmh`` says (the suites mostly start at rest, a measure-zero point of a range).
         random_follow_vehicle: where the env drives many vehicles (``vehicles``), scale each vehicle's
@@ -146,6 +153,7 @@ class EnvConfig(Config):
                                                            max_len=2)
     random_target_top_speed_fraction: float | None = number(0.95, lo=0.1, hi=1.0, optional=True)
     random_target_first_probability: float = number(0.0, lo=0.0, hi=1.0)
+    random_target_distribution: str = choice("uniform", TARGET_DISTRIBUTIONS)
     random_standing_start_probability: float = number(0.0, lo=0.0, hi=1.0)
     random_follow_vehicle: bool = flag(False)
     suite: str | None = text(None)

@@ -190,7 +190,7 @@ class AccelerationCore:
             start = float(rng.uniform(s_lo, start_hi))
             if c.random_standing_start_probability and rng.random() < c.random_standing_start_probability:
                 start = 0.0
-            target = float(rng.uniform(max(t_lo, start + margin), top))
+            target = self._draw_target(rng, max(t_lo, start + margin), top)
             return Scenario(name="random", grade_pct=grade, soil=soil, payload_kg=payload, start_speed_kmh=start,
                             start_gear=self._start_gear(start), target_speed_kmh=target, time_limit_s=self.budget)
         raise ConfigError("env.random_*: 1000 draws of grade, soil and payload gave no target the vehicle can reach "
@@ -214,7 +214,7 @@ class AccelerationCore:
         for _ in range(1000):
             soil = str(c.random_soils[int(rng.integers(len(c.random_soils)))])
             payload = float(rng.uniform(p_lo, p_hi))
-            target = float(rng.uniform(max(t_lo, s_lo + margin), t_hi))
+            target = self._draw_target(rng, max(t_lo, s_lo + margin), t_hi)
             sl = d.soil(soil)
             alpha = self._steepest(d.body.mass + payload, target * KMH_TO_M_S / fraction, sl.rolling_coefficient,
                                    sl.adhesion)
@@ -230,6 +230,16 @@ class AccelerationCore:
         raise ConfigError("env.random_*: 1000 draws of soil, payload and target gave none the vehicle can reach "
                           f"on a grade of at least {g_lo} % "
                           f"(random_target_speed_kmh = {list(c.random_target_speed_kmh)})")
+
+    def _draw_target(self, rng: np.random.Generator, lo_kmh: float, hi_kmh: float) -> float:
+        """A random target between ``lo_kmh`` and ``hi_kmh`` (km/h, both > 0), by ``random_target_distribution``.
+
+        "uniform" takes one ``rng.uniform`` draw, as every version did before the option, so that their
+        scenario sequences stay as they were.
+        """
+        if self.config.random_target_distribution == "log-uniform":
+            return float(np.exp(rng.uniform(np.log(lo_kmh), np.log(hi_kmh))))
+        return float(rng.uniform(lo_kmh, hi_kmh))
 
     def _draw_ranges(self) -> tuple[tuple[float, float], tuple[float, float], float, tuple[float, float]]:
         """The random draws' start and target speed ranges (km/h), their margin (km/h) and payload range (kg).

@@ -162,6 +162,34 @@ def test_random_draws_follow_the_configured_ranges():
         gym.make("tcenv/Acceleration-v0", config={**WIDE, "random_grade_pct": [90.0, 100.0]}).reset(seed=0)
 
 
+#: flat road, standing starts, targets 12-48 km/h, all below paper-14t's top speed: only the target's own draw acts
+FLAT_TARGETS = {"randomize": True, "random_grade_pct": [0.0, 0.0], "random_soils": ["road"],
+                "random_payload_kg": [0.0, 0.0], "random_target_speed_kmh": [12.0, 48.0]}
+
+
+@pytest.mark.parametrize("first", [0.0, 1.0])
+def test_log_uniform_targets_weigh_each_doubling_alike(first):
+    """``random_target_distribution = "log-uniform"``: 12-24 and 24-48 km/h are drawn equally often (uniform: one
+    third and two thirds), in both draws (target first or grade first), and every target stays in its range."""
+    base = {**FLAT_TARGETS, "random_target_first_probability": first}
+    n = 300
+    for dist, low_share in (("uniform", 1 / 3), ("log-uniform", 1 / 2)):
+        targets = np.array([sc.target_speed_kmh for sc in
+                            drawn_scenarios({**base, "random_target_distribution": dist}, seed=3, n=n)])
+        assert np.all((12.0 <= targets) & (targets <= 48.0))
+        share = np.mean(targets < 24.0)
+        sd = np.sqrt(low_share * (1 - low_share) / n)  # binomial: 0.027-0.029
+        assert abs(share - low_share) < 4 * sd, (dist, share)
+        if dist == "log-uniform":  # the logarithm uniform: its quartiles at 12 * 4^(k/4)
+            np.testing.assert_allclose(np.quantile(targets, [0.25, 0.5, 0.75]), 12.0 * 4.0 ** np.array(
+                [0.25, 0.5, 0.75]), rtol=0.08)
+    # "uniform" is every version's draw: naming it changes no scenario
+    assert _as_json(drawn_scenarios({**WIDE, "random_target_distribution": "uniform"}, seed=5, n=6)) == _as_json(
+        drawn_scenarios(WIDE, seed=5, n=6))
+    with pytest.raises(ConfigError, match=r"env\.random_target_distribution"):
+        gym.make("tcenv/Acceleration-v0", config={"random_target_distribution": "log"})
+
+
 def _as_json(scenarios):
     return json.dumps([sc.to_mapping() for sc in scenarios])
 

@@ -77,7 +77,9 @@ def assert_info_row(vinfo, i, info, where):
     (DISCRETE_V3, 3, ("target", "time"), {"shaping_potential": "envelope"}),
     # the envelope reward scale, from each vehicle's own table at its reset (v1) or the features' (v3)
     (DISCRETE_V1, 1, ("target", "time"), {"reward_scale": "envelope"}),
-    (DISCRETE_V3, 3, ("target", "time"), {"reward_scale": "envelope"})])
+    (DISCRETE_V3, 3, ("target", "time"), {"reward_scale": "envelope"}),
+    # log-uniform targets: each row's draws from its own generator, as a single env's
+    (DISCRETE_V3, 3, ("target", "time"), {"random_target_distribution": "log-uniform"})])
 def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
