@@ -5,7 +5,10 @@ The test set is drawn the same way from a seed of its own and is never used for 
 how a model does on scenarios nobody looked at. Both are drawn with the env's own scenario sampler
 (``AccelerationCore.pick_scenario``) from a seed that the run's metadata records, so the same set comes
 back for the same training distribution. An env of many vehicles (``EnvConfig.vehicles``, v4) draws a
-vehicle of its set, then ``SCENARIOS_PER_VEHICLE`` scenarios on it (``evaluation_set``).
+vehicle of its set, then ``SCENARIOS_PER_VEHICLE`` scenarios on it (``evaluation_set``). A training weight of
+the draws that leaves the task as it is, ``EnvConfig.random_target_distribution``, does not move the sets: they
+draw their targets uniformly whatever a run trains on (``task_distribution``), so that runs with and without it
+are judged on the same scenarios.
 """
 
 from __future__ import annotations
@@ -62,6 +65,15 @@ class EvaluationSet:
         return np.array([s.time_limit_s for s in self.scenarios])
 
 
+def task_distribution(env_config: EnvConfig) -> EnvConfig:
+    """``env_config`` with its training weights of the draws undone: the distribution the sets are drawn from.
+
+    ``random_target_distribution = "log-uniform"`` draws more short climbs for training; the task, and so the
+    validation and test sets, keep every version's uniform targets.
+    """
+    return dataclasses.replace(env_config, random_target_distribution="uniform")
+
+
 def validation_scenarios(env_config: EnvConfig, seed: int = VALIDATION_SEED,
                          size: int = VALIDATION_SIZE, name: str = "validation") -> list[Scenario]:
     """``size`` scenarios drawn as the env ``env_config`` draws its episodes' scenarios, from ``seed``.
@@ -74,7 +86,7 @@ def validation_scenarios(env_config: EnvConfig, seed: int = VALIDATION_SEED,
     if env_config.vehicles is not None:
         raise ValueError(f"env.vehicles = {env_config.vehicles!r}: scenarios of many vehicles come with their "
                          "vehicles, from evaluation_set")
-    core = AccelerationCore(env_config, 1, continuous=False)
+    core = AccelerationCore(task_distribution(env_config), 1, continuous=False)
     rng = np.random.default_rng(seed)
     # named, so that a benchmark of the set keeps one record per scenario
     return [core.pick_scenario(rng, None).replace(name=f"{name}-{i:03d}") for i in range(size)]
@@ -95,7 +107,7 @@ def evaluation_set(env_config: EnvConfig, seed: int = VALIDATION_SEED, size: int
         raise ValueError("a validation set is drawn from a randomised training distribution: the env config has "
                          "randomize = False")
     size = FLEET_VALIDATION_SIZE if size is None else size
-    fleet = Fleet(env_config, continuous=False, version=0)
+    fleet = Fleet(task_distribution(env_config), continuous=False, version=0)
     rng = np.random.default_rng(seed)
     vehicles: list[DrivelineConfig] = []
     scenarios: list[Scenario] = []

@@ -56,3 +56,16 @@ def test_with_many_vehicles_the_sets_draw_a_vehicle_then_its_scenarios():
     assert [s.grade_pct for s in test.scenarios[:8]] != [s.grade_pct for s in a.scenarios[:8]]
     with pytest.raises(ValueError, match="from evaluation_set"):
         validation_scenarios(cfg)
+
+
+def test_a_training_weight_of_the_targets_leaves_the_sets_as_they_are():
+    """``random_target_distribution = "log-uniform"`` weighs a run's draws, not the task: the validation and test
+    sets of v3 (one vehicle) and v6 (many) are those of uniform targets, scenario for scenario."""
+    from agents.rl.validation import evaluation_set, fresh_test_set
+
+    for version, size in ((3, 16), (6, 8)):
+        uniform, weighted = env_config({}, version), env_config({"random_target_distribution": "log-uniform"}, version)
+        assert evaluation_set(weighted, size=size) == evaluation_set(uniform, size=size)
+        if version == 3:
+            assert validation_scenarios(weighted, size=size) == validation_scenarios(uniform, size=size)
+            assert fresh_test_set(weighted).scenarios[:size] == fresh_test_set(uniform).scenarios[:size]
