@@ -33,8 +33,20 @@ def gaps(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.n
 
 #: the thresholds of a learning curve's steps-to-within figures: a validation set's mean per-scenario gap (%)
 WITHIN_PCT = (5.0, 2.0, 1.0)
+#: issue 27's newcomer goal: each scenario within this gap (%), counted by ``scenarios_over_pct``
+SCENARIO_GOAL_PCT = 10.0
 #: issue 27's stability threshold: every evaluation after the curve's first within it stays within it (%)
 STABILITY_WITHIN_PCT = 2.0
+
+
+def scenarios_over_pct(times_s: Sequence[float] | np.ndarray, oracle_s: Sequence[float] | np.ndarray,
+                       pct: float = SCENARIO_GOAL_PCT) -> int:
+    """How many scenarios are more than ``pct`` per cent slower than the oracle (failures at their time limit).
+
+    The count the mean figures hide: one scenario missed by a hair counts at its time limit, hundreds of per
+    cent, as much in the mean as many a few per cent slow; here it is one scenario.
+    """
+    return int(np.sum(scenario_gaps_pct(times_s, oracle_s) > pct))
 
 
 def first_within(curve: Sequence[tuple[float, float, float]], pct: float) -> tuple[float, float] | None:

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.gaps import WITHIN_PCT, first_within, gaps, scenario_gaps_pct
+from agents.gaps import SCENARIO_GOAL_PCT, WITHIN_PCT, first_within, gaps, scenario_gaps_pct, scenarios_over_pct
 from agents.rl.validation import EvaluationSet, evaluation_set, fresh_test_set
 from tcenv.config.presets import load_preset
 from tcenv.config.suites import load_suite
@@ -95,7 +95,10 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
 
 
 def _figures(model: Any, eval_set: EvaluationSet, cfg: EnvConfig) -> dict[str, Any]:
-    """Both gap figures, the failures and the worst per-scenario gap of ``model`` on ``eval_set`` (its vehicles)."""
+    """Both gap figures, the failures, the scenarios over the goal and the worst gap of ``model`` on ``eval_set``.
+
+    Each scenario on its own vehicle; ``over_goal`` counts those more than ``SCENARIO_GOAL_PCT`` slow.
+    """
     from agents.rl.evaluation import policy_times, set_oracle_times
     from agents.rl.ppo import PPOPolicy
 
@@ -104,7 +107,8 @@ def _figures(model: Any, eval_set: EvaluationSet, cfg: EnvConfig) -> dict[str, A
     g = gaps(times, oracle)
     per = scenario_gaps_pct(times, oracle)
     return {"gap_of_mean_pct": g["gap_mean_time_pct"], "mean_scenario_gap_pct": g["mean_scenario_gap_pct"],
-            "failed": int(np.sum(times >= eval_set.limits)), "worst_scenario_gap_pct": float(np.max(per))}
+            "failed": int(np.sum(times >= eval_set.limits)), "over_goal": scenarios_over_pct(times, oracle),
+            "worst_scenario_gap_pct": float(np.max(per))}
 
 
 def evaluate(run: Path) -> dict[str, Any]:
@@ -129,7 +133,8 @@ def evaluate(run: Path) -> dict[str, Any]:
     figures = {name: _figures(model, es, cfg) for name, es in final.items()}
     for name, f in figures.items():
         print(f"final {name}: {f['gap_of_mean_pct']:+.2f} % / {f['mean_scenario_gap_pct']:+.2f} %, failed "
-              f"{f['failed']}, worst scenario {f['worst_scenario_gap_pct']:+.2f} %")
+              f"{f['failed']}, over {SCENARIO_GOAL_PCT:g} % {f['over_goal']} of {len(final[name])}, "
+              f"worst scenario {f['worst_scenario_gap_pct']:+.2f} %")
     record.update({"curve": curve, "final": figures})
     (run / "record.json").write_text(json.dumps(record, indent=1))
     return record
@@ -146,8 +151,9 @@ def table(root: Path) -> str:
             overrides = " ".join(f"{k}={v}" for k, v in changes.items())
             by_id.setdefault(f"{r['env_id']} {overrides}".strip(), []).append(r)
     rows.append("| env id | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation, median) | default | "
-                "held-out | test | failed (default, held-out, test) |")
-    rows.append("|---|---|---|---|---|---|---|---|")
+                "held-out | test | failed (default, held-out, test) | "
+                f"over {SCENARIO_GOAL_PCT:g} % (default, held-out, test) |")
+    rows.append("|---|---|---|---|---|---|---|---|---|")
     for env_id, rs in by_id.items():
         def med(key: str, name: str, rs: list[dict[str, Any]] = rs) -> float:
             return statistics.median(r["final"][name][key] for r in rs)
@@ -164,9 +170,13 @@ def table(root: Path) -> str:
                           f"{len(ok)}/{len(hits)} seeds")
         cells = [f"{med('gap_of_mean_pct', n):+.2f} % / {med('mean_scenario_gap_pct', n):+.2f} %"
                  for n in ("default", "heldout", "test")]
-        failed = ", ".join("/".join(str(r["final"][n]["failed"]) for r in rs) for n in ("default", "heldout", "test"))
+
+        def per_seed(key: str, rs: list[dict[str, Any]] = rs) -> str:
+            # "?" for a run evaluated before the figure was recorded
+            return ", ".join("/".join(str(r["final"][n].get(key, "?")) for r in rs)
+                             for n in ("default", "heldout", "test"))
         rows.append(f"| {env_id} | {len(rs)} | {statistics.median(r['steps_per_s'] for r in rs):.0f} | "
-                    f"{' / '.join(within)} | {' | '.join(cells)} | {failed} |")
+                    f"{' / '.join(within)} | {' | '.join(cells)} | {per_seed('failed')} | {per_seed('over_goal')} |")
     return "\n".join(rows)
 
 

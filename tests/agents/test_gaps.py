@@ -8,6 +8,7 @@ from agents.gaps import (
     largest_after_first_within,
     mean_scenario_gap_pct,
     scenario_gaps_pct,
+    scenarios_over_pct,
 )
 
 
@@ -33,3 +34,12 @@ def test_largest_after_first_within_reads_only_the_evaluations_after_the_first_w
     assert largest_after_first_within(curve, 1.0) == 2.1
     assert largest_after_first_within(curve, 0.5) is None  # never within 0.5 %
     assert largest_after_first_within(curve[:2], 2.0) is None  # nothing after it
+
+
+def test_scenarios_over_counts_each_scenario_past_the_goal_once_however_far():
+    # 9 % and 2 % slow are within the goal; 10.5 % and a failure at the 60 s limit (1100 %) are over it
+    times, oracle = [10.9, 22.1, 60.0, 5.1], [10.0, 20.0, 5.0, 5.0]
+    assert scenarios_over_pct(times, oracle) == 2
+    assert scenarios_over_pct(times, oracle, pct=5.0) == 3
+    # a scenario that the oracle fails too counts at the limit for both: 0 %, not over
+    assert scenarios_over_pct([60.0], [60.0]) == 0

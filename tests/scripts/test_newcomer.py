@@ -51,6 +51,8 @@ def test_evaluate_runs_each_set_on_its_vehicles_where_the_id_drives_many(tmp_pat
     assert seen[0][2] > 1 and seen[-1][2] > 1 and seen[2][2] == 1  # the suites on the id's preset alone
     for f in [*record["curve"], *record["final"].values()]:
         assert f["gap_of_mean_pct"] == 100.0 and f["mean_scenario_gap_pct"] == 100.0 and f["failed"] == 0
+    # twice the oracle's time is over issue 27's 10 % on every scenario of every set
+    assert [f["over_goal"] for f in record["final"].values()] == [10, 6, FLEET_TEST_SIZE]
     assert np.isclose(record["final"]["test"]["worst_scenario_gap_pct"], 100.0)
 
 
