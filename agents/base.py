@@ -14,6 +14,7 @@ import abc
 import numpy as np
 
 from tcenv.config.driveline import DrivelineConfig
+from tcenv.sim.params import Protections
 from tcenv.sim.simulator import Readout, Simulator
 
 
@@ -25,7 +26,7 @@ class Policy(abc.ABC):
     def reset(self, sim: Simulator) -> None:  # noqa: B027 - optional hook
         """Prepare for a run of ``sim``'s scenarios (default: nothing)."""
 
-    def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
+    def incompatibility(self, config: DrivelineConfig, protections: Protections) -> str | None:
         """Why this policy cannot drive ``config``'s vehicle under these rules, or None if it can.
 
         Checked before any simulation runs (the benchmark reports such a policy as skipped); a learnt

@@ -21,6 +21,7 @@ from tcenv.config.presets import load_preset
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import Suite
 from tcenv.sim.lower_bound import lower_bound_s
+from tcenv.sim.params import Protections
 from tcenv.sim.run import RunResult, accelerate
 
 #: a policy "beats" the reference on a scenario where it is faster by more than this fraction (a batch-dependent
@@ -128,7 +129,7 @@ class BenchmarkResult:
     policies: list[str]
     records: list[dict[str, Any]]
     runs: dict[str, RunResult]
-    protections: bool = False
+    protections: Protections = False
     skipped: list[dict[str, str]] = dataclasses.field(default_factory=list)
     integrator: str = "fixed"
     lower_bounds: dict[str, float] = dataclasses.field(default_factory=dict)
@@ -212,6 +213,7 @@ class BenchmarkResult:
     def leaderboard(self) -> str:
         names = [s.name for s in self.suite.scenarios]
         rules = (", TCU protections on" if self.protections else "") + (
+            " (the upshift at the governor let through)" if self.protections == "governor" else "") + (
             f", {self.integrator} integrator" if self.integrator != "fixed" else "")
         lines = [f"## Leaderboard: suite {self.suite.name} v{self.suite.version}, preset {self.preset}{rules}", "",
                  "Gaps as the gap of the mean time / the mean of the per-scenario gaps; a failure counts as the "
@@ -277,13 +279,13 @@ class Distributor(Protocol):
     """Runs policies' suites elsewhere (``agents.cluster.bench.RayDistributor``); results as they finish."""
 
     def run(self, jobs: Sequence[tuple[str, Policy]], scenarios: Sequence[Scenario], config: DrivelineConfig,
-            substep_s: float, protections: bool, integrator: str = "fixed") -> Iterator[tuple[str, Outcome]]:
+            substep_s: float, protections: Protections, integrator: str = "fixed") -> Iterator[tuple[str, Outcome]]:
         """Yield ``(spec, records or exception)`` for every job, in the order they finish."""
         ...
 
 
 def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = None, substep_s: float = 0.005,
-                  progress: Callable[[str], None] | None = None, protections: bool = False,
+                  progress: Callable[[str], None] | None = None, protections: Protections = False,
                   store: RecordStore | None = None, distributor: Distributor | None = None,
                   integrator: str = "fixed") -> BenchmarkResult:
     """Every policy on every scenario of ``suite`` (all scenarios of a policy in one batched run).
@@ -358,7 +360,7 @@ def run_benchmark(suite: Suite, policies: Sequence[str], preset: str | None = No
     return BenchmarkResult(suite, preset_name, ran, records, runs, protections, skipped, integrator, bounds)
 
 
-def run_key(suite: Suite, preset: str, protections: bool, spec: str, policy: Policy,
+def run_key(suite: Suite, preset: str, protections: Protections, spec: str, policy: Policy,
             integrator: str = "fixed") -> dict[str, Any]:
     """What a policy's records depend on: ``--resume`` reuses records only under an equal key."""
     return {"tcenv_version": __version__, "suite": suite.name, "suite_version": suite.version, "preset": preset,

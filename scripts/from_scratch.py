@@ -80,7 +80,7 @@ def _run_times(policy: Any, scenarios: list[Any], env_config: Any) -> np.ndarray
     from tcenv.sim.run import accelerate
 
     res = accelerate(policy, scenarios, preset=env_config.preset, substep_s=env_config.substep_s,
-                     protections=env_config.protections, integrator=env_config.integrator)
+                     protections=env_config.sim_protections, integrator=env_config.integrator)
     limits = np.array([s.time_limit_s for s in scenarios])
     return np.where(res.reached, res.target_time, limits)
 

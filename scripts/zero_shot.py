@@ -70,9 +70,13 @@ def run_policy(run: Path) -> Any:
     return PPOPolicy.from_model(model, obs_rms, made.config, {"clip_obs": 10.0, "continuous": False})
 
 
-def evaluate(policies: dict[str, Any], groups: list[str], centre: str) -> list[dict[str, Any]]:
-    """One row per policy, group and suite: both gap figures, failures, the oracle's unreachable scenarios."""
-    cfg = env_config({"preset": centre}, RULES_VERSION)
+def evaluate(policies: dict[str, Any], groups: list[str], centre: str,
+             rules: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """One row per policy, group and suite: both gap figures, failures, the oracle's unreachable scenarios.
+
+    ``rules``: overrides of v4's rules for every run, the oracle's included (``{"upshift_at_governor": true}``).
+    """
+    cfg = env_config({"preset": centre, **(rules or {})}, RULES_VERSION)
     rows = []
     for group in groups:
         vehicles = group_vehicles(group, centre)
@@ -111,13 +115,16 @@ def main() -> None:  # noqa: D103
     ap.add_argument("--groups", nargs="+", default=list(DEFAULT_GROUPS),
                     help=f"presets or vehicle sets (default: {' '.join(DEFAULT_GROUPS)})")
     ap.add_argument("--centre", default="paper-14t", help="the preset the vehicle sets are drawn around")
+    ap.add_argument("--rules", type=json.loads, default=None,
+                    help='overrides of the env config\'s rules, for every policy and the oracle (JSON, such as '
+                         '\'{"upshift_at_governor": true}\')')
     ap.add_argument("--out", type=Path, default=Path("out/zero_shot"))
     args = ap.parse_args()
     policies: dict[str, Any] = {name: make_policy(name) for name in args.policies}
     policies.update({run.name: run_policy(run) for run in args.runs})
     if not policies:
         ap.error("name at least one policy (--policies) or run (--runs)")
-    rows = evaluate(policies, args.groups, args.centre)
+    rows = evaluate(policies, args.groups, args.centre, args.rules)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "zero_shot.json").write_text(json.dumps(rows, indent=2))
     text = table(rows)

@@ -165,6 +165,22 @@ def test_bench_with_a_trace_scenario_not_in_the_suite_fails_before_running(tiny_
     assert not (tmp_path / "out").exists()
 
 
+def test_bench_upshift_at_governor_needs_the_protections(tiny_suite, tmp_path, no_benchmark):
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--suite", str(tiny_suite), "--policies", "paper", "--upshift-at-governor",
+              "--out", str(tmp_path / "out"), "--no-progress"])
+    assert "--upshift-at-governor lifts one of the TCU protections: it needs --protections" in str(exc.value.code)
+    assert not (tmp_path / "out").exists()
+
+
+def test_bench_under_the_governor_rules_says_so(tiny_suite, tmp_path):
+    out = tmp_path / "out"
+    assert main(["bench", "--suite", str(tiny_suite), "--policies", "paper", "--protections",
+                 "--upshift-at-governor", "--out", str(out), "--no-progress"]) == 0
+    assert json.loads((out / "results.json").read_text())["protections"] == "governor"
+    assert "TCU protections on (the upshift at the governor let through)" in (out / "leaderboard.md").read_text()
+
+
 def test_train_without_the_training_extra_names_it(monkeypatch, tmp_path):
     # as if stable-baselines3 were not installed: every module that imports it has to be imported again
     for name in [m for m in sys.modules if m == "stable_baselines3" or m.startswith("stable_baselines3.")]:

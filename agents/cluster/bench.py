@@ -26,6 +26,7 @@ from agents.registry import make_policy
 from agents.search.oracle import cache_dir, write_cache_file
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
+from tcenv.sim.params import Protections
 from tcenv.sim.run import accelerate
 
 #: retries of a task whose worker process died (Ray's default is 3)
@@ -45,7 +46,7 @@ def pin_threads() -> None:
 
 
 def run_chunk(spec: str, scenarios: Sequence[Scenario], config: DrivelineConfig, substep_s: float,
-              protections: bool, integrator: str = "fixed") -> tuple[list[dict[str, Any]], dict[str, str]]:
+              protections: Protections, integrator: str = "fixed") -> tuple[list[dict[str, Any]], dict[str, str]]:
     """One policy on some scenarios: (its records, the cache files it computed). The body of a Ray task."""
     pin_threads()
     policy = make_policy(spec)
@@ -85,7 +86,7 @@ class RayDistributor:
         self._task = ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(run_chunk)
 
     def run(self, jobs: Sequence[tuple[str, Policy]], scenarios: Sequence[Scenario], config: DrivelineConfig,
-            substep_s: float, protections: bool, integrator: str = "fixed") -> Iterator[tuple[str, Outcome]]:
+            substep_s: float, protections: Protections, integrator: str = "fixed") -> Iterator[tuple[str, Outcome]]:
         """Submit every chunk of every job at once; yield each policy as soon as all its chunks are in."""
         scenarios = list(scenarios)
         pending: dict[Any, tuple[str, int]] = {}

@@ -22,7 +22,7 @@ def policy_times(policy: Any, eval_set: EvaluationSet, env_config: EnvConfig) ->
     for vehicle, idx in eval_set.groups():
         scenarios = [eval_set.scenarios[i] for i in idx]
         res = accelerate(policy, scenarios, preset=vehicle, substep_s=env_config.substep_s,
-                         protections=env_config.protections, integrator=env_config.integrator)
+                         protections=env_config.sim_protections, integrator=env_config.integrator)
         out[idx] = np.where(res.reached, res.target_time, out[idx])
     return out
 

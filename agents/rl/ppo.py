@@ -24,6 +24,7 @@ from tcenv.envs.actions import decode_actions, decode_for_readout, lockup_delays
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import ObservationBuilder, config_observation_entries
+from tcenv.sim.params import Protections
 from tcenv.sim.simulator import Readout, Simulator
 
 MODELS_DIR = Path(__file__).resolve().parent / "models"
@@ -116,7 +117,7 @@ class PPOPolicy(Policy):
         pol.meta = dict(meta or {})
         return pol
 
-    def incompatibility(self, config: DrivelineConfig, protections: bool) -> str | None:
+    def incompatibility(self, config: DrivelineConfig, protections: Protections) -> str | None:
         # any vehicle: its observation is normalised by the vehicle's own rated speed and mass, and a model
         # of one preset driving another is that model's zero-shot result (docs/results.md, 0.16.0)
         if self.env_config.protections and not protections:

@@ -148,7 +148,7 @@ def evaluate_on_suite(model: Any, obs_rms: Any, env_config: EnvConfig, scenarios
     pol = PPOPolicy.from_model(model, obs_rms, env_config, {"clip_obs": clip_obs, "relative_gear": relative_gear})
     chosen = evaluation_scenarios(scenarios, env_config) if isinstance(scenarios, str) else scenarios
     res = accelerate(pol, chosen, preset=env_config.preset, substep_s=env_config.substep_s,
-                     protections=env_config.protections, integrator=env_config.integrator)
+                     protections=env_config.sim_protections, integrator=env_config.integrator)
     limits = np.array([s.time_limit_s for s in chosen])
     times = np.where(res.reached, res.target_time, limits)
     return float(np.mean(times)), res.target_time, res.reached
@@ -173,7 +173,7 @@ def oracle_times(scenarios: list[Scenario], env_config: EnvConfig,
         chunk = scenarios[i:i + ORACLE_CHUNK]
         res = accelerate(OraclePolicy(progress=False), chunk,
                          preset=vehicle if vehicle is not None else env_config.preset,
-                         substep_s=env_config.substep_s, protections=env_config.protections,
+                         substep_s=env_config.substep_s, protections=env_config.sim_protections,
                          integrator=env_config.integrator)
         times.append(np.where(res.reached, res.target_time, np.array([s.time_limit_s for s in chunk])))
     return np.concatenate(times) if times else np.zeros(0)
@@ -444,7 +444,7 @@ def reference_times(eval_suite: str, env_config: EnvConfig) -> dict[str, float]:
     suite = Suite(name=eval_suite, version="-", description=f"the evaluation set {eval_suite}",
                   preset=env_config.preset, scenarios=tuple(scenarios))
     rule = list(RULE_BASED)
-    res = run_benchmark(suite, [*rule, "oracle"], protections=env_config.protections)
+    res = run_benchmark(suite, [*rule, "oracle"], protections=env_config.sim_protections)
     summary = {r["policy"]: r["mean_time_s"] for r in res.summary()}
     best = min(rule, key=lambda p: summary[p])
     return {"oracle": summary["oracle"], f"best rule-based ({best})": summary[best]}

@@ -39,6 +39,7 @@ from agents.search.envelope_search import EnvelopeSearchPolicy
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim.params import Protections
 from tcenv.sim.run import RunResult, accelerate
 from tcenv.sim.simulator import Simulator
 from tcenv.units import M_S_TO_KMH
@@ -174,7 +175,7 @@ class OraclePolicy(SchedulePolicy):
         self.upshift_kmh = np.array([r.upshift_kmh for r in self.results])
         self.release = np.array([r.release_lockup_in_shift for r in self.results])
 
-    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: bool = False,
+    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: Protections = False,
              integrator: str = "fixed") -> str:
         key = {"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
                "protections": protections, "settings": self.settings(), "version": SEARCH_VERSION}
@@ -183,12 +184,12 @@ class OraclePolicy(SchedulePolicy):
         return cache_key(key)
 
     def solve(self, config: DrivelineConfig, scenario: Scenario, substep_s: float = 0.005,
-              protections: bool = False, integrator: str = "fixed") -> OracleResult:
+              protections: Protections = False, integrator: str = "fixed") -> OracleResult:
         """The best schedule for one scenario (from the cache when there), under the given TCU rules."""
         return self.solve_many(config, [scenario], substep_s, protections, integrator)[0]
 
     def solve_many(self, config: DrivelineConfig, scenarios: Sequence[Scenario], substep_s: float = 0.005,
-                   protections: bool = False, integrator: str = "fixed") -> list[OracleResult]:
+                   protections: Protections = False, integrator: str = "fixed") -> list[OracleResult]:
         """``solve`` for every scenario, the searches of those not cached run side by side.
 
         Every scenario's search is its own differential evolution, as if run alone; the seed policies run
@@ -219,7 +220,7 @@ class OraclePolicy(SchedulePolicy):
         """The cache files of the scenarios of the last ``solve_many`` (or ``reset``), searched or read."""
         return dict(self._files)
 
-    def _seed_rows(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool,
+    def _seed_rows(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: Protections,
                    integrator: str) -> tuple[list[dict[str, float | None]], list[np.ndarray]]:
         """Per scenario: each seed policy's time (s, None where not reached) and its schedule as search vectors."""
         seeds: list[dict[str, float | None]] = [{} for _ in scenarios]
@@ -239,7 +240,7 @@ class OraclePolicy(SchedulePolicy):
                     rows[k].append(encode(lk, ups, rel, cap))
         return seeds, [np.array(r) if r else np.zeros((0, N_PARAMS)) for r in rows]
 
-    def _search(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: bool,
+    def _search(self, scenarios: list[Scenario], config: DrivelineConfig, substep_s: float, protections: Protections,
                 integrator: str) -> list[OracleResult]:
         from tqdm import tqdm
 

@@ -39,6 +39,7 @@ from agents.search.oracle import cache_dir, cache_key, write_cache_file
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.physics.gearbox import N_GEARS
+from tcenv.sim.params import Protections
 from tcenv.sim.run import accelerate, replay
 from tcenv.sim.simulator import Readout, Simulator
 
@@ -173,7 +174,7 @@ class ReferencePolicy(Policy):
 
     # --- the search -------------------------------------------------------------------------------
 
-    def _seed_policies(self, config: DrivelineConfig, protections: bool) -> dict[str, Policy]:
+    def _seed_policies(self, config: DrivelineConfig, protections: Protections) -> dict[str, Policy]:
         made = {}
         for name in self.seeds:
             try:
@@ -184,7 +185,7 @@ class ReferencePolicy(Policy):
                 made[name] = pol
         return made
 
-    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: bool,
+    def _key(self, config: DrivelineConfig, scenario: Scenario, substep_s: float, protections: Protections,
              integrator: str, fingerprints: dict[str, str]) -> str:
         key = {"preset": config.to_mapping(), "scenario": scenario.to_mapping(), "substep_s": substep_s,
                "protections": protections, "integrator": integrator, "settings": self.settings(),
@@ -192,7 +193,7 @@ class ReferencePolicy(Policy):
         return cache_key(key)
 
     def solve_many(self, config: DrivelineConfig, scenarios: Sequence[Scenario], substep_s: float = 0.005,
-                   protections: bool = False, integrator: str = "fixed") -> list[ReferenceResult]:
+                   protections: Protections = False, integrator: str = "fixed") -> list[ReferenceResult]:
         """The reference of every scenario (from the cache where there), the searches run side by side."""
         seeds = self._seed_policies(config, protections)
         fingerprints = {name: pol.fingerprint() for name, pol in seeds.items()}
@@ -217,7 +218,7 @@ class ReferencePolicy(Policy):
         return done
 
     def _search(self, scenarios: list[Scenario], seeds: dict[str, Policy], config: DrivelineConfig,
-                substep_s: float, protections: bool, integrator: str) -> list[ReferenceResult]:
+                substep_s: float, protections: Protections, integrator: str) -> list[ReferenceResult]:
         if not seeds:
             raise ValueError("the reference needs a seed policy that can drive this vehicle under these rules")
         n = len(scenarios)

@@ -11,6 +11,7 @@ from agents.cluster import DEFAULT_CHUNK  # a constant: the package imports no R
 
 if TYPE_CHECKING:
     from agents.benchmark import Distributor
+    from tcenv.sim.params import Protections
 
 DEFAULT_POLICIES = (
     "paper,rpm-threshold,shift-map,tractive-optimal,tractive-envelope,envelope-search,oracle,ppo,ppo-v1,ppo-general,"
@@ -27,6 +28,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--protections", action="store_true",
                    help="run every policy under the TCU protections (the rules of tcenv/Acceleration-v1: no lock-up "
                         "and no upshift below clutches.min_engine_speed_rpm); default: v0's rules, none")
+    p.add_argument("--upshift-at-governor", action="store_true",
+                   help="with --protections: let an upshift through while the lock-up is open and the engine is at "
+                        "or above its rated speed (EnvConfig.upshift_at_governor; heavy vehicles whose 1st gear "
+                        "reaches the governor early)")
     p.add_argument("--integrator", choices=("fixed", "adaptive"), default="fixed",
                    help="the simulator's integrator: fixed 5 ms sub-steps (v0's and v1's, the default) or adaptive "
                         "ones (v2's: about five times faster, times within the integration error of the fixed ones)")
@@ -67,6 +72,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out.exists() and not args.out.is_dir():
         raise SystemExit(f"tcenv bench: --out {str(args.out)!r} is a file: allowed a directory (new or existing)")
+    if args.upshift_at_governor and not args.protections:
+        raise SystemExit("tcenv bench: --upshift-at-governor lifts one of the TCU protections: it needs --protections")
+    rules: Protections = "governor" if args.upshift_at_governor else bool(args.protections)
     suite = load_suite(args.suite)
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
     if not policies:
@@ -83,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
             bar.update(1)
 
         store = RecordStore(args.out / "records.jsonl", resume=args.resume)
-        result = run_benchmark(suite, policies, preset=args.preset, progress=done, protections=args.protections,
+        result = run_benchmark(suite, policies, preset=args.preset, progress=done, protections=rules,
                                store=store, distributor=_distributor(args), integrator=args.integrator)
     out: Path = args.out
     files = result.write(out)
@@ -109,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
             from tcenv.sim.run import accelerate
 
             runs = {p: accelerate(make_policy(p), [suite.scenarios[k]], preset=result.preset,
-                                  protections=args.protections, integrator=args.integrator) for p in show}
+                                  protections=rules, integrator=args.integrator) for p in show}
             files.append(plot_traces(runs, 0, sc, out / f"traces_{sc}.png"))
     print(result.leaderboard())
     print("wrote " + ", ".join(str(f) for f in files))

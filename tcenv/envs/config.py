@@ -9,6 +9,7 @@ from typing import Any, ClassVar
 
 from tcenv.config.fields import Config, ConfigError, choice, flag, integer, number, numbers, text
 from tcenv.config.scenario import Scenario
+from tcenv.sim.params import Protections
 
 
 def _default_scenario() -> Scenario:
@@ -94,6 +95,12 @@ class EnvConfig(Config):
         protections: the transmission controller's protections (``tcenv.sim.simulator.Simulator``):
             no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
             no upshift that would put the gearbox input below it.
+        upshift_at_governor: (opt-in; needs ``protections``) that upshift goes through while the lock-up is
+            open and the engine turns at or above its rated speed, on its governor line: the current gear runs
+            out of torque there, and the converter keeps the engine off the lug (the simulator's "governor"
+            rules, ``sim_protections``). Without it a heavy vehicle whose 1st gear reaches the governor below
+            the speed at which 2nd gear's input turns at the minimum speed can go no faster (docs/results.md,
+            0.24.0's haulers).
         gear_action: ``"absolute"`` (the gear component picks gear 1..6) or ``"relative"`` (down / hold /
             up from the current target gear; a step past an end holds).
         lockup_action: ``"absolute"`` (v0's and v1's: the lock-up component is the command, released /
@@ -163,6 +170,7 @@ class EnvConfig(Config):
     shaping_accel_m_s2: float = number(1.0, lo=0.01, hi=20.0, unit="m/s^2")
     reward_scale: str = choice("seconds", REWARD_SCALES)
     protections: bool = flag(False)
+    upshift_at_governor: bool = flag(False)
     gear_action: str = choice("absolute", ("absolute", "relative"))
     lockup_action: str = choice("absolute", ("absolute", "relative"))
     action_shape: str = choice("factored", ("factored", "joint"))
@@ -196,6 +204,9 @@ class EnvConfig(Config):
         steps = self.time_budget_s / self.control_period_s
         if abs(steps - round(steps)) > 1e-9:
             raise ConfigError(f"{self.key('time_budget_s')} must be a whole number of control periods")
+        if self.upshift_at_governor and not self.protections:
+            raise ConfigError(f"{self.key('upshift_at_governor')} = True needs protections = True (it lifts one of "
+                              "their refusals)")
         if self.lockup_reach_engagement and not (self.observation_lockup_reach
                                                  and self.observation_features == "tractive"):
             raise ConfigError(f"{self.key('lockup_reach_engagement')} = True needs observation_lockup_reach = True "
@@ -225,6 +236,11 @@ class EnvConfig(Config):
                 raise ConfigError(f"{key} = {list(offsets)} is out of range: allowed whole multiples of "
                                   f"command_period_s = {self.command_period_s} below control_period_s = "
                                   f"{self.control_period_s}")
+
+    @property
+    def sim_protections(self) -> Protections:
+        """The simulator's rules (``tcenv.sim.simulator.Simulator``'s ``protections``) of this config."""
+        return "governor" if self.upshift_at_governor else self.protections
 
     @property
     def submissions_per_period(self) -> int:

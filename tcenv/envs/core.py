@@ -78,7 +78,7 @@ class AccelerationCore:
         self.continuous = continuous
         self.version = version
         self.sim = Simulator(vehicle if vehicle is not None else config.preset, n=n, substep_s=config.substep_s,
-                             protections=config.protections, integrator=config.integrator)
+                             protections=config.sim_protections, integrator=config.integrator)
         self.dt = config.control_period_s
         # the command goes to the simulator once per command period (the whole control period where None)
         self.submissions = config.submissions_per_period

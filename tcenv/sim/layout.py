@@ -53,7 +53,8 @@ P_FIELDS: tuple[tuple[str, int], ...] = (
     ("P_RATIO", N_GEARS), ("P_ETA", N_GEARS),  # gear ratios and efficiencies, 1st gear first
     *_one("P_LU_CAP", "P_LU_TON", "P_LU_TOFF"),  # lock-up capacity (N*m), engage / release ramp (s)
     *_one("P_SH_CAP", "P_SH_T", "P_W_MAX"),  # shift clutch capacity (N*m, input side), ramp (s), over-speed (rad/s)
-    # TCU protections on (1) or off (0); their minimum engine speed (rad/s): no lock-up, no upshift below it
+    # TCU protections off (0), on (1) or on with the governor's upshift (2, ``PROTECT_*``); their minimum
+    # engine speed (rad/s): no lock-up, no upshift below it
     *_one("P_PROTECT", "P_W_MIN"),
     *_one("P_H", "P_N_GEARS"),  # sub-step (s; the adaptive integrator's first), gear count
     # integrator: FIXED (0) or ADAPTIVE (1); the adaptive one's largest sub-step (s) and error tolerance
@@ -63,6 +64,8 @@ P_FIELDS: tuple[tuple[str, int], ...] = (
                                       "P_T_CKHD", "P_T_CKI", "P_T_CINV", "P_T_CINVD")),
 )
 P_INDEX, NP = columns(P_FIELDS)
+#: ``P_PROTECT``'s values (``tcenv.sim.params.PROTECTION_LEVELS`` names them)
+PROTECT_OFF, PROTECT_ON, PROTECT_GOVERNOR = 0.0, 1.0, 2.0
 (P_E_KIND, P_E_PMAX, P_E_WR, P_E_A, P_E_B, P_E_C, P_E_WCUT, P_E_TABMODE, P_E_WIDLE, P_E_IDLEBAND, P_E_WSTALL,
  P_E_ETAIND, P_E_LHV, P_C_KIND, P_C_ETA1, P_C_I1, P_C_KH0, P_C_CCPL, P_C_ABS, P_C_K0, P_C_KHMODE, P_C_KMODE,
  P_J_E, P_J_T, P_J_W, P_R, P_CDA, P_RHO, P_G, P_I0, P_ETA0, P_RATIO, P_ETA, P_LU_CAP, P_LU_TON, P_LU_TOFF,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal, TypeAlias
+
 import numpy as np
 
 from tcenv.config.driveline import ClutchConfig
@@ -9,6 +11,24 @@ from tcenv.physics.driveline import Driveline
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import layout as L
 from tcenv.units import RPM_TO_RAD_S
+
+#: the TCU's rules (``Simulator(protections=...)``): none (False, v0's), the lock-up release and the upshift
+#: refusal below the minimum engine speed (True, v1's), or those with the refusal lifted while the lock-up is
+#: open and the engine turns at or above its rated speed, on its governor line ("governor"): the current gear
+#: then runs out of torque as it speeds up, and the converter keeps the engine off the lug after the upshift
+Protections: TypeAlias = bool | Literal["governor"]
+PROTECTION_LEVELS: dict[Protections, float] = {False: L.PROTECT_OFF, True: L.PROTECT_ON,
+                                                "governor": L.PROTECT_GOVERNOR}
+
+
+def protection_rules(protections: object) -> Protections:
+    """``protections`` as one of ``PROTECTION_LEVELS``' keys (a numpy bool as a bool); else a ValueError."""
+    if isinstance(protections, (bool, np.bool_)):
+        return bool(protections)
+    if protections == "governor":
+        return "governor"
+    raise ValueError(f"protections = {protections!r} is unknown: allowed False, True or 'governor'")
+
 
 #: the integrators: 0.12.0's fixed sub-step, or Heun's method with the step held to an error tolerance
 INTEGRATORS = {"fixed": 0, "adaptive": 1}
@@ -21,12 +41,13 @@ ADAPTIVE_MAX_SUBSTEP_S = 0.1
 ADAPTIVE_TOLERANCE = 3e-4
 
 
-def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float, protections: bool = False,
+def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float, protections: Protections = False,
          integrator: str = "fixed", max_substep_s: float = ADAPTIVE_MAX_SUBSTEP_S,
          tolerance: float = ADAPTIVE_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(P, T)``: float parameters and concatenated tables (see ``tcenv.sim.layout``).
 
-    ``protections``: the TCU's lock-up release and upshift refusal below ``clutches.min_engine_speed_rpm``.
+    ``protections``: the TCU's lock-up release and upshift refusal below ``clutches.min_engine_speed_rpm``
+    (``Protections``).
     ``integrator``: ``"fixed"`` (sub-steps of ``substep_s``) or ``"adaptive"`` (the first sub-step
     ``substep_s``, then as long as ``tolerance`` allows, up to ``max_substep_s``; see ``tcenv.sim.kernel``).
     """
@@ -93,7 +114,7 @@ def pack(driveline: Driveline, clutches: ClutchConfig, substep_s: float, protect
     P[L.P_LU_TON], P[L.P_LU_TOFF] = clutches.lockup_engage_s, clutches.lockup_release_s
     P[L.P_SH_CAP], P[L.P_SH_T] = clutches.shift_capacity_nm, clutches.shift_ramp_s
     P[L.P_W_MAX] = clutches.max_engine_speed_rpm * RPM_TO_RAD_S
-    P[L.P_PROTECT] = 1.0 if protections else 0.0
+    P[L.P_PROTECT] = PROTECTION_LEVELS[protection_rules(protections)]
     P[L.P_W_MIN] = clutches.min_engine_speed_rpm * RPM_TO_RAD_S
     P[L.P_H] = substep_s
     P[L.P_INTEGRATOR] = INTEGRATORS[integrator]

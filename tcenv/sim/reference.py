@@ -21,6 +21,7 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.sim import kernel as K
 from tcenv.sim import layout as L
+from tcenv.sim.params import Protections
 from tcenv.sim.simulator import Simulator
 from tcenv.sim.substep import EPS_SLIP
 
@@ -51,12 +52,13 @@ def reference_run(
     atol: float = 1e-9,
     method: str = "DOP853",
     lockup_at_start: bool = False,
-    protections: bool = False,
+    protections: Protections = False,
 ) -> ReferenceResult:
     """Integrate ``scenario`` under ``commands`` (T x 3: gear, lock-up, throttle) with scipy.
 
-    ``protections``: the TCU's, as the simulator has them (``Simulator(protections=True)``): an upshift
-    that would put the gearbox input below the minimum speed is refused, and the lock-up clutch is
+    ``protections``: the TCU's, as the simulator has them (``Simulator(protections=True)``, or
+    ``"governor"``): an upshift that would put the gearbox input below the minimum speed is refused (under
+    "governor" not while the lock-up is open and the engine at or above its rated speed), and the lock-up clutch is
     released while the turbine turns slower than that speed (here exactly when it crosses it; the
     simulator at the start of the sub-step after).
     """
@@ -110,7 +112,8 @@ def reference_run(
         just_released: set[int] = set()
         while t < t_end - 1e-12 and guard < 10000:
             guard += 1
-            Srow[L.S_WW], Srow[L.S_BF] = y[2], y[6]
+            # what start_shift reads: the wheel speed, and for the "governor" rules the engine speed and lock-up
+            Srow[L.S_WW], Srow[L.S_BF], Srow[L.S_WE], Srow[L.S_LUF] = y[2], y[6], y[0], y[4]
             K.start_shift_row(Srow, Irow, P)
             y[6] = Srow[L.S_BF]
             g_a, g_b = int(Irow[L.I_GA]), int(Irow[L.I_GB])

@@ -11,6 +11,7 @@ import numpy as np
 from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.scenario import Scenario
 from tcenv.sim import layout as L
+from tcenv.sim.params import Protections
 from tcenv.sim.simulator import Readout, Simulator
 from tcenv.units import M_S_TO_KMH
 
@@ -102,7 +103,7 @@ def accelerate(
     substep_s: float = 0.005,
     lockup_at_start: bool = False,
     sim: Simulator | None = None,
-    protections: bool = False,
+    protections: Protections = False,
     integrator: str = "fixed",
 ) -> RunResult:
     """Run ``policy`` on every scenario (one vehicle each, batched) to its target, a stall or its time limit.

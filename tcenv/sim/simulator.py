@@ -30,7 +30,7 @@ from tcenv.physics.driveline import kinetic_energy
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.sim import kernel
 from tcenv.sim import layout as L
-from tcenv.sim.params import ADAPTIVE_MAX_SUBSTEP_S, ADAPTIVE_TOLERANCE, pack
+from tcenv.sim.params import ADAPTIVE_MAX_SUBSTEP_S, ADAPTIVE_TOLERANCE, Protections, pack, protection_rules
 from tcenv.units import KMH_TO_M_S, M_S_TO_KMH, RPM_TO_RAD_S, grade_percent_to_angle
 
 # batches at least this large run on all cores (measured on 2 cores with scripts/bench_sim.py's workload: from
@@ -115,14 +115,16 @@ class Simulator:
         protections: the transmission controller's protections (default off, as in ``v0``): the
             lock-up clutch is released, or not engaged, while the turbine turns slower than
             ``clutches.min_engine_speed_rpm``, and an upshift that would put the gearbox input below
-            that speed is refused (counted in ``rejected``, overrides in ``overridden``).
+            that speed is refused (counted in ``rejected``, overrides in ``overridden``). ``"governor"``:
+            the same, except that the upshift goes through while the lock-up is open and the engine
+            turns at or above its rated speed (``tcenv.sim.params.Protections``).
         integrator: ``"fixed"`` (default; sub-steps of ``substep_s``, the numerics of tcenv 0.12.0 and of
             ``v0``/``v1``, bit for bit) or ``"adaptive"`` (Heun's method with each sub-step as long as
             ``tolerance`` allows, up to ``max_substep_s``; see ``tcenv.sim.kernel``).
     """
 
     def __init__(self, preset: str | DrivelineConfig = "paper-14t", n: int = 1, substep_s: float = 0.005,
-                 parallel: bool | None = None, protections: bool = False, integrator: str = "fixed",
+                 parallel: bool | None = None, protections: Protections = False, integrator: str = "fixed",
                  max_substep_s: float = ADAPTIVE_MAX_SUBSTEP_S, tolerance: float = ADAPTIVE_TOLERANCE) -> None:
         if not isinstance(n, (int, np.integer)) or n < 1:
             raise ValueError(f"n = {n!r} is out of range: allowed an integer >= 1")
@@ -130,7 +132,7 @@ class Simulator:
         self.driveline = self.config.build()
         self.n = int(n)
         self.substep_s = float(substep_s)
-        self.protections = bool(protections)
+        self.protections: Protections = protection_rules(protections)  # an unknown value raises, naming them
         self.integrator = integrator
         self.max_substep_s = float(max_substep_s)
         self.tolerance = float(tolerance)

@@ -25,6 +25,7 @@ from tcenv.sim.layout import (
     P_CDA,
     P_E_ETAIND,
     P_E_LHV,
+    P_E_WR,
     P_J_E,
     P_J_T,
     P_J_W,
@@ -38,6 +39,7 @@ from tcenv.sim.layout import (
     P_SH_T,
     P_W_MAX,
     P_W_MIN,
+    PROTECT_GOVERNOR,
 )
 
 EPS_SLIP = 1e-3  # rad/s: a slip this small counts as zero (a link may stick)
@@ -142,11 +144,14 @@ def capacities(luf, af, bf, c_y, c_h, P):
 
 
 @jitable
-def start_shift(g_a, g_b, pending, w_w, P):
+def start_shift(g_a, g_b, pending, w_w, w_e, luf, P):
     """Start the shift to the pending gear, unless a shift is running or the gear is refused.
 
     A downshift that would over-speed the engine is always refused; with the TCU protections on
-    (``P_PROTECT``), so is an upshift that would put the gearbox input below the minimum engine speed.
+    (``P_PROTECT``), so is an upshift that would put the gearbox input below the minimum engine speed,
+    except under the "governor" rules (``P_PROTECT == PROTECT_GOVERNOR``) while the lock-up is open
+    (``luf == 0``) and the engine speed ``w_e`` is at or above its rated speed: there the current gear runs
+    out of torque, and the converter, not the gearbox input, sets the engine speed after the upshift.
     Returns ``(oncoming gear or 0, pending gear, 1 if refused else 0, whether a shift started)``.
     """
     if g_b != 0 or pending == g_a:
@@ -154,6 +159,8 @@ def start_shift(g_a, g_b, pending, w_w, P):
     w_in = ratio(P, pending) * w_w  # gearbox input speed in the new gear (rad/s)
     over_speed = pending < g_a and w_in > P[P_W_MAX]
     under_speed = pending > g_a and P[P_PROTECT] != 0.0 and w_in < P[P_W_MIN]
+    if under_speed and P[P_PROTECT] == PROTECT_GOVERNOR and luf <= 0.0 and w_e >= P[P_E_WR]:
+        under_speed = False
     if over_speed or under_speed:
         return g_b, g_a, 1, False
     return pending, pending, 0, True

@@ -1,0 +1,102 @@
+"""The "governor" rules: the TCU's upshift refusal lifted while the lock-up is open and the engine is on its governor.
+
+Each rule is checked on states built for it (just above and below the rated speed, the lock-up open and
+slipping), against the action masks that must agree with the simulator, and on the case it was made for: a
+hauler whose 1st gear reaches the governor below the speed at which 2nd gear's input turns at the minimum
+speed (haulers-006 on grade2-0-8, docs/results.md), reached only when the upshift goes through.
+"""
+
+import numpy as np
+import pytest
+
+from tcenv.analysis.vehicle_draw import vehicle_set_members
+from tcenv.config.presets import load_preset
+from tcenv.config.scenario import Scenario
+from tcenv.config.suites import load_suite
+from tcenv.config.vehicle_sets import load_vehicle_set
+from tcenv.envs.masks import action_masks
+from tcenv.sim import layout as L
+from tcenv.sim.reference import reference_run
+from tcenv.sim.run import accelerate
+from tcenv.sim.simulator import Simulator
+from tcenv.units import M_S_TO_KMH
+
+
+def _rolling_in_first(protections):
+    """Three vehicles rolling in 1st where 2nd gear's input would turn at 90 % of the minimum speed.
+
+    Engine speed (the converter open, so the engine node is free of the gearbox): 105 %, 95 % and 105 % of
+    the rated speed; the third's lock-up is half engaged (releasing, slipping).
+    """
+    sim = Simulator("paper-14t", n=3, protections=protections)
+    ratios = sim.driveline.gearbox.ratios * sim.driveline.gearbox.final_drive
+    v = 0.9 * sim.P[L.P_W_MIN] / ratios[1] * sim.driveline.body.wheel_radius  # m/s
+    sim.reset([Scenario(start_speed_kmh=v * M_S_TO_KMH, start_gear=1, target_speed_kmh=80.0)] * 3)
+    w_rated = sim.P[L.P_E_WR]
+    sim.S[:, L.S_WE] = [1.05 * w_rated, 0.95 * w_rated, 1.05 * w_rated]
+    sim.S[2, L.S_LUF] = 0.5
+    return sim
+
+
+@pytest.mark.parametrize(("protections", "started"), [
+    (False, [True, True, True]),  # no protections: nothing is refused
+    (True, [False, False, False]),  # v1's: 2nd's input below the minimum speed is refused
+    ("governor", [True, False, False]),  # only on the governor with the lock-up fully open
+])
+def test_the_refusal_is_lifted_only_on_the_governor_with_the_lock_up_open(protections, started):
+    sim = _rolling_in_first(protections)
+    # the masks are read before the command: a masked policy must see what the simulator will do
+    masks = action_masks(sim, throttle_levels=2, gear_action="absolute")
+    sim.advance(np.array([[2, 0, 1.0]] * 3), 0.01)
+    out = sim.readout()
+    assert (out.target_gear == 2).tolist() == started
+    assert (out.rejected == 0).tolist() == started
+    assert masks[:, 1].tolist() == started  # the 2nd-gear column
+
+
+def test_an_unknown_rule_is_refused_by_name():
+    with pytest.raises(ValueError, match="governor"):
+        Simulator("paper-14t", protections="yes")  # type: ignore[arg-type]
+    assert Simulator("paper-14t", protections=np.bool_(True)).protections is True
+
+
+def _hauler_trap():
+    vehicle = next(d.config for d in vehicle_set_members(load_vehicle_set("haulers"), load_preset("paper-14t"))
+                   if d.config.name == "haulers-006")
+    scenario = next(s for s in load_suite("hauler").scenarios if s.name == "grade2-0-8")
+    return vehicle, scenario
+
+
+def _upshifts_to_third(readout):
+    """The next gear up to 3rd at full throttle, the lock-up open (2nd on the converter tops out below 8 km/h)."""
+    return np.column_stack([np.minimum(readout.target_gear + 1, 3), np.zeros(1), np.ones(1)])
+
+
+def test_the_hauler_whose_first_gear_tops_out_early_reaches_its_target_only_through_the_upshift():
+    vehicle, scenario = _hauler_trap()
+    sim = Simulator(vehicle, n=1)
+    ratios = sim.driveline.gearbox.ratios * sim.driveline.gearbox.final_drive
+    r, w_min, w_rated = sim.driveline.body.wheel_radius, sim.P[L.P_W_MIN], sim.P[L.P_E_WR]
+    # the trap as numbers: 2nd gear's input reaches the minimum speed only above the speed at which 1st
+    # gear's turbine is at the rated speed, so the engine is on its governor before 2nd is allowed
+    v_second_allowed = w_min / ratios[1] * r
+    assert w_rated / ratios[0] * r < v_second_allowed < scenario.target_speed_kmh / M_S_TO_KMH
+
+    refused = accelerate(_upshifts_to_third, scenario, preset=vehicle, protections=True, integrator="adaptive")
+    # every period's 2nd-gear command refused: 1st gear on the converter sits at the governor below the target
+    assert np.isnan(refused.target_time[0]) and refused.rejected[0] == refused.commands.shape[0]
+    through = accelerate(_upshifts_to_third, scenario, preset=vehicle, protections="governor",
+                         integrator="adaptive")
+    assert np.isfinite(through.target_time[0]) and through.trace["gear"][-1, 0] == 3
+    # the shift went through where the engine was on its governor, below the speed v1's rules ask for
+    first_in_second = int(np.argmax(through.trace["target_gear"][:, 0] == 2))
+    assert through.trace["speed"][first_in_second, 0] < v_second_allowed
+    assert through.trace["engine_speed"][first_in_second - 1, 0] >= w_rated
+
+
+def test_the_reference_integrator_follows_the_governor_rules():
+    vehicle, scenario = _hauler_trap()
+    run = accelerate(_upshifts_to_third, scenario, preset=vehicle, protections="governor")
+    commands = np.vstack([run.commands[:, 0, :], np.repeat(run.commands[-1:, 0, :], 20, axis=0)])
+    ref = reference_run(vehicle, scenario, commands, protections="governor")
+    assert np.isfinite(ref.target_time) and abs(run.target_time[0] / ref.target_time - 1.0) < 2.5e-3
