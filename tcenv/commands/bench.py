@@ -29,9 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="run every policy under the TCU protections (the rules of tcenv/Acceleration-v1: no lock-up "
                         "and no upshift below clutches.min_engine_speed_rpm); default: v0's rules, none")
     p.add_argument("--upshift-at-governor", action="store_true",
-                   help="with --protections: let an upshift through while the lock-up is open and the engine is at "
-                        "or above its rated speed (EnvConfig.upshift_at_governor; heavy vehicles whose 1st gear "
-                        "reaches the governor early)")
+                   help="with --protections: let an upshift through while the lock-up is open and the gearbox "
+                        "input turns at or above the engine's rated speed (EnvConfig.upshift_at_governor; vehicles "
+                        "whose ratio step exceeds rated over minimum speed)")
     p.add_argument("--integrator", choices=("fixed", "adaptive"), default="fixed",
                    help="the simulator's integrator: fixed 5 ms sub-steps (v0's and v1's, the default) or adaptive "
                         "ones (v2's: about five times faster, times within the integration error of the fixed ones)")

@@ -63,6 +63,10 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     command sequence stalls the engine on a scenario whose full-throttle 1st-gear converter force
     holds the vehicle on its grade (``tcenv.analysis.tractive.holds_on_grade``; tested with named
     adversarial sequences and 10^5 random steps).
+    ``upshift_at_governor=True`` (opt-in, every version off; ``tcenv bench --upshift-at-governor``) lets
+    that upshift through while the lock-up is open and the gearbox input turns at or above the engine's rated
+    speed: the gear is at its top, the open converter keeps the engine off the lug, and without it a vehicle
+    whose ratio step exceeds rated over minimum speed (a hauler's 1st to 2nd) is held at the governor.
 
     ## Observation Space
 

@@ -96,11 +96,11 @@ class EnvConfig(Config):
             no lock-up while the turbine turns slower than the preset's ``clutches.min_engine_speed_rpm``,
             no upshift that would put the gearbox input below it.
         upshift_at_governor: (opt-in; needs ``protections``) that upshift goes through while the lock-up is
-            open and the engine turns at or above its rated speed, on its governor line: the current gear runs
-            out of torque there, and the converter keeps the engine off the lug (the simulator's "governor"
-            rules, ``sim_protections``). Without it a heavy vehicle whose 1st gear reaches the governor below
-            the speed at which 2nd gear's input turns at the minimum speed can go no faster (docs/results.md,
-            0.24.0's haulers).
+            open and the gearbox input turns at or above the engine's rated speed: the current gear is at its
+            top, the engine on its governor line, and the open converter keeps the engine off the lug (the
+            simulator's "governor" rules, ``sim_protections``). Without it a vehicle whose ratio step exceeds
+            rated over minimum speed (a hauler's 1st to 2nd) is held in the gear at the governor
+            (docs/results.md, 0.27.0).
         gear_action: ``"absolute"`` (the gear component picks gear 1..6) or ``"relative"`` (down / hold /
             up from the current target gear; a step past an end holds).
         lockup_action: ``"absolute"`` (v0's and v1's: the lock-up component is the command, released /

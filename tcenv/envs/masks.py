@@ -25,7 +25,7 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_
 
     Invalid: a gear that would over-speed the engine (downshifts) or, with the simulator's protections on,
     put the gearbox input below the minimum speed (upshifts; under the "governor" rules not while the lock-up
-    is open and the engine at or above its rated speed), as the simulator would refuse them; holding
+    is open and the gearbox input at or above the rated speed), as the simulator would refuse them; holding
     is always valid. Relative: down at 1st gear and up at 6th are invalid too (they hold), and the step is
     taken from the gear the simulator heads for (the latest command not refused). The lock-up and
     throttle components are always valid (a lock-up the protections withhold is overridden, not refused:
@@ -42,7 +42,7 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_
     over = (gears < current[:, None]) & (w_in > w_max)
     under = (gears > current[:, None]) & (w_in < w_min)
     if sim.protections == "governor":  # the refusal lifted where the kernel's start_shift lifts it
-        on_governor = (sim.S[:, L.S_LUF] <= 0.0) & (sim.S[:, L.S_WE] >= sim.P[L.P_E_WR])
+        on_governor = (sim.S[:, L.S_LUF] <= 0.0) & (sim.S[:, L.S_WT] >= sim.P[L.P_E_WR])
         under &= ~on_governor[:, None]
     gear_ok = ~(over | under)
     gear_ok[rows, current - 1] = True  # holding the current gear is always allowed

@@ -190,7 +190,7 @@ def advance_one(Srow, Irow, Urow, X, P, T, duration):
     for _ in range(max_iter):
         if t >= t_end - 1e-12:
             break
-        g_b, pending, refused, started = start_shift(g_a, g_b, pending, w_w, w_e, luf, P)
+        g_b, pending, refused, started = start_shift(g_a, g_b, pending, w_w, w_t, luf, P)
         rejected += refused
         if started:  # the oncoming clutch starts slipping from zero capacity
             bf = 0.0
@@ -362,9 +362,9 @@ def settle_row(w_e, w_t, w_w, w_v, luf, af, bf, thr, Irow, X, P, T):
 
 @njit(cache=True, error_model="numpy")
 def start_shift_row(Srow, Irow, P):
-    """``start_shift`` for one vehicle's state rows (``S_WW``, ``S_WE``, ``S_LUF`` read; ``I_*``, ``S_BF`` updated)."""
+    """``start_shift`` for one vehicle's state rows (``S_WW``, ``S_WT``, ``S_LUF`` read; ``I_*``, ``S_BF`` updated)."""
     g_a = Irow[I_GA]
-    g_b, pending, refused, started = start_shift(g_a, Irow[I_GB], Irow[I_PENDING], Srow[S_WW], Srow[S_WE],
+    g_b, pending, refused, started = start_shift(g_a, Irow[I_GB], Irow[I_PENDING], Srow[S_WW], Srow[S_WT],
                                                  Srow[S_LUF], P)
     Irow[I_GB], Irow[I_PENDING] = g_b, pending
     Irow[I_REJECTED] += refused

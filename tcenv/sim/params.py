@@ -14,8 +14,9 @@ from tcenv.units import RPM_TO_RAD_S
 
 #: the TCU's rules (``Simulator(protections=...)``): none (False, v0's), the lock-up release and the upshift
 #: refusal below the minimum engine speed (True, v1's), or those with the refusal lifted while the lock-up is
-#: open and the engine turns at or above its rated speed, on its governor line ("governor"): the current gear
-#: then runs out of torque as it speeds up, and the converter keeps the engine off the lug after the upshift
+#: open and the gearbox input turns at or above the engine's rated speed ("governor"): the current gear is at
+#: its top there, the engine on its governor line, and the open converter keeps the engine off the lug after
+#: the upshift (a vehicle whose ratio step exceeds rated over minimum speed is otherwise held in the gear)
 Protections: TypeAlias = bool | Literal["governor"]
 PROTECTION_LEVELS: dict[Protections, float] = {False: L.PROTECT_OFF, True: L.PROTECT_ON,
                                                 "governor": L.PROTECT_GOVERNOR}

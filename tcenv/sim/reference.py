@@ -58,7 +58,8 @@ def reference_run(
 
     ``protections``: the TCU's, as the simulator has them (``Simulator(protections=True)``, or
     ``"governor"``): an upshift that would put the gearbox input below the minimum speed is refused (under
-    "governor" not while the lock-up is open and the engine at or above its rated speed), and the lock-up clutch is
+    "governor" not while the lock-up is open and the gearbox input at or above the rated speed), and the lock-up
+    clutch is
     released while the turbine turns slower than that speed (here exactly when it crosses it; the
     simulator at the start of the sub-step after).
     """
@@ -112,8 +113,8 @@ def reference_run(
         just_released: set[int] = set()
         while t < t_end - 1e-12 and guard < 10000:
             guard += 1
-            # what start_shift reads: the wheel speed, and for the "governor" rules the engine speed and lock-up
-            Srow[L.S_WW], Srow[L.S_BF], Srow[L.S_WE], Srow[L.S_LUF] = y[2], y[6], y[0], y[4]
+            # what start_shift reads: the wheel speed, and for the "governor" rules the turbine speed and lock-up
+            Srow[L.S_WW], Srow[L.S_BF], Srow[L.S_WT], Srow[L.S_LUF] = y[2], y[6], y[1], y[4]
             K.start_shift_row(Srow, Irow, P)
             y[6] = Srow[L.S_BF]
             g_a, g_b = int(Irow[L.I_GA]), int(Irow[L.I_GB])

@@ -116,8 +116,8 @@ class Simulator:
             lock-up clutch is released, or not engaged, while the turbine turns slower than
             ``clutches.min_engine_speed_rpm``, and an upshift that would put the gearbox input below
             that speed is refused (counted in ``rejected``, overrides in ``overridden``). ``"governor"``:
-            the same, except that the upshift goes through while the lock-up is open and the engine
-            turns at or above its rated speed (``tcenv.sim.params.Protections``).
+            the same, except that the upshift goes through while the lock-up is open and the gearbox
+            input turns at or above the engine's rated speed (``tcenv.sim.params.Protections``).
         integrator: ``"fixed"`` (default; sub-steps of ``substep_s``, the numerics of tcenv 0.12.0 and of
             ``v0``/``v1``, bit for bit) or ``"adaptive"`` (Heun's method with each sub-step as long as
             ``tolerance`` allows, up to ``max_substep_s``; see ``tcenv.sim.kernel``).

@@ -144,14 +144,16 @@ def capacities(luf, af, bf, c_y, c_h, P):
 
 
 @jitable
-def start_shift(g_a, g_b, pending, w_w, w_e, luf, P):
+def start_shift(g_a, g_b, pending, w_w, w_t, luf, P):
     """Start the shift to the pending gear, unless a shift is running or the gear is refused.
 
     A downshift that would over-speed the engine is always refused; with the TCU protections on
     (``P_PROTECT``), so is an upshift that would put the gearbox input below the minimum engine speed,
     except under the "governor" rules (``P_PROTECT == PROTECT_GOVERNOR``) while the lock-up is open
-    (``luf == 0``) and the engine speed ``w_e`` is at or above its rated speed: there the current gear runs
-    out of torque, and the converter, not the gearbox input, sets the engine speed after the upshift.
+    (``luf == 0``) and the gearbox input ``w_t`` turns at or above the engine's rated speed: the current gear
+    is then at its top, the engine (faster still, through the open converter) on its governor line, and the
+    converter, not the gearbox input, sets the engine speed after the upshift. The refusal is decided when a
+    command arrives (a refused one is dropped until the next), here and in the reference integrator alike.
     Returns ``(oncoming gear or 0, pending gear, 1 if refused else 0, whether a shift started)``.
     """
     if g_b != 0 or pending == g_a:
@@ -159,7 +161,7 @@ def start_shift(g_a, g_b, pending, w_w, w_e, luf, P):
     w_in = ratio(P, pending) * w_w  # gearbox input speed in the new gear (rad/s)
     over_speed = pending < g_a and w_in > P[P_W_MAX]
     under_speed = pending > g_a and P[P_PROTECT] != 0.0 and w_in < P[P_W_MIN]
-    if under_speed and P[P_PROTECT] == PROTECT_GOVERNOR and luf <= 0.0 and w_e >= P[P_E_WR]:
+    if under_speed and P[P_PROTECT] == PROTECT_GOVERNOR and luf <= 0.0 and w_t >= P[P_E_WR]:
         under_speed = False
     if over_speed or under_speed:
         return g_b, g_a, 1, False

@@ -1,9 +1,10 @@
-"""The "governor" rules: the TCU's upshift refusal lifted while the lock-up is open and the engine is on its governor.
+"""The "governor" rules: the TCU's upshift refusal lifted while the lock-up is open and the gear is at its top.
 
-Each rule is checked on states built for it (just above and below the rated speed, the lock-up open and
-slipping), against the action masks that must agree with the simulator, and on the case it was made for: a
-hauler whose 1st gear reaches the governor below the speed at which 2nd gear's input turns at the minimum
-speed (haulers-006 on grade2-0-8, docs/results.md), reached only when the upshift goes through.
+Each rule is checked on states built for it (the gearbox input just above and below the engine's rated
+speed, the lock-up open and slipping), against the action masks that must agree with the simulator, and on
+the case it was made for: a hauler whose 1st gear reaches the governor below the speed at which 2nd gear's
+input turns at the minimum speed (haulers-006 on grade2-0-8, docs/results.md), reached only when the
+upshift goes through.
 """
 
 import numpy as np
@@ -23,17 +24,22 @@ from tcenv.units import M_S_TO_KMH
 
 
 def _rolling_in_first(protections):
-    """Three vehicles rolling in 1st where 2nd gear's input would turn at 90 % of the minimum speed.
+    """Three haulers-006 rolling in 1st, its turbine at 105 %, 95 % and 105 % of the engine's rated speed.
 
-    Engine speed (the converter open, so the engine node is free of the gearbox): 105 %, 95 % and 105 % of
-    the rated speed; the third's lock-up is half engaged (releasing, slipping).
+    Its 1st-to-2nd step exceeds rated over minimum speed, so 2nd gear's input would turn below the minimum
+    speed in all three (checked). The converter is open, the engine 2 % faster than the turbine; the third's
+    lock-up is half engaged (releasing, slipping).
     """
-    sim = Simulator("paper-14t", n=3, protections=protections)
+    vehicle, _ = _hauler_trap()
+    sim = Simulator(vehicle, n=3, protections=protections)
     ratios = sim.driveline.gearbox.ratios * sim.driveline.gearbox.final_drive
-    v = 0.9 * sim.P[L.P_W_MIN] / ratios[1] * sim.driveline.body.wheel_radius  # m/s
-    sim.reset([Scenario(start_speed_kmh=v * M_S_TO_KMH, start_gear=1, target_speed_kmh=80.0)] * 3)
-    w_rated = sim.P[L.P_E_WR]
-    sim.S[:, L.S_WE] = [1.05 * w_rated, 0.95 * w_rated, 1.05 * w_rated]
+    r, w_rated = sim.driveline.body.wheel_radius, sim.P[L.P_E_WR]
+    turbine = np.array([1.05, 0.95, 1.05]) * w_rated
+    sim.reset([Scenario(start_speed_kmh=float(w / ratios[0] * r * M_S_TO_KMH), start_gear=1, target_speed_kmh=20.0)
+               for w in turbine])
+    np.testing.assert_allclose(sim.S[:, L.S_WT], turbine, rtol=1e-9)
+    assert (turbine * ratios[1] / ratios[0] < sim.P[L.P_W_MIN]).all()
+    sim.S[:, L.S_WE] = 1.02 * turbine
     sim.S[2, L.S_LUF] = 0.5
     return sim
 
@@ -41,7 +47,7 @@ def _rolling_in_first(protections):
 @pytest.mark.parametrize(("protections", "started"), [
     (False, [True, True, True]),  # no protections: nothing is refused
     (True, [False, False, False]),  # v1's: 2nd's input below the minimum speed is refused
-    ("governor", [True, False, False]),  # only on the governor with the lock-up fully open
+    ("governor", [True, False, False]),  # only with 1st at its top and the lock-up fully open
 ])
 def test_the_refusal_is_lifted_only_on_the_governor_with_the_lock_up_open(protections, started):
     sim = _rolling_in_first(protections)
@@ -78,7 +84,7 @@ def test_the_hauler_whose_first_gear_tops_out_early_reaches_its_target_only_thro
     ratios = sim.driveline.gearbox.ratios * sim.driveline.gearbox.final_drive
     r, w_min, w_rated = sim.driveline.body.wheel_radius, sim.P[L.P_W_MIN], sim.P[L.P_E_WR]
     # the trap as numbers: 2nd gear's input reaches the minimum speed only above the speed at which 1st
-    # gear's turbine is at the rated speed, so the engine is on its governor before 2nd is allowed
+    # gear's input is at the rated speed, so 1st is at its top on the governor before 2nd is allowed
     v_second_allowed = w_min / ratios[1] * r
     assert w_rated / ratios[0] * r < v_second_allowed < scenario.target_speed_kmh / M_S_TO_KMH
 
@@ -91,7 +97,7 @@ def test_the_hauler_whose_first_gear_tops_out_early_reaches_its_target_only_thro
     # the shift went through where the engine was on its governor, below the speed v1's rules ask for
     first_in_second = int(np.argmax(through.trace["target_gear"][:, 0] == 2))
     assert through.trace["speed"][first_in_second, 0] < v_second_allowed
-    assert through.trace["engine_speed"][first_in_second - 1, 0] >= w_rated
+    assert through.trace["turbine_speed"][first_in_second - 1, 0] >= w_rated
 
 
 def test_the_reference_integrator_follows_the_governor_rules():
@@ -100,3 +106,28 @@ def test_the_reference_integrator_follows_the_governor_rules():
     commands = np.vstack([run.commands[:, 0, :], np.repeat(run.commands[-1:, 0, :], 20, axis=0)])
     ref = reference_run(vehicle, scenario, commands, protections="governor")
     assert np.isfinite(ref.target_time) and abs(run.target_time[0] / ref.target_time - 1.0) < 2.5e-3
+
+
+def test_a_vehicle_whose_steps_stay_below_rated_over_minimum_speed_never_meets_the_rule():
+    """paper-14t's largest step (1.88) is below rated over minimum speed (2.3): the rules give the same runs.
+
+    Where the gearbox input is at the rated speed the next gear's is above the minimum, so nothing is lifted:
+    random commands, absolute gears (skips included), both soils and steep grades, bit for bit.
+    """
+    sim = Simulator("paper-14t")
+    ratios = sim.driveline.gearbox.ratios
+    assert (ratios[:-1] / ratios[1:]).max() < sim.P[L.P_E_WR] / sim.P[L.P_W_MIN]
+    rng = np.random.default_rng(3)
+    scenarios = [Scenario(name=f"s{i}", grade_pct=g, soil=soil, target_speed_kmh=90.0)
+                 for i, (g, soil) in enumerate([(0.0, "road"), (12.0, "road"), (25.0, "soft"), (4.0, "soft")])]
+    commands = np.column_stack([rng.integers(1, 7, 300), rng.integers(0, 2, 300), rng.uniform(0, 1, 300)])
+    runs = []
+    for rules in (True, "governor"):
+        s = Simulator("paper-14t", n=len(scenarios), protections=rules)
+        s.reset(scenarios)
+        for u in commands:
+            s.advance(np.repeat(u[None, :], len(scenarios), axis=0), 0.1)
+        runs.append((s.S.copy(), s.I.copy()))
+    assert runs[0][1][:, L.I_REJECTED].sum() > 0  # v1's refusals were met
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])

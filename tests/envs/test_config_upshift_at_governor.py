@@ -25,7 +25,12 @@ def test_it_lifts_a_protection_and_so_needs_them():
 
 
 def test_the_env_drives_the_hauler_past_its_first_gears_governor():
-    """haulers-006 on grade2-0-8 (tests/sim/test_upshift_at_governor.py): 2nd gear's mask and carrying it out."""
+    """haulers-006 on grade2-0-8 (tests/sim/test_upshift_at_governor.py): "up" carried out only with the flag.
+
+    The masks are those of each period's start; within a period the command goes to the simulator every
+    0.1 s (v3 on), and 1st gear reaches its top during the first periods (the masks against the simulator's
+    own decision: tests/sim/test_upshift_at_governor.py).
+    """
     from tests.sim.test_upshift_at_governor import _hauler_trap
 
     vehicle, scenario = _hauler_trap()
@@ -40,14 +45,12 @@ def test_the_env_drives_the_hauler_past_its_first_gears_governor():
         env.reset(seed=0, options={"vehicle": k, "scenario": scenario})
         sim = env.unwrapped.core.sim
         assert sim.protections == ("governor" if flag else True)
-        gears, masks = [], []
-        for _ in range(4):  # two seconds of 0.5 s periods: 1st reaches the governor in the first
-            masks.append(bool(env.unwrapped.action_masks()[up]))
+        gears, masked = [], []
+        for _ in range(4):  # two seconds of 0.5 s periods
+            masked.append(not env.unwrapped.action_masks()[up])
             env.step(up)
             gears.append(int(sim.readout().target_gear[0]))
-        outcomes[flag] = (gears, masks)
-    # v6's rules: every "up" refused, and masked once the engine is at the governor; with the flag 2nd is let
-    # through there, and the mask said so before the step that carried it out
-    assert outcomes[False][0] == [1, 1, 1, 1] and not any(outcomes[False][1])
-    up_at = outcomes[True][0].index(2)
-    assert outcomes[True][1][up_at]
+        outcomes[flag] = (gears, masked, int(sim.readout().rejected[0]))
+    # v6's rules: every "up" masked and refused, 1st held at its top; with the flag it goes on up the gears
+    assert outcomes[False][0] == [1, 1, 1, 1] and all(outcomes[False][1]) and outcomes[False][2] == 20
+    assert outcomes[True][0] == [1, 2, 3, 4]
