@@ -58,10 +58,9 @@ def reference_run(
 
     ``protections``: the TCU's, as the simulator has them (``Simulator(protections=True)``, or
     ``"governor"``): an upshift that would put the gearbox input below the minimum speed is refused (under
-    "governor" not while the lock-up is open and the gearbox input at or above the rated speed), and the lock-up
-    clutch is
-    released while the turbine turns slower than that speed (here exactly when it crosses it; the
-    simulator at the start of the sub-step after).
+    "governor" not while the lock-up is open and the gearbox input at or above the rated speed), and the
+    lock-up clutch is released while the turbine turns slower than that speed (here exactly when it crosses
+    it; the simulator at the start of the sub-step after).
     """
     sim = Simulator(preset, n=1, protections=protections)
     protect = bool(protections)
