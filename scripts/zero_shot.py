@@ -4,7 +4,8 @@ Each vehicle group is a preset (a real held-out vehicle) or a vehicle set (``tce
 ``interpolation`` inside the training ranges, ``extrapolation`` outside them, ``haulers`` of 70-126 t
 inside ``train-wide``'s, all drawn around ``--centre``). Every vehicle runs the default and the held-out
 suite (``vi-heavy`` and ``haulers``, slower than their targets: ``hauler``)
-under v4's rules (the TCU protections, the adaptive integrator); the oracle searches each vehicle's
+under v4's rules (the TCU protections, the adaptive integrator; ``--rules`` overrides them, such as
+``'{"upshift_at_governor": true}'``); the oracle searches each vehicle's
 scenarios (cached on disk). Both gap figures per group and suite: the gap of the mean time and the mean of
 the per-scenario gaps (a failure counts as the time limit, for the oracle too); a scenario the oracle does
 not reach either is counted in ``unreachable``.

@@ -94,7 +94,7 @@ def test_the_hauler_whose_first_gear_tops_out_early_reaches_its_target_only_thro
     through = accelerate(_upshifts_to_third, scenario, preset=vehicle, protections="governor",
                          integrator="adaptive")
     assert np.isfinite(through.target_time[0]) and through.trace["gear"][-1, 0] == 3
-    # the shift went through where the engine was on its governor, below the speed v1's rules ask for
+    # the shift went through with 1st at its top (its input at the rated speed), below the speed v1's rules ask for
     first_in_second = int(np.argmax(through.trace["target_gear"][:, 0] == 2))
     assert through.trace["speed"][first_in_second, 0] < v_second_allowed
     assert through.trace["turbine_speed"][first_in_second - 1, 0] >= w_rated
