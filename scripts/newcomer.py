@@ -141,7 +141,11 @@ def evaluate(run: Path) -> dict[str, Any]:
 
 
 def table(root: Path) -> str:
-    """A Markdown row per env id of the evaluated runs under ``root``: medians over their seeds."""
+    """A Markdown row per env id of the evaluated runs under ``root``: medians over their seeds.
+
+    Beside the medians, each seed's last validation figure (the mean per-scenario gap), its failures and its
+    scenarios over the goal, in seed order.
+    """
     rows = []
     records = [json.loads(p.read_text()) for p in sorted(root.glob("*/record.json"))]
     by_id: dict[str, list[dict[str, Any]]] = {}
@@ -150,11 +154,13 @@ def table(root: Path) -> str:
             changes = {**(r.get("config_overrides") or {}), **(r.get("ppo_changes") or {})}
             overrides = " ".join(f"{k}={v}" for k, v in changes.items())
             by_id.setdefault(f"{r['env_id']} {overrides}".strip(), []).append(r)
-    rows.append("| env id | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation, median) | default | "
-                "held-out | test | failed (default, held-out, test) | "
+    rows.append("| env id | seeds | steps/s | steps, minutes to within 5 / 2 / 1 % (validation, median) | "
+                "validation per scenario, last model (per seed) | default | held-out | test | "
+                "failed (default, held-out, test) | "
                 f"over {SCENARIO_GOAL_PCT:g} % (default, held-out, test) |")
-    rows.append("|---|---|---|---|---|---|---|---|---|")
+    rows.append("|---|---|---|---|---|---|---|---|---|---|")
     for env_id, rs in by_id.items():
+        rs = sorted(rs, key=lambda r: r["seed"])  # the per-seed cells in seed order
         def med(key: str, name: str, rs: list[dict[str, Any]] = rs) -> float:
             return statistics.median(r["final"][name][key] for r in rs)
 
@@ -175,8 +181,11 @@ def table(root: Path) -> str:
             # "?" for a run evaluated before the figure was recorded
             return ", ".join("/".join(str(r["final"][n].get(key, "?")) for r in rs)
                              for n in ("default", "heldout", "test"))
+        # the spread of the seeds: a newcomer's median of 3 hides a slow seed (docs/results.md, 0.28.0)
+        last = " / ".join(f"{r['curve'][-1]['mean_scenario_gap_pct']:+.2f}" for r in rs) + " %"
         rows.append(f"| {env_id} | {len(rs)} | {statistics.median(r['steps_per_s'] for r in rs):.0f} | "
-                    f"{' / '.join(within)} | {' | '.join(cells)} | {per_seed('failed')} | {per_seed('over_goal')} |")
+                    f"{' / '.join(within)} | {last} | {' | '.join(cells)} | {per_seed('failed')} | "
+                    f"{per_seed('over_goal')} |")
     return "\n".join(rows)
 
 

@@ -72,3 +72,31 @@ def test_a_newcomer_may_change_n_steps_batch_size_and_gamma_only(tmp_path):
     with pytest.raises(ValueError, match="ent_coef"):
         nc.train("tcenv/Acceleration-v3", seed=0, n_envs=1, timesteps=256, every=256, out=tmp_path,
                  ppo={"n_steps": 128, "ent_coef": 0.01})
+
+
+def test_the_table_gives_medians_over_the_seeds_and_each_seeds_last_validation(tmp_path):
+    nc = load_script("newcomer")
+
+    def figures(gap, failed=0, over=0):
+        return {"gap_of_mean_pct": gap, "mean_scenario_gap_pct": 2 * gap, "failed": failed, "over_goal": over}
+
+    # three seeds of one ablation, written out of seed order, and a run not yet evaluated (no "final")
+    for seed, gap in ((2, 8.0), (0, 1.0), (1, 2.0)):
+        curve = [{"timesteps": 500_000, "wall_s": 600.0, **figures(10.0)},
+                 {"timesteps": 1_000_000, "wall_s": 1200.0, **figures(gap / 2)}]
+        final = {"default": figures(gap), "heldout": figures(gap + 1, over=seed), "test": figures(gap + 2, seed)}
+        record = {"env_id": "tcenv/Acceleration-v6", "seed": seed, "steps_per_s": 400.0 + seed,
+                  "config_overrides": None, "ppo_changes": {"n_steps": 256}, "curve": curve, "final": final}
+        (tmp_path / f"run{2 - seed}").mkdir()
+        (tmp_path / f"run{2 - seed}" / "record.json").write_text(json.dumps(record))
+    (tmp_path / "unevaluated").mkdir()
+    (tmp_path / "unevaluated" / "record.json").write_text(json.dumps({"env_id": "tcenv/Acceleration-v6"}))
+    header, rule, row = nc.table(tmp_path).splitlines()
+    assert header.count("|") == rule.count("|") == row.count("|")
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[:3] == ["tcenv/Acceleration-v6 n_steps=256", "3", "401"]
+    # within 5 % (mean per-scenario gap 2 * gap / 2 = gap) at 1 M steps, 20 min, for seeds 0 and 1 only
+    assert cells[3].startswith("2/3 seeds") and cells[3].count("seeds") == 3
+    assert cells[4] == "+1.00 / +2.00 / +8.00 %"  # each seed's last validation, in seed order
+    assert cells[5:8] == ["+2.00 % / +4.00 %", "+3.00 % / +6.00 %", "+4.00 % / +8.00 %"]  # medians: seed 1's
+    assert cells[8:] == ["0/0/0, 0/0/0, 0/1/2", "0/0/0, 0/1/2, 0/0/0"]
