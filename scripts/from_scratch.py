@@ -270,14 +270,17 @@ class RunKeeper:
 
         ``load(prefix)``: the policy of the model saved under the files ``prefix + name`` (``""``: the kept one).
         """
+        from agents.rl.training import library_versions
+
         trained_s = self.elapsed_s()
         suites = suite_figures(load(""), self.env_config, final_sets)
         for ck in self.kept:
             ck["suites"] = suite_figures(load(f"checkpoint_{ck['budget_timesteps']}_"), self.env_config, final_sets)
         best = self.best
-        record = {**about, "timesteps": timesteps, "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s,
-                  "total_wall_s": self.elapsed_s(), "validation_wall_s": self.validation_s,
-                  "validation_seed": VALIDATION_SEED,
+        # the libraries with torch's CPU kernels: a run reproduces to the digit only where they are the same
+        record = {**about, "libraries": library_versions(), "timesteps": timesteps,
+                  "best_timesteps": best.get("timesteps"), "train_wall_s": trained_s, "total_wall_s": self.elapsed_s(),
+                  "validation_wall_s": self.validation_s, "validation_seed": VALIDATION_SEED,
                   "selected_on": self.select_on, "validation_best_mean_time_s": best.get("time"),
                   "validation_best_mean_scenario_gap_pct": best.get("gap"),
                   "validation_best_reached": best.get("reached"),

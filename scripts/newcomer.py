@@ -65,6 +65,7 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
     from stable_baselines3.common.env_util import make_vec_env
 
     import tcenv  # noqa: F401  (registers the ids)
+    from agents.rl.training import library_versions
 
     ppo = _knobs(ppo)
     run = out / (name or f"{env_id.replace('/', '-')}-seed{seed}")
@@ -89,7 +90,7 @@ def train(env_id: str, seed: int, n_envs: int, timesteps: int, every: int, out: 
               "timesteps": int(model.num_timesteps),
               "wall_s": walls[-1]["wall_s"], "checkpoints": walls,
               "hyperparameters": "stable-baselines3 PPO defaults", "ppo_changes": ppo,
-              "steps_per_s": model.num_timesteps / walls[-1]["wall_s"]}
+              "steps_per_s": model.num_timesteps / walls[-1]["wall_s"], "libraries": library_versions()}
     (run / "record.json").write_text(json.dumps(record, indent=1))
     return run
 

@@ -171,7 +171,8 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
         "evaluation_suite": "validation",
         "timesteps": int(record["timesteps"]), "seed": int(record["seed"]), "n_envs": int(hp["n_envs"]),
         "hyperparameters": Path(str(record["hyperparams"])).name, "trained_by": "scripts/from_scratch.py",
-        "libraries": library_versions(), "wall_time_s": float(record["total_wall_s"]),
+        # the run's own libraries where its record has them (0.29.0 on): those it trained with, not the installer's
+        "libraries": record.get("libraries") or library_versions(), "wall_time_s": float(record["total_wall_s"]),
         "learn_wall_time_s": float(record["train_wall_s"]), "clip_obs": clip_obs, "relative_gear": False,
         "selected_on": select_on, "best_eval_mean_time_s": mean_s[best],
         "best_eval_timesteps": evaluations["timesteps"][best], "evaluations": evaluations,

@@ -117,7 +117,13 @@ def _parse_dict_call(text: str) -> dict[str, Any]:
 
 
 def library_versions() -> dict[str, str]:
-    """Versions of Python, numpy, gymnasium, stable_baselines3, torch, numba and tcenv, for the run metadata."""
+    """Versions of Python, numpy, gymnasium, stable_baselines3, torch, numba and tcenv, for the run metadata.
+
+    Also torch's CPU kernels (``torch_cpu_capability``: ``"AVX2"``, ``"AVX512"``, ...), which torch picks for the
+    machine it runs on: the same seed and versions train another policy where they differ (docs/results.md,
+    0.29.0), and ``ATEN_CPU_CAPABILITY`` set to the recorded value gives the recorded run back
+    (docs/interop.md).
+    """
     import gymnasium
     import numba
     import stable_baselines3
@@ -125,7 +131,7 @@ def library_versions() -> dict[str, str]:
 
     return {"python": platform.python_version(), "numpy": np.__version__, "gymnasium": gymnasium.__version__,
             "stable_baselines3": stable_baselines3.__version__, "torch": torch.__version__, "numba": numba.__version__,
-            "tcenv": __version__}
+            "tcenv": __version__, "torch_cpu_capability": torch.backends.cpu.get_cpu_capability()}
 
 
 def evaluation_scenarios(eval_suite: str, env_config: EnvConfig) -> list[Scenario]:

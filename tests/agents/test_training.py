@@ -4,6 +4,7 @@ No test here asserts a training outcome that depends on luck: they check plumbin
 """
 
 import json
+import os
 import shutil
 import time
 
@@ -50,6 +51,21 @@ def trained(tmp_path_factory, hyperparams):
         mp.setattr(training, "oracle_times", lambda scenarios, config: FAKE_ORACLE_S[:len(scenarios)])
         meta = train(run, timesteps=4096, seed=1, hyperparams=hyperparams, **SMALL)
     return run, meta
+
+
+def test_the_libraries_name_the_cpu_kernels_torch_runs_and_atens_variable_sets_them():
+    import subprocess
+    import sys
+
+    import torch
+
+    assert training.library_versions()["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    # torch's ATEN_CPU_CAPABILITY picks the kernels (docs/interop.md: a record reproduced on another CPU); "default",
+    # the plain kernels, runs on every CPU
+    probe = "from agents.rl.training import library_versions; print(library_versions()['torch_cpu_capability'])"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True,
+                         env={**os.environ, "ATEN_CPU_CAPABILITY": "default"})
+    assert out.stdout.strip() == "DEFAULT"
 
 
 def test_smoke_training_saves_reloads_and_evaluates(trained):

@@ -182,6 +182,10 @@ def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, mo
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
     rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on=select_on, checkpoints=(100,))
     assert rec["selected_on"] == select_on and rec["best_timesteps"] == 64 * chosen
+    # the record names torch's CPU kernels: another set trains another policy from the same seed (0.29.0)
+    import torch
+
+    assert rec["libraries"]["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
     # a 100-step budget ends at the second evaluation (128 steps): the better of the first two by the figure
     (ck,) = rec["checkpoints"]
     by_then = {"mean_scenario_gap": 1, "mean_time": 2}[select_on]

@@ -10,6 +10,8 @@ require("stable_baselines3")
 
 
 def test_a_newcomer_run_has_sb3s_defaults_and_records_its_checkpoints(tmp_path):
+    import stable_baselines3
+    import torch
     from stable_baselines3 import PPO
 
     nc = load_script("newcomer")
@@ -18,6 +20,8 @@ def test_a_newcomer_run_has_sb3s_defaults_and_records_its_checkpoints(tmp_path):
     # one rollout of SB3's default 2048 steps per env: 4096 steps, a checkpoint every 2048
     assert record["timesteps"] == 4096 and record["n_envs"] == 2
     assert [c["timesteps"] for c in record["checkpoints"]] == [2048, 4096]
+    assert record["libraries"]["stable_baselines3"] == stable_baselines3.__version__
+    assert record["libraries"]["torch_cpu_capability"] == torch.backends.cpu.get_cpu_capability()
     model = PPO.load(run / "checkpoints" / "model_4096", device="cpu")
     defaults = {k: p.default for k, p in inspect.signature(PPO.__init__).parameters.items()
                 if k in ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "vf_coef")}

@@ -52,6 +52,12 @@ def test_from_scratch_metadata_is_the_shipped_format_and_names_the_chosen_evalua
     assert meta["env_id"] == "tcenv/Acceleration-v1" and meta["selected_on"] == "reached_then_gap"
     assert meta["env_config"]["gear_action"] == V1_DEFAULTS["gear_action"] and meta["env_config"]["protections"]
     assert "no warm start" in meta["training"] and meta["n_envs"] == 1 and meta["clip_obs"] == 10.0
+    # the libraries the run trained with, from its record, not the installing machine's
+    record = json.loads((run / "record.json").read_text())
+    assert meta["libraries"] == record["libraries"] and "torch_cpu_capability" in meta["libraries"]
+    record["libraries"] = {**record["libraries"], "torch_cpu_capability": "AVX2 (the training machine's)"}
+    (run / "record.json").write_text(json.dumps(record))
+    assert tp.from_scratch_metadata(run)["libraries"]["torch_cpu_capability"] == "AVX2 (the training machine's)"
     # with it beside the weights the run directory drives the simulator as a policy
     (run / "best_model.zip").rename(run / "model.zip")
     (run / "metadata.json").write_text(json.dumps(meta))
