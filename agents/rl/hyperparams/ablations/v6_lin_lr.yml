@@ -1,8 +1,8 @@
-# from_scratch_v6.yml with RL Zoo's linear learning-rate decay (lin_3e-4, to 0 at n_timesteps = 8 M, about
-# what 30 minutes give two runs side by side on 2 cores), an ablation of issue 27's lever 3 on many vehicles
-# (0.29.0): at a constant 3e-4 the v6 recipe's validation curve stays at 1.5-2.8 % per scenario from 3 M to
-# 14 M steps, so the question is whether a learning rate that falls to 0 settles it lower.
-#   python scripts/from_scratch.py --env-id tcenv/Acceleration-v6 --seed S --minutes 36 --select-on mean_scenario_gap \
+# from_scratch_v6.yml with RL Zoo's linear learning-rate decay (lin_3e-4, to 0 at n_timesteps = 8 M: 37 minutes
+# for two runs side by side on 2 cores in 0.29.0), an ablation of issue 27's lever 3 on many vehicles: at a
+# constant 3e-4 the v6 recipe's validation curve scatters around 2 % per scenario from 3 M to 17 M steps, and
+# the falling rate settles it 0.3-0.4 points lower:
+#   python scripts/from_scratch.py --env-id tcenv/Acceleration-v6 --seed S --minutes 38 --select-on mean_scenario_gap \
 #       --hyperparams agents/rl/hyperparams/ablations/v6_lin_lr.yml
 # docs/results.md (0.29.0) has the result.
 tcenv/Acceleration-v6:
