@@ -17,6 +17,8 @@
     python scripts/from_scratch.py ... --average-weights 0.95   # validate and keep the weights' moving average
     python scripts/from_scratch.py ... --settle-lr 0.3   # the learning rate x0.3 once validation is within 2 %
     python scripts/from_scratch.py ... --settle-ent 0    # ... or no entropy bonus from then on
+    python scripts/from_scratch.py ... --also-validate '{"vehicles": "train-wide", "random_follow_vehicle": true}'
+                                                         # ... chosen on the heavy vehicles' validation set too
 
 No teacher, no demonstrations, no warm start: the algorithm with the hyperparameters of
 ``agents/rl/hyperparams/from_scratch*.yml`` (RL Zoo format, under the env id; ``ppo_mask`` is RL Zoo's
@@ -67,6 +69,7 @@ from agents.rl.validation import (
     EvaluationSet,
     evaluation_set,
     fresh_test_set,
+    validation_configs,
     validation_scenarios,
 )
 from tcenv.config.presets import load_preset
@@ -209,14 +212,25 @@ class RunKeeper:
     """
 
     def __init__(self, env_config: Any, out: Path, select_on: str, checkpoints: tuple[int, ...],
-                 files: tuple[str, ...], t_start: float) -> None:
+                 files: tuple[str, ...], t_start: float, also_validate: tuple[dict[str, Any], ...] = ()) -> None:
         if select_on not in SELECT_ON:
             raise ValueError(f"select_on = {select_on!r}: allowed {', '.join(SELECT_ON)}")
         self.env_config, self.out, self.select_on, self.files = env_config, out, select_on, files
-        self.validation = evaluation_set(env_config)
+        # the run's own set first, then each of ``also_validate``'s (env config overrides on the run's config):
+        # the choice is on all of them as one set, every scenario counting alike
+        labels, configs = zip(*validation_configs(env_config, also_validate), strict=True)
+        sets = [evaluation_set(c) for c in configs]
+        self.validation = EvaluationSet.joined("validation", sets)
         t_oracle = time.perf_counter()
-        self.val_oracle = set_oracle_times(self.validation, env_config)
+        self.val_oracle = np.concatenate([set_oracle_times(es, c) for es, c in zip(sets, configs, strict=True)])
         self.t_start = t_start + time.perf_counter() - t_oracle
+        ends = np.cumsum([len(es) for es in sets])
+        #: (label, scenario indices) of each set: its own columns in the curve where there are several
+        self.parts = [(label, slice(int(end) - len(es), int(end))) for label, es, end in zip(labels, sets, ends,
+                                                                                           strict=True)]
+        self.set_records = [{"label": label, "overrides": dict(o), "scenarios": len(es),
+                             "oracle_mean_time_s": float(self.val_oracle[part].mean())}
+                            for (label, part), es, o in zip(self.parts, sets, ({}, *also_validate), strict=True)]
         self.pending = sorted(int(c) for c in checkpoints)
         self.curve: list[dict[str, float]] = []
         self.best: dict[str, Any] = {"score": (np.inf, np.inf)}
@@ -244,14 +258,21 @@ class RunKeeper:
         t = self.validation_times(policy)
         row = {"timesteps": timesteps, "wall_s": self.elapsed_s(), "validation_mean_time_s": float(t.mean()),
                "validation_reached": int(np.sum(t < self.validation.limits)),
-               "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, self.val_oracle), **(also or {})}
+               "validation_mean_scenario_gap_pct": mean_scenario_gap_pct(t, self.val_oracle)}
+        if len(self.parts) > 1:  # each set's own figure beside the joint one that chooses
+            for label, part in self.parts:
+                row[f"validation_{label}_mean_scenario_gap_pct"] = mean_scenario_gap_pct(t[part], self.val_oracle[part])
+                row[f"validation_{label}_reached"] = int(np.sum(t[part] < self.validation.limits[part]))
+        row.update(also or {})
         self.curve.append(row)
         print(json.dumps(row), flush=True)
         score = selection_key(self.select_on, row["validation_mean_time_s"], row["validation_reached"],
                               row["validation_mean_scenario_gap_pct"])
         if score < self.best["score"]:
             self.best.update(score=score, time=row["validation_mean_time_s"], reached=row["validation_reached"],
-                             gap=row["validation_mean_scenario_gap_pct"], timesteps=timesteps)
+                             gap=row["validation_mean_scenario_gap_pct"], timesteps=timesteps,
+                             by_set={label: row[f"validation_{label}_mean_scenario_gap_pct"]
+                                     for label, _ in self.parts if len(self.parts) > 1})
             save(self.out)
         while self.pending and timesteps >= self.pending[0]:
             budget = self.pending.pop(0)
@@ -285,6 +306,8 @@ class RunKeeper:
                   "validation_best_mean_scenario_gap_pct": best.get("gap"),
                   "validation_best_reached": best.get("reached"),
                   "validation_oracle_mean_time_s": float(self.val_oracle.mean()),
+                  "validation_sets": self.set_records,
+                  "validation_best_mean_scenario_gap_pct_by_set": best.get("by_set", {}),
                   "suites": suites, "checkpoints": self.kept}
         (self.out / "record.json").write_text(json.dumps(record, indent=2))
         with (self.out / "learning_curve.csv").open("w", newline="") as fh:
@@ -298,8 +321,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
           hyperparams: Path | None = None, select_on: str = "mean_time",
           timesteps: int | None = None, env_id: str | None = None, native: bool = False,
           final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
-          average_decay: float | None = None, settle: tuple[float, float] | None = None
-          ) -> dict[str, Any]:
+          average_decay: float | None = None, settle: tuple[float, float] | None = None,
+          also_validate: tuple[dict[str, Any], ...] = ()) -> dict[str, Any]:
     """Train one seed; returns (and writes) its record.
 
     ``config``: overrides of the env's defaults; ``hyperparams``: another RL-Zoo-format file (ablations);
@@ -319,6 +342,9 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     validated) first gets within ``agents.gaps.STABILITY_WITHIN_PCT``, every later update takes these factors
     of the learning rate and of the entropy coefficient (``agents.rl.settle.Settle``); the curve's
     ``learning_rate`` and ``ent_coef`` columns and the record's ``settled_at_timesteps`` say when.
+    ``also_validate``: env config overrides, each of another validation set (``{"vehicles": "train-wide",
+    "random_follow_vehicle": True}``: the heavy vehicles too) drawn as the run's own is and joined to it: the
+    model kept is the best on all of them together (``RunKeeper``); the curve has each set's figure too.
     """
     if settle is not None and algo == "sac":  # SAC tunes its entropy coefficient itself ("auto")
         raise ValueError("settle: an option of PPO's (ppo, ppo_mask), not of sac")
@@ -340,7 +366,8 @@ def train(algo: str, seed: int, minutes: float, eval_every: int, out: Path, conf
     made = gym.make(env_id, config=config or {}).unwrapped
     env_config = made.config
     continuous = bool(made.continuous)
-    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("best_model.zip", "vecnormalize.pkl"), t_start)
+    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("best_model.zip", "vecnormalize.pkl"), t_start,
+                       also_validate)
     n_envs = int(hp.pop("n_envs", 1))
     if native:
         from stable_baselines3.common.vec_env import VecMonitor
@@ -712,7 +739,8 @@ def _algo_label(record: dict[str, Any]) -> str:
     """The algorithm, with an ablation's hyperparameter file (a path where --hyperparams gave one).
 
     The other libraries' records hold their settings as a mapping: their algorithm names them. A run that
-    kept the weights' moving average says so (``--average-weights``).
+    kept the weights' moving average says so (``--average-weights``), and one chosen on other validation sets
+    too names them (``--also-validate``).
     """
     hp = record.get("hyperparams")
     own = {name for _, _, name in ALGOS.values()} | set(RECIPE_FILES.values())
@@ -725,6 +753,8 @@ def _algo_label(record: dict[str, Any]) -> str:
         factors = [f"{what} x{record[key]:g}" for what, key in (("learning rate", "settle_lr_factor"),
                                                                 ("entropy", "settle_ent_factor")) if record[key] != 1]
         label += f" ({', '.join(factors)} within {record['settle_within_pct']:g} %)"
+    if len(sets := record.get("validation_sets") or []) > 1:  # chosen on more than its own set (--also-validate)
+        label += f" (validated on {' + '.join(v['label'] for v in sets)})"
     return label
 
 
@@ -806,6 +836,9 @@ def main() -> None:
                     help="once a validation figure first gets within 2 %% of the oracle, every later update takes "
                          "FACTOR of the entropy coefficient (e.g. 0: no entropy bonus from then on; with --settle-lr "
                          "both; ppo and ppo_mask)")
+    ap.add_argument("--also-validate", type=json.loads, action="append", default=[], metavar="JSON",
+                    help="env config overrides of another validation set, joined to the run's own for the choice "
+                         "(repeatable; e.g. '{\"vehicles\": \"train-wide\", \"random_follow_vehicle\": true}')")
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")
@@ -857,7 +890,7 @@ def main() -> None:
                 _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.average_weights,
                 None if args.settle_lr is None and args.settle_ent is None
                 else (1.0 if args.settle_lr is None else args.settle_lr,
-                      1.0 if args.settle_ent is None else args.settle_ent))
+                      1.0 if args.settle_ent is None else args.settle_ent), tuple(args.also_validate))
     print(json.dumps(rec, indent=2))
 
 

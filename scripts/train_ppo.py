@@ -57,6 +57,7 @@ from agents.rl.validation import (
     VALIDATION_SIZE,
     EvaluationSet,
     evaluation_set,
+    validation_configs,
 )
 from tcenv import __version__
 from tcenv.cli import main as tcenv_main
@@ -89,7 +90,7 @@ def compare(run: Path) -> dict[str, Any]:
     meta = json.loads((run / "metadata.json").read_text())
     cfg = EnvConfig.from_mapping(meta["env_config"])
     if cfg.vehicles is not None:
-        return compare_fleet(run, cfg)
+        return compare_fleet(run, cfg, meta["evaluation_set"].get("sets"))
     models = {name: (PPO.load(run / zip_name, device="cpu"),
                      VecNormalize.load(str(run / pkl), NativeVecEnv(1, config=cfg, version=1)).obs_rms)
               for name, zip_name, pkl in WEIGHTS if (run / zip_name).is_file()}
@@ -105,18 +106,31 @@ def compare(run: Path) -> dict[str, Any]:
     return out
 
 
-def compare_fleet(run: Path, cfg: EnvConfig) -> dict[str, Any]:
-    """``compare`` for a model of many vehicles: the validation set across its vehicles, the suites on its preset."""
+def compare_fleet(run: Path, cfg: EnvConfig, chosen_on: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """``compare`` for a model of many vehicles: the validation set across its vehicles, the suites on its preset.
+
+    ``chosen_on``: the metadata's validation sets (``evaluation_set["sets"]``) where the run chose on several
+    joined: the validation figure is on all of them, as the run's was.
+    """
     policy = PPOPolicy(run)
     preset = load_preset(cfg.preset)
+    drawn = [(label, evaluation_set(c), c) for label, c in validation_configs(
+        cfg, [v["overrides"] for v in (chosen_on or [])[1:]])]
     out: dict[str, Any] = {}
     for name in ("validation", "default", "heldout"):
-        es = (evaluation_set(cfg) if name == "validation"
-              else EvaluationSet.on_vehicle(name, preset, load_suite(name).scenarios))
-        oracle = set_oracle_times(es, cfg)
+        if name == "validation":
+            es = EvaluationSet.joined(name, [e for _, e, _ in drawn])
+            oracle = np.concatenate([set_oracle_times(e, c) for _, e, c in drawn])
+        else:
+            es = EvaluationSet.on_vehicle(name, preset, load_suite(name).scenarios)
+            oracle = set_oracle_times(es, cfg)
         t = policy_times(policy, es, cfg)
         out[name] = {"scenarios": len(es), "oracle_mean_time_s": float(oracle.mean()),
                      "ppo": {**gaps(t, oracle), "failed": int(np.sum(t >= es.limits))}}
+        if name == "validation" and len(drawn) > 1:  # each set's own figure beside the joint one
+            ends = np.cumsum([len(e) for _, e, _ in drawn])
+            out[name]["by_set"] = {label: gaps(t[end - len(e):end], oracle[end - len(e):end])
+                                   for (label, e, _), end in zip(drawn, ends, strict=True)}
     return out
 
 
@@ -160,7 +174,10 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
     with (run / "vecnormalize.pkl").open("rb") as fh:
         clip_obs = float(pickle.load(fh).clip_obs)
     hyperparams = Path(str(record["hyperparams"]))
-    size = VALIDATION_SIZE if cfg.vehicles is None else FLEET_VALIDATION_SIZE
+    # the sets the run chose on (0.30.0 on: its own and those of --also-validate, joined); earlier records: its own
+    sets = record.get("validation_sets")
+    size = (sum(int(v["scenarios"]) for v in sets) if sets
+            else VALIDATION_SIZE if cfg.vehicles is None else FLEET_VALIDATION_SIZE)
     hp = load_hyperparams(hyperparams if hyperparams.is_absolute() else HYPERPARAMS_DIR / hyperparams, record["env_id"])
     return {
         "tcenv_version": __version__, "env_id": record["env_id"], "env_config": cfg.to_mapping(),
@@ -179,7 +196,8 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
         "evaluation_set": {"name": "validation", "scenarios": size, "seed": int(record["validation_seed"]),
                            "size": size, "oracle_mean_time_s": oracle_mean_s,
                            **({} if cfg.vehicles is None else {"vehicles": cfg.vehicles,
-                                                               "scenarios_per_vehicle": SCENARIOS_PER_VEHICLE})},
+                                                               "scenarios_per_vehicle": SCENARIOS_PER_VEHICLE}),
+                           **({} if not sets or len(sets) == 1 else {"sets": sets})},
     }
 
 
@@ -211,6 +229,12 @@ def install_from_scratch(runs: list[Path], select_on: str = "reached_then_gap",
         if many != (dest == SHIPPED_GENERAL):
             raise ValueError(f"{run}: a run of {m['env_id']} ({'many vehicles' if many else 'one vehicle'}) cannot be "
                              f"installed in {dest.name} (--dest {'v1' if many else 'general'} is its place)")
+
+    chosen_on = {run: [(v["label"], v["overrides"]) for v in m["evaluation_set"].get("sets", [])]
+                 for run, m in metas.items()}
+    if len({json.dumps(c) for c in chosen_on.values()}) > 1:  # a figure on other scenarios is no ranking
+        raise ValueError("the runs chose on different validation sets: " + "; ".join(
+            f"{run}: {[label for label, _ in c] or 'its own'}" for run, c in chosen_on.items()))
 
     def best(r: Path) -> tuple[float, float]:
         return _key(select_on, metas[r]["evaluations"], _index(metas[r]))

@@ -14,7 +14,8 @@ are judged on the same scenarios.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -48,6 +49,11 @@ class EvaluationSet:
     def on_vehicle(cls, name: str, vehicle: DrivelineConfig, scenarios: Sequence[Scenario]) -> EvaluationSet:
         """Every scenario on one vehicle (a suite on a preset)."""
         return cls(name, (vehicle,) * len(scenarios), tuple(scenarios))
+
+    @classmethod
+    def joined(cls, name: str, sets: Sequence[EvaluationSet]) -> EvaluationSet:
+        """One set of ``sets``' scenarios in order, each still with its vehicle (a choice on several at once)."""
+        return cls(name, tuple(v for s in sets for v in s.vehicles), tuple(sc for s in sets for sc in s.scenarios))
 
     def __len__(self) -> int:
         return len(self.scenarios)
@@ -118,6 +124,32 @@ def evaluation_set(env_config: EnvConfig, seed: int = VALIDATION_SEED, size: int
             scenarios.append(core.pick_scenario(rng, None).replace(name=f"{name}-{len(scenarios):03d}"))
             vehicles.append(fleet.members[k].config)
     return EvaluationSet(name, tuple(vehicles), tuple(scenarios))
+
+
+def set_label(env_config: EnvConfig) -> str:
+    """What a validation set is drawn for, in a column's name: the env's vehicle set, else its preset."""
+    return str(env_config.vehicles if env_config.vehicles is not None else env_config.preset)
+
+
+def with_overrides(env_config: EnvConfig, overrides: Mapping[str, Any]) -> EnvConfig:
+    """``env_config`` with ``overrides`` (env config keys) on top, validated again (an unknown key names itself)."""
+    return EnvConfig.from_mapping({**env_config.to_mapping(), **overrides})
+
+
+def validation_configs(env_config: EnvConfig, also: Sequence[Mapping[str, Any]] = ()
+                       ) -> list[tuple[str, EnvConfig]]:
+    """The configs whose validation sets a run chooses on, with their labels: its own, then ``also``'s.
+
+    ``also``: env config overrides on ``env_config``, each of another set (``{"vehicles": "train-wide",
+    "random_follow_vehicle": True}``: the heavy vehicles). Each set needs a label of its own (its vehicles
+    or preset): the same set twice would weigh its scenarios twice.
+    """
+    configs = [env_config, *(with_overrides(env_config, o) for o in also)]
+    labels = [set_label(c) for c in configs]
+    if len(set(labels)) < len(labels):
+        raise ValueError(f"also_validate: the validation sets {labels} repeat one; each set needs its own "
+                         "vehicles or preset")
+    return list(zip(labels, configs, strict=True))
 
 
 def fresh_test_scenarios(env_config: EnvConfig) -> list[Scenario]:

@@ -69,3 +69,23 @@ def test_a_training_weight_of_the_targets_leaves_the_sets_as_they_are():
         if version == 3:
             assert validation_scenarios(weighted, size=size) == validation_scenarios(uniform, size=size)
             assert fresh_test_set(weighted).scenarios[:size] == fresh_test_set(uniform).scenarios[:size]
+
+
+def test_another_validation_set_is_the_one_its_overrides_give_the_env_and_joins_in_order():
+    """``--also-validate``'s set: the run's config with the overrides on top draws what ``gym.make`` of them does
+    (the set ``--validate --config`` runs), and the joined set keeps every scenario with its own vehicle."""
+    from agents.rl.validation import EvaluationSet, evaluation_set, set_label, with_overrides
+    from tcenv.config.fields import ConfigError
+
+    own = env_config({}, 6)
+    wide = {"vehicles": "train-wide", "random_follow_vehicle": True}
+    other = with_overrides(own, wide)
+    assert other == env_config(wide, 6) and own.vehicles == "train"  # the run's own config is left as it was
+    assert (set_label(own), set_label(other), set_label(env_config({}, 1))) == ("train", "train-wide", "paper-14t")
+    a, b = evaluation_set(own, size=8), evaluation_set(other, size=8)
+    joined = EvaluationSet.joined("validation", [a, b])
+    assert joined.scenarios == a.scenarios + b.scenarios and joined.vehicles == a.vehicles + b.vehicles
+    assert {v.name for v, _ in joined.groups()} == {v.name for v in a.vehicles} | {v.name for v in b.vehicles}
+    assert (joined.limits == [s.time_limit_s for s in a.scenarios + b.scenarios]).all()
+    with pytest.raises(ConfigError, match=r"'env\.vehicle'; did you mean 'vehicles'"):  # an unknown key names itself
+        with_overrides(own, {"vehicle": "train-wide"})

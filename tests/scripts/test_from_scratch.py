@@ -202,6 +202,51 @@ def test_train_keeps_the_model_best_by_the_chosen_validation_figure(tmp_path, mo
         fs.train("ppo", 0, 10.0, 64, tmp_path / "bad", hyperparams=hp, select_on="fastest")
 
 
+def test_train_keeps_the_model_best_on_its_own_and_the_other_validation_sets_together(tmp_path, monkeypatch):
+    """``also_validate``: the kept model is the best on the joined sets, every scenario counting alike, not the
+    best on the run's own set; the curve and the record have each set's figure too."""
+    from agents.rl.validation import EvaluationSet
+    from tcenv.config.presets import load_preset
+    from tcenv.config.scenario import Scenario
+
+    fs = _script()
+    hp = tmp_path / "tiny.yml"
+    hp.write_text("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 192\n  policy: 'MlpPolicy'\n"
+                  "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n  n_steps: 64\n  batch_size: 64\n")
+    scenarios = [Scenario(target_speed_kmh=10.0), Scenario(target_speed_kmh=60.0)]
+    oracle = {"paper-14t": [2.0, 20.0], "fmtv": [4.0, 40.0]}
+    monkeypatch.setattr(fs, "evaluation_set", lambda config: EvaluationSet.on_vehicle(
+        "validation", load_preset(config.preset), scenarios))
+    monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array(oracle[config.preset]))
+    ran_on = []
+    # per-scenario gaps by evaluation, paper-14t's two then fmtv's two (the second fmtv run fails at its 60 s
+    # limit): 0, 0, +100, +50 % (joint 37.5 %); +20, +20, +10, +10 % (15 %); +10, +10, +50, +50 % (30 %)
+    scripted = iter([np.array([2.0, 20.0, 8.0, 60.0]), np.array([2.4, 24.0, 4.4, 44.0]),
+                     np.array([2.2, 22.0, 6.0, 60.0])])
+    monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: ran_on.append(es) or next(scripted))
+    monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
+    rec = fs.train("ppo", 0, 10.0, 64, tmp_path / "run", hyperparams=hp, select_on="mean_scenario_gap",
+                   checkpoints=(), also_validate=({"preset": "fmtv"},))
+    assert [v.name for v in ran_on[0].vehicles] == ["paper-14t", "paper-14t", "fmtv", "fmtv"]
+    # the joint figure chooses the second evaluation; paper-14t's alone would have kept the first
+    assert rec["best_timesteps"] == 128 and rec["validation_best_mean_scenario_gap_pct"] == pytest.approx(15.0)
+    assert rec["validation_best_mean_scenario_gap_pct_by_set"] == pytest.approx({"paper-14t": 20.0, "fmtv": 10.0})
+    assert rec["validation_oracle_mean_time_s"] == pytest.approx(16.5)
+    assert rec["validation_sets"] == [
+        {"label": "paper-14t", "overrides": {}, "scenarios": 2, "oracle_mean_time_s": 11.0},
+        {"label": "fmtv", "overrides": {"preset": "fmtv"}, "scenarios": 2, "oracle_mean_time_s": 22.0}]
+    import csv
+
+    rows = list(csv.DictReader((tmp_path / "run" / "learning_curve.csv").open()))
+    assert [float(r["validation_mean_scenario_gap_pct"]) for r in rows] == pytest.approx([37.5, 15.0, 30.0])
+    assert [float(r["validation_fmtv_mean_scenario_gap_pct"]) for r in rows] == pytest.approx([75.0, 10.0, 50.0])
+    assert [int(r["validation_fmtv_reached"]) for r in rows] == [1, 2, 1]
+    assert [int(r["validation_reached"]) for r in rows] == [3, 4, 3]
+    assert "| sb3-ppo (tiny) (validated on paper-14t + fmtv) | v1 | 0 |" in fs.table(tmp_path)
+    with pytest.raises(ValueError, match=r"repeat one"):  # a set twice would weigh its scenarios twice
+        fs.train("ppo", 0, 10.0, 64, tmp_path / "twice", hyperparams=hp, also_validate=({"preset": "paper-14t"},))
+
+
 def test_train_validates_and_keeps_the_weight_average_and_trains_on_the_live_weights(tmp_path, monkeypatch):
     import copy
 

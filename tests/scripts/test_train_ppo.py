@@ -14,10 +14,11 @@ TINY = ("tcenv/Acceleration-v1:\n  n_envs: 1\n  n_timesteps: 192\n  policy: 'Mlp
 
 
 def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on="mean_scenario_gap",
-                      oracle_s=(2.0, 20.0), config=None):
+                      oracle_s=(2.0, 20.0), config=None, also_validate=()):
     """A real (tiny) scripts/from_scratch.py run whose three validation runs take the scripted times.
 
-    Two validation scenarios with the default 60 s limit, the oracle's times ``oracle_s``.
+    Two validation scenarios with the default 60 s limit, the oracle's times ``oracle_s`` (the same two in each of
+    ``also_validate``'s sets).
     """
     from agents.rl.validation import EvaluationSet
     from tcenv.config.presets import load_preset
@@ -32,7 +33,8 @@ def _from_scratch_run(tmp_path, monkeypatch, name, per_scenario_times, select_on
     monkeypatch.setattr(fs, "set_oracle_times", lambda es, config: np.array(oracle_s))
     monkeypatch.setattr(fs, "policy_times", lambda policy, es, config: next(scripted))
     monkeypatch.setattr(fs, "suite_figures", lambda policy, config, sets: {})
-    fs.train("ppo", 0, 10.0, 64, tmp_path / name, config=config, hyperparams=hp, select_on=select_on)
+    fs.train("ppo", 0, 10.0, 64, tmp_path / name, config=config, hyperparams=hp, select_on=select_on,
+             also_validate=also_validate)
     return tmp_path / name
 
 
@@ -121,3 +123,51 @@ def test_a_run_of_one_vehicle_is_not_installed_as_the_general_model(tmp_path, mo
     with pytest.raises(ValueError, match=r"one vehicle\) cannot be installed in general"):
         tp.install_from_scratch([run], dest=general)
     assert not general.exists()
+
+
+def test_a_run_chosen_on_several_validation_sets_says_so_and_ranks_only_beside_its_like(tmp_path, monkeypatch):
+    tp = load_script("train_ppo")
+    fmtv = ({"preset": "fmtv"},)
+    # per-scenario gaps +20, +20, 0, 0 %: 10 % over the joined four
+    joint = _from_scratch_run(tmp_path, monkeypatch, "joint", [np.array([2.4, 24.0, 2.0, 20.0])] * 3,
+                              also_validate=fmtv)
+    meta = tp.from_scratch_metadata(joint)
+    assert meta["evaluations"]["mean_scenario_gap_pct"] == pytest.approx([10.0] * 3)
+    assert meta["evaluation_set"]["size"] == 4 and meta["evaluation_set"]["oracle_mean_time_s"] == 11.0
+    assert [(v["label"], v["overrides"]) for v in meta["evaluation_set"]["sets"]] == [("paper-14t", {}),
+                                                                                     ("fmtv", fmtv[0])]
+    own = _from_scratch_run(tmp_path, monkeypatch, "own", [np.array([2.4, 24.0])] * 3)
+    assert "sets" not in tp.from_scratch_metadata(own)["evaluation_set"]
+    monkeypatch.setattr(tp, "SHIPPED_V1", tmp_path / "shipped")
+    with pytest.raises(ValueError, match=r"different validation sets: .*joint: \['paper-14t', 'fmtv'\]"):
+        tp.install_from_scratch([joint, own])
+    assert not (tmp_path / "shipped").exists()
+
+
+def test_the_comparison_of_a_model_chosen_on_joined_sets_runs_them_joined_and_each_alone(monkeypatch):
+    from agents.rl.validation import EvaluationSet
+    from tcenv.config.presets import load_preset
+    from tcenv.config.scenario import Scenario
+    from tcenv.envs.config import env_config
+
+    tp = load_script("train_ppo")
+    drawn_for = []
+    two = [Scenario(target_speed_kmh=10.0), Scenario(target_speed_kmh=60.0)]
+    monkeypatch.setattr(tp, "PPOPolicy", lambda run: "the model")
+    monkeypatch.setattr(tp, "evaluation_set", lambda c: drawn_for.append(c.vehicles) or EvaluationSet.on_vehicle(
+        "validation", load_preset("paper-14t"), two))
+    oracle = {"train": [2.0, 20.0], "train-wide": [4.0, 40.0], None: [10.0] * 10}
+    monkeypatch.setattr(tp, "set_oracle_times", lambda es, c: np.array(
+        oracle[c.vehicles] if len(es) == 2 else oracle[None][:len(es)]))
+    # +10 % on each of train's, +50 % on each of train-wide's; 11 s on every suite's scenario
+    monkeypatch.setattr(tp, "policy_times", lambda policy, es, c: np.array(
+        [2.2, 22.0, 6.0, 60.0][:len(es)] if es.name == "validation" else [11.0] * len(es)))
+    sets = [{"label": "train", "overrides": {}}, {"label": "train-wide", "overrides": {
+        "vehicles": "train-wide", "random_follow_vehicle": True}}]
+    out = tp.compare_fleet("run", env_config({}, 6), sets)
+    assert drawn_for == ["train", "train-wide"] and out["validation"]["scenarios"] == 4
+    assert out["validation"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(30.0)
+    assert out["validation"]["by_set"]["train"]["mean_scenario_gap_pct"] == pytest.approx(10.0)
+    assert out["validation"]["by_set"]["train-wide"]["gap_mean_time_pct"] == pytest.approx(50.0)
+    assert out["default"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(10.0)
+    assert "by_set" not in tp.compare_fleet("run", env_config({}, 6))["validation"]  # the run's own set alone
