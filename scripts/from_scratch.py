@@ -796,6 +796,13 @@ def _checkpoints(text: str) -> tuple[int, ...]:
     return budgets
 
 
+def add_also_validate(ap: argparse.ArgumentParser) -> None:
+    """``--also-validate``, as every script that keeps its models with ``RunKeeper`` takes it."""
+    ap.add_argument("--also-validate", type=json.loads, action="append", default=[], metavar="JSON",
+                    help="env config overrides of another validation set, joined to the run's own for the choice "
+                         "(repeatable; e.g. '{\"vehicles\": \"train-wide\", \"random_follow_vehicle\": true}')")
+
+
 def main() -> None:
     """Parse the arguments; train a seed or print the table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -836,9 +843,7 @@ def main() -> None:
                     help="once a validation figure first gets within 2 %% of the oracle, every later update takes "
                          "FACTOR of the entropy coefficient (e.g. 0: no entropy bonus from then on; with --settle-lr "
                          "both; ppo and ppo_mask)")
-    ap.add_argument("--also-validate", type=json.loads, action="append", default=[], metavar="JSON",
-                    help="env config overrides of another validation set, joined to the run's own for the choice "
-                         "(repeatable; e.g. '{\"vehicles\": \"train-wide\", \"random_follow_vehicle\": true}')")
+    add_also_validate(ap)
     ap.add_argument("--name", default=None, help="run directory name (default: sb3-ppo-seed<seed>)")
     ap.add_argument("--table", type=Path, default=None, help="print the table of the runs under this directory")
     ap.add_argument("--plot", type=Path, default=None, help="with --table: also plot the learning curves here")

@@ -40,6 +40,7 @@ from from_scratch import (
     RunKeeper,
     _checkpoints,
     _final_sets,
+    add_also_validate,
     greedy_policy,
     library_recipe,
 )
@@ -137,8 +138,12 @@ def rlgames_params(hp: dict[str, Any], seed: int, max_frames: int, out: Path) ->
 
 def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, config: dict[str, Any] | None = None,
           select_on: str = "mean_scenario_gap", timesteps: int | None = None,
-          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS) -> dict[str, Any]:
-    """Train one seed with rl_games; returns (and writes) its record, as ``from_scratch.train`` does."""
+          final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
+          also_validate: tuple[dict[str, Any], ...] = ()) -> dict[str, Any]:
+    """Train one seed with rl_games; returns (and writes) its record, as ``from_scratch.train`` does.
+
+    ``also_validate``: other validation sets joined to the run's own for the choice (``from_scratch.train``'s).
+    """
     t_start = time.perf_counter()
     import torch
     from rl_games.common import env_configurations, vecenv
@@ -147,7 +152,7 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
 
     hp, made = library_recipe(env_id, config)
     env_config = made.config
-    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("model.pt",), t_start)
+    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("model.pt",), t_start, also_validate)
     vecenv.register(RLG_VECENV, lambda name, n, **kw: RlGamesVecEnv(n, env_id, config or {}, seed))
     env_configurations.register(RLG_ENV, {"vecenv_type": RLG_VECENV,
                                           "env_creator": lambda **kw: RlGamesVecEnv(1, env_id, config or {}, seed)})
@@ -211,10 +216,11 @@ def main() -> None:
     ap.add_argument("--checkpoints", default=",".join(f"{c:g}" for c in CHECKPOINTS))
     ap.add_argument("--out", type=Path, default=Path("out/rlgames"))
     ap.add_argument("--name", default=None, help="run directory name (default: rl_games-ppo-seed<seed>)")
+    add_also_validate(ap)
     args = ap.parse_args()
     rec = train(args.seed, args.minutes, args.eval_every, args.out / (args.name or f"rl_games-ppo-seed{args.seed}"),
                 args.env_id, args.config, args.select_on, None if args.timesteps is None else int(args.timesteps),
-                _final_sets(args.final_sets), _checkpoints(args.checkpoints))
+                _final_sets(args.final_sets), _checkpoints(args.checkpoints), tuple(args.also_validate))
     print(json.dumps({k: v for k, v in rec.items() if k != "hyperparams"}, indent=2))
 
 

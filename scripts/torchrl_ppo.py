@@ -41,6 +41,7 @@ from from_scratch import (
     RunKeeper,
     _checkpoints,
     _final_sets,
+    add_also_validate,
     greedy_policy,
     library_recipe,
 )
@@ -73,11 +74,12 @@ def _mlp(n_in: int, n_out: int) -> Any:
 def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, config: dict[str, Any] | None = None,
           select_on: str = "mean_scenario_gap", timesteps: int | None = None,
           final_sets: tuple[str, ...] = FINAL_SETS, checkpoints: tuple[int, ...] = CHECKPOINTS,
-          info: str = "none") -> dict[str, Any]:
+          info: str = "none", also_validate: tuple[dict[str, Any], ...] = ()) -> dict[str, Any]:
     """Train one seed with TorchRL; returns (and writes) its record, as ``from_scratch.train`` does.
 
     ``info``: the training env's ``EnvConfig.info`` (``"none"``: TorchRL's ``GymWrapper`` turns every info key
     into a tensor at every step, 1.6 times the steps/s without them; the env's own level with ``"config"``).
+    ``also_validate``: other validation sets joined to the run's own for the choice (``from_scratch.train``'s).
     """
     t_start = time.perf_counter()
     import torch
@@ -96,7 +98,7 @@ def train(seed: int, minutes: float, eval_every: int, out: Path, env_id: str, co
 
     hp, made = library_recipe(env_id, config)
     env_config = made.config
-    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("agent.pt",), t_start)
+    keeper = RunKeeper(env_config, out, select_on, checkpoints, ("agent.pt",), t_start, also_validate)
     torch.manual_seed(seed)
     n_envs, n_steps, batch_size = int(hp["n_envs"]), int(hp["n_steps"]), int(hp["batch_size"])
     train_config = dict(config or {}) if info == "config" else {**(config or {}), "info": info}
@@ -184,10 +186,11 @@ def main() -> None:
     ap.add_argument("--info", choices=("none", "thin", "full", "config"), default="none",
                     help="the training env's info level (default none: 1.6 times the steps/s of v3's thin info; "
                          "config: the id's own or --config's)")
+    add_also_validate(ap)
     args = ap.parse_args()
     rec = train(args.seed, args.minutes, args.eval_every, args.out / (args.name or f"torchrl-ppo-seed{args.seed}"),
                 args.env_id, args.config, args.select_on, None if args.timesteps is None else int(args.timesteps),
-                _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.info)
+                _final_sets(args.final_sets), _checkpoints(args.checkpoints), args.info, tuple(args.also_validate))
     print(json.dumps({k: v for k, v in rec.items() if k != "hyperparams"}, indent=2))
 
 

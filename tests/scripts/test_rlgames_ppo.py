@@ -68,3 +68,18 @@ def test_a_factored_action_is_refused_clearly(tmp_path, monkeypatch):
     rg, _ = patched_script("rlgames_ppo", monkeypatch)
     with pytest.raises(ValueError, match="takes a Discrete one"):
         rg.train(0, 1.0, 4096, tmp_path / "run", "tcenv/Acceleration-v3", timesteps=4096)
+
+
+def test_also_validate_goes_from_the_command_line_to_the_run(monkeypatch, tmp_path):
+    import inspect
+    import sys
+
+    script = import_script("rlgames_ppo", monkeypatch)
+    got = []
+    # the last positional parameter of the script's train is the one the command line fills
+    assert list(inspect.signature(script.train).parameters)[-1] == "also_validate"
+    monkeypatch.setattr(script, "train", lambda *args: got.append(args) or {})
+    wide = '{"vehicles": "train-wide", "random_follow_vehicle": true}'
+    monkeypatch.setattr(sys, "argv", ["rlgames_ppo.py", "--out", str(tmp_path), "--also-validate", wide])
+    script.main()
+    assert got[0][-1] == ({"vehicles": "train-wide", "random_follow_vehicle": True},)
