@@ -59,3 +59,18 @@ def check_kept_models(rec: dict[str, Any], seen: list[np.ndarray], eval_every: i
     (ck,) = rec["checkpoints"]
     assert ck["best_timesteps"] == eval_every  # the budget falls before the second validation
     assert ck["suites"]["times"] == validations[0].tolist()
+
+
+def check_also_validate_from_the_command_line(name: str, monkeypatch: Any, tmp_path: Path) -> None:
+    """``scripts/<name>.py --also-validate JSON`` reaches its ``train`` as the last argument, parsed."""
+    import inspect
+
+    script = import_script(name, monkeypatch)
+    got: list[tuple[Any, ...]] = []
+    # the last positional parameter of the script's train is the one the command line fills
+    assert list(inspect.signature(script.train).parameters)[-1] == "also_validate"
+    monkeypatch.setattr(script, "train", lambda *args: got.append(args) or {})
+    wide = '{"vehicles": "train-wide", "random_follow_vehicle": true}'
+    monkeypatch.setattr(sys, "argv", [f"{name}.py", "--out", str(tmp_path), "--also-validate", wide])
+    script.main()
+    assert got[0][-1] == ({"vehicles": "train-wide", "random_follow_vehicle": True},)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from extras import require
 from gymnasium.vector import AutoresetMode
-from library_run import check_kept_models, import_script, patched_script
+from library_run import check_also_validate_from_the_command_line, check_kept_models, import_script, patched_script
 
 require("rl_games")
 
@@ -70,16 +70,6 @@ def test_a_factored_action_is_refused_clearly(tmp_path, monkeypatch):
         rg.train(0, 1.0, 4096, tmp_path / "run", "tcenv/Acceleration-v3", timesteps=4096)
 
 
-def test_also_validate_goes_from_the_command_line_to_the_run(monkeypatch, tmp_path):
-    import inspect
-    import sys
 
-    script = import_script("rlgames_ppo", monkeypatch)
-    got = []
-    # the last positional parameter of the script's train is the one the command line fills
-    assert list(inspect.signature(script.train).parameters)[-1] == "also_validate"
-    monkeypatch.setattr(script, "train", lambda *args: got.append(args) or {})
-    wide = '{"vehicles": "train-wide", "random_follow_vehicle": true}'
-    monkeypatch.setattr(sys, "argv", ["rlgames_ppo.py", "--out", str(tmp_path), "--also-validate", wide])
-    script.main()
-    assert got[0][-1] == ({"vehicles": "train-wide", "random_follow_vehicle": True},)
+def test_also_validate_goes_from_the_command_line_to_the_run(monkeypatch, tmp_path):
+    check_also_validate_from_the_command_line("rlgames_ppo", monkeypatch, tmp_path)
