@@ -83,13 +83,16 @@ WEIGHTS = (("ppo", "model.zip", "vecnormalize.pkl"),
 
 
 def compare(run: Path) -> dict[str, Any]:
-    """Both gap figures of the shipped weights (and of a warm start) on validation, default and held-out."""
+    """Both gap figures of the shipped weights (and of a warm start) on validation, default and held-out.
+
+    A model of many vehicles, or one chosen on several validation sets joined: ``compare_fleet``.
+    """
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     meta = json.loads((run / "metadata.json").read_text())
     cfg = EnvConfig.from_mapping(meta["env_config"])
-    if cfg.vehicles is not None:
+    if cfg.vehicles is not None or "sets" in meta["evaluation_set"]:  # validation across vehicles
         return compare_fleet(run, cfg, meta["evaluation_set"].get("sets"))
     models = {name: (PPO.load(run / zip_name, device="cpu"),
                      VecNormalize.load(str(run / pkl), NativeVecEnv(1, config=cfg, version=1)).obs_rms)
@@ -110,7 +113,7 @@ def compare_fleet(run: Path, cfg: EnvConfig, chosen_on: list[dict[str, Any]] | N
     """``compare`` for a model of many vehicles: the validation set across its vehicles, the suites on its preset.
 
     ``chosen_on``: the metadata's validation sets (``evaluation_set["sets"]``) where the run chose on several
-    joined: the validation figure is on all of them, as the run's was.
+    joined (of one vehicle or many): the validation figure is on all of them, as the run's was.
     """
     policy = PPOPolicy(run)
     preset = load_preset(cfg.preset)

@@ -144,7 +144,7 @@ def test_a_run_chosen_on_several_validation_sets_says_so_and_ranks_only_beside_i
     assert not (tmp_path / "shipped").exists()
 
 
-def test_the_comparison_of_a_model_chosen_on_joined_sets_runs_them_joined_and_each_alone(monkeypatch):
+def test_the_comparison_of_a_model_chosen_on_joined_sets_runs_them_joined_and_each_alone(monkeypatch, tmp_path):
     from agents.rl.validation import EvaluationSet
     from tcenv.config.presets import load_preset
     from tcenv.config.scenario import Scenario
@@ -171,3 +171,12 @@ def test_the_comparison_of_a_model_chosen_on_joined_sets_runs_them_joined_and_ea
     assert out["validation"]["by_set"]["train-wide"]["gap_mean_time_pct"] == pytest.approx(50.0)
     assert out["default"]["ppo"]["mean_scenario_gap_pct"] == pytest.approx(10.0)
     assert "by_set" not in tp.compare_fleet("run", env_config({}, 6))["validation"]  # the run's own set alone
+    # a model of one vehicle chosen on several sets is compared on them too
+    run = tmp_path / "one-vehicle"
+    run.mkdir()
+    (run / "metadata.json").write_text(json.dumps({"env_config": env_config({}, 1).to_mapping(),
+                                                   "evaluation_set": {"sets": sets}}))
+    routed = []
+    monkeypatch.setattr(tp, "compare_fleet", lambda r, c, chosen_on: routed.append((r, c.vehicles, chosen_on)))
+    tp.compare(run)
+    assert routed == [(run, None, sets)]
