@@ -120,3 +120,62 @@ def test_validation_index_runs_that_scenario_of_the_named_validation_set(tmp_pat
     assert abs(float(_rows(lines)[0][1]) - v1_set[picked].start_speed_kmh) <= 0.05 + 1e-6
     with pytest.raises(SystemExit, match="allowed 0"):
         ap.trace(run, "default", "flat-0-80", every=1000, validation=len(drawn))
+
+
+def test_joint_components_are_the_marginals_and_the_greedy_index_is_the_joint_mode():
+    ap = _script()
+    nvec = (3, 2, 2)
+    joint = np.zeros(12)
+    # index = (gear * C + lock-up) * K + throttle: (up, released, full) alone is the most probable index, but
+    # hold's two indices together outweigh it, so the marginals' modes (hold) differ from the greedy triple
+    joint[(2 * 2 + 0) * 2 + 1] = 0.40
+    joint[(1 * 2 + 0) * 2 + 1] = 0.30
+    joint[(1 * 2 + 1) * 2 + 1] = 0.30
+    p, action, chosen, p_chosen = ap.components([joint], nvec, joint=True)
+    assert action == 9 and chosen.tolist() == [2, 0, 1] and p_chosen == 0.40
+    np.testing.assert_allclose(p[0], [0.0, 0.6, 0.4])
+    np.testing.assert_allclose(p[1], [0.7, 0.3])
+    np.testing.assert_allclose(p[2], [0.0, 1.0])
+    factored = [np.array([0.2, 0.5, 0.3]), np.array([0.6, 0.4]), np.array([0.1, 0.9])]
+    p, action, chosen, p_chosen = ap.components(factored, nvec, joint=False)
+    assert action.tolist() == chosen.tolist() == [1, 0, 1] and abs(p_chosen - 0.5 * 0.6 * 0.9) < 1e-12
+
+
+def test_a_joint_action_model_installed_is_traced_with_its_own_greedy_action_and_on_another_preset(tmp_path):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    ap = _script()
+    env_id = "tcenv/Acceleration-v6"
+    config = {"vehicles": None}  # one vehicle: the test needs no fleet draw
+    model = PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0, env_kwargs={"config": config}),
+                n_steps=64, batch_size=64, seed=0, device="cpu")
+    model.save(tmp_path / "model.zip")  # an installed model's files (agents/rl/models/*): no normalisation file
+    (tmp_path / "metadata.json").write_text(json.dumps({"env_id": env_id, "env_config": config}))
+    env = gym.make(env_id, config=config)
+    probabilities = ap.sb3_probabilities(tmp_path, env)
+    nvec = ap.config_nvec(env.unwrapped.config)
+    obs, _ = env.reset(seed=1)
+    for _ in range(10):
+        p, action, chosen, _ = ap.components(probabilities(obs), nvec, joint=True)
+        predicted, _ = model.predict(obs[None], deterministic=True)
+        assert action == int(predicted[0]) and [len(q) for q in p] == [3, 2, 2]
+        assert ap.joint_to_factored(action, nvec)[0].tolist() == chosen.tolist()
+        obs, *_ = env.step(action)
+
+    lines = ap.trace(tmp_path, "hauler", "soft-0-5", every=1, preset="vi-heavy")
+    assert "greedy action (p)" in lines[0] and lines[-1].strip().startswith("soft-0-5: ")
+    assert all(len(r[-1].split(" (")[0].split(" / ")) == 3 for r in _rows(lines))
+    # the same greedy run in an env of vi-heavy itself ends as the trace does, and paper-14t's ends otherwise
+    vi = gym.make(env_id, config={**config, "preset": "vi-heavy"})
+    obs, _ = vi.reset(seed=0, options={"scenario": next(s for s in ap.load_suite("hauler").scenarios
+                                                        if s.name == "soft-0-5")})
+    for _ in range(vi.unwrapped.config.max_episode_steps):
+        obs, _, terminated, truncated, info = vi.step(ap.components(probabilities(obs), nvec, joint=True)[1])
+        if terminated or truncated:
+            break
+    assert vi.unwrapped.core.sim.config.name == "vi-heavy"
+    outcome = (f"reached in {info['target_time_s']:.2f} s" if info["is_success"]
+               else f"not reached ({info['speed_kmh']:.1f} km/h)")
+    assert lines[-1].strip().startswith(f"soft-0-5: {outcome};")
+    assert ap.trace(tmp_path, "hauler", "soft-0-5", every=1)[-1] != lines[-1]
