@@ -148,12 +148,7 @@ class PPOPolicy(Policy):
             raise ModelMismatchError(reason)
         self._sim = sim
         # the env's observation of these vehicles, from their conditions (set by sim.reset before this)
-        self._observer = ObservationBuilder(sim.driveline, self.env_config.time_budget_s,
-                                            self.env_config.observation_features, sim.n,
-                                            context=self.env_config.observation_context,
-                                            lockup_reach=self.env_config.observation_lockup_reach,
-                                            lockup_reach_engagement=self.env_config.lockup_reach_engagement,
-                                            speed_scale=self.env_config.observation_speed_scale)
+        self._observer = ObservationBuilder.for_config(sim.driveline, self.env_config, sim.n)
         self._observer.reset_rows(sim, np.arange(sim.n))
         # a model decides once per its env's control period and its command holds in between, as in the env,
         # whatever the period the simulator is driven at (the benchmark's 0.1 s; v3 trains at 0.5 s)

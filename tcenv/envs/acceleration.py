@@ -74,7 +74,8 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     entries 18-25, ``tcenv.envs.tractive_features``), ``(32,)`` in v4 (``observation_context = True``:
     entries 26-31, the vehicle context, ``tcenv.envs.vehicle_context``; ``(26,)`` with it hidden), ``(33,)``
     in v5 (``observation_lockup_reach = True``: entry 32, the lock-up reach, ``tcenv.envs.lockup_reach``;
-    last in any case, so ``(27,)`` with the context hidden), all entries normalised and clipped to finite bounds.
+    after the rest but the opt-in gear time, so ``(27,)`` with the context hidden), all entries normalised and
+    clipped to finite bounds.
     The steady accelerations are at full throttle at the current speed, on the episode's grade and soil
     with its mass and the tyres' adhesion; "target gear" is the gear the vehicle heads for (the relative
     gear action steps from it); a gear and mode with no force at that speed counts with zero wheel force:
@@ -114,6 +115,7 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     | 30 | speed at rated engine speed, target gear, locked | v / 30 m/s | 0 | 3 |
     | 31 | speed at rated engine speed, next gear up, locked | v / 30 m/s | 0 | 3 |
     | 32 | share of the speed gap a lock-up would leave | (v_target - v - dv) / (v_target - v) | -1 | 2 |
+    | 33 | time until the target gear's speed at rated engine speed, at its steady acceleration | T / 1 s | 0 | 10 |
 
     "preset mass" (entry 16) is the kerb mass of the vehicle driven; the mass of entries 16 and 26
     includes the scenario's payload. Entry 32's ``dv`` is the vehicle speed the engine's momentum would
@@ -123,7 +125,11 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     ``lockup_reach_engagement``: ``dv`` also counts the speed gained while the clutch engages, entry 19's
     acceleration over the lock-up's engagement time (``tcenv.envs.lockup_reach``). Opt-in,
     ``observation_speed_scale = "vehicle"``: entries 0, 11, 30 and 31 divide by the vehicle's own speed at
-    rated engine speed in top gear, locked, in place of 30 m/s (paper-14t: 28.3 m/s; a 120 t hauler: 4.7 m/s).
+    rated engine speed in top gear, locked, in place of 30 m/s (paper-14t: 28.3 m/s; a 120 t hauler: 4.7 m/s). Opt-in,
+    ``observation_gear_time`` (with the tractive features): entry 33, after every other (so 34 entries in
+    v5 and v6), the time the target gear has left, ``(v_end - v) / a`` with ``v_end`` entry 30's speed and ``a``
+    the better of entries 18 and 19 (0 at or past ``v_end``, the bound 10 where ``a <= 0``;
+    ``tcenv.envs.gear_time``): whether an upshift can wait for the next decision.
 
     ## Rewards
 

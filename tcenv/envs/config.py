@@ -134,6 +134,10 @@ class EnvConfig(Config):
         observation_lockup_reach: append the lock-up reach (``tcenv.envs.lockup_reach``, 1 entry of
             ``LOCKUP_REACH_OBSERVATION``): the share of the speed gap to the target that closing the
             lock-up would leave, from the engine's momentum (the cue of the finish-line lock-up).
+        observation_gear_time: append the gear time (``tcenv.envs.gear_time``, 1 entry of
+            ``GEAR_TIME_OBSERVATION``, after every other; opt-in, needs the tractive features): how long the
+            target gear has left at its steady full-throttle acceleration, the cue of an upshift that cannot
+            wait for the next decision on a vehicle whose gears last about one control period.
         lockup_reach_engagement: the lock-up reach also counts what the vehicle gains while the clutch engages:
             the target gear's steady locked acceleration (the tractive feature) over the lock-up's engagement
             time ``lockup_engage_s`` (opt-in; needs ``observation_lockup_reach`` and the tractive features).
@@ -181,6 +185,7 @@ class EnvConfig(Config):
     observation_speed_scale: str = choice("fixed", SPEED_SCALES)
     observation_lockup_reach: bool = flag(False)
     lockup_reach_engagement: bool = flag(False)
+    observation_gear_time: bool = flag(False)
     info: str = choice("full", ("full", "thin", "none"))
 
     def check(self) -> None:
@@ -211,6 +216,10 @@ class EnvConfig(Config):
                                                  and self.observation_features == "tractive"):
             raise ConfigError(f"{self.key('lockup_reach_engagement')} = True needs observation_lockup_reach = True "
                               f"and observation_features = 'tractive' (its acceleration is a tractive feature)")
+        if self.observation_gear_time and self.observation_features != "tractive":
+            raise ConfigError(f"{self.key('observation_gear_time')} = True needs observation_features = 'tractive' "
+                              f"(its accelerations are tractive features): allowed with {self.observation_features!r}"
+                              " only False")
         if self.command_period_s is not None:
             k = self.control_period_s / self.command_period_s
             if abs(k - round(k)) > 1e-9 or round(k) < 1:

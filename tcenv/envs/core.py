@@ -116,13 +116,8 @@ class AccelerationCore:
         self._curves: list[TractiveCurve] | None = curves
         self._top: TopSpeed | None = None
         self._steepest: SteepestGrade | None = None
-        self.observer = ObservationBuilder(d, self.budget, config.observation_features, n,
-                                           curves=self._tractive_curves()
-                                           if config.observation_features == "tractive" else None,
-                                           context=config.observation_context,
-                                           lockup_reach=config.observation_lockup_reach,
-                                           lockup_reach_engagement=config.lockup_reach_engagement,
-                                           speed_scale=config.observation_speed_scale)
+        self.observer = ObservationBuilder.for_config(d, config, n, curves=self._tractive_curves()
+                                                      if config.observation_features == "tractive" else None)
         # the time-to-go table of each vehicle's episode (built at its reset) for the envelope potential and
         # the envelope reward scale: the tractive features' own tables where the observation has them (the
         # same curves and grid)

@@ -7,7 +7,8 @@ clipped to ``[low, high]``. A scale is a number or the name of a reference of th
 ``OBSERVATION`` is v0-v2's 18 entries; v3 appends the 8 tractive features of ``TRACTIVE_OBSERVATION``
 (``EnvConfig.observation_features = "tractive"``), v4 the 6 of the vehicle context,
 ``CONTEXT_OBSERVATION`` (``EnvConfig.observation_context``), v5 the lock-up reach,
-``LOCKUP_REACH_OBSERVATION`` (``EnvConfig.observation_lockup_reach``). One compiled loop
+``LOCKUP_REACH_OBSERVATION`` (``EnvConfig.observation_lockup_reach``), and an opt-in entry after every other,
+the gear time, ``GEAR_TIME_OBSERVATION`` (``EnvConfig.observation_gear_time``). One compiled loop
 (``_observe``) builds the 18 for every vehicle of a simulator (the vector env) or for vehicle 0 (the
 single env, where numpy's calls per entry would cost more than the arithmetic), so the two are equal bit
 for bit by construction; the env docstring's table is tested against the tables.
@@ -25,6 +26,7 @@ from numba import njit
 
 from tcenv.analysis.tractive import TractiveCurve, tractive_curves
 from tcenv.envs.config import SPEED_SCALES, EnvConfig
+from tcenv.envs.gear_time import GearTime
 from tcenv.envs.lockup_reach import LockupReach
 from tcenv.envs.tractive_features import TRACTIVE_CURVE_POINTS, TractiveFeatures
 from tcenv.envs.vehicle_context import VehicleContext, rated_gear_speeds
@@ -43,6 +45,7 @@ T_REF_S = 10.0  # time-to-go scale
 POWER_TO_MASS_REF_W_KG = 20.0  # power-per-mass scale (W/kg; paper-14t: 13.9)
 KH_REF = 3.0  # stall-torque-ratio scale
 SPREAD_REF = 10.0  # ratio-spread scale
+GEAR_TIME_REF_S = 1.0  # gear-time scale (s)
 SPEED_TO_TARGET_FLOOR = 1e-3  # normalised target speed below which speed/target is taken against this
 
 
@@ -109,24 +112,34 @@ LOCKUP_REACH_OBSERVATION: tuple[ObservationEntry, ...] = (
     _E("lockup_reach", "share of the speed gap a lock-up would leave", "(v_target - v - dv) / (v_target - v)", 1.0,
        -1.0, 2.0),
 )
+#: the gear time (``tcenv.envs.gear_time``), opt-in, after every other entry (``EnvConfig.observation_gear_time``)
+GEAR_TIME_OBSERVATION: tuple[ObservationEntry, ...] = (
+    _E("gear_time", "time until the target gear's speed at rated engine speed, at its steady acceleration",
+       "T / 1 s", GEAR_TIME_REF_S, 0.0, 10.0),
+)
 #: the observation of each ``EnvConfig.observation_features`` setting (without the context)
 OBSERVATIONS: dict[str, tuple[ObservationEntry, ...]] = {
     "basic": OBSERVATION, "tractive": OBSERVATION + TRACTIVE_OBSERVATION}
 
 
-def observation_entries(features: str = "basic", context: bool = False,
-                        lockup_reach: bool = False) -> tuple[ObservationEntry, ...]:
-    """The entries of an observation: ``OBSERVATIONS[features]``, the context's where ``context``, then the reach."""
+def observation_entries(features: str = "basic", context: bool = False, lockup_reach: bool = False,
+                        gear_time: bool = False) -> tuple[ObservationEntry, ...]:
+    """The entries of an observation: ``OBSERVATIONS[features]``, the context's, the reach's, the gear time's.
+
+    Each of the last three where its flag is set; the gear time needs the tractive features.
+    """
     if features not in OBSERVATIONS:
         raise ValueError(f"observation features {features!r}: allowed one of {sorted(OBSERVATIONS)}")
+    if gear_time and features != "tractive":
+        raise ValueError("the gear time needs the tractive features (its accelerations are theirs)")
     return (OBSERVATIONS[features] + (CONTEXT_OBSERVATION if context else ())
-            + (LOCKUP_REACH_OBSERVATION if lockup_reach else ()))
+            + (LOCKUP_REACH_OBSERVATION if lockup_reach else ()) + (GEAR_TIME_OBSERVATION if gear_time else ()))
 
 
 def config_observation_entries(config: EnvConfig) -> tuple[ObservationEntry, ...]:
-    """The entries of ``config``'s observation: ``observation_entries`` of its features, context and reach."""
+    """The entries of ``config``'s observation: ``observation_entries`` of its features, context, reach, gear time."""
     return observation_entries(config.observation_features, config.observation_context,
-                               config.observation_lockup_reach)
+                               config.observation_lockup_reach, config.observation_gear_time)
 
 
 N_OBS = len(OBSERVATION)
@@ -139,20 +152,21 @@ _NAMES = [o.name for o in OBSERVATION]
 _I_SPEED, _I_TARGET, _I_RATIO = (_NAMES.index(n) for n in ("speed", "target_speed", "speed_to_target"))
 
 
-def observation_space(features: str = "basic", context: bool = False, lockup_reach: bool = False) -> spaces.Box:
-    """``Box(low, high, (n,), float32)`` of ``observation_entries(features, context, lockup_reach)``.
+def observation_space(features: str = "basic", context: bool = False, lockup_reach: bool = False,
+                      gear_time: bool = False) -> spaces.Box:
+    """``Box(low, high, (n,), float32)`` of ``observation_entries(features, context, lockup_reach, gear_time)``.
 
-    18 entries basic, 26 tractive, 6 more with the context, 1 more with the lock-up reach.
+    18 entries basic, 26 tractive, 6 more with the context, 1 more with the lock-up reach, 1 with the gear time.
     """
-    table = observation_entries(features, context, lockup_reach)
+    table = observation_entries(features, context, lockup_reach, gear_time)
     return spaces.Box(np.array([o.low for o in table], dtype=np.float32),
                       np.array([o.high for o in table], dtype=np.float32), dtype=np.float32)
 
 
 def config_observation_space(config: EnvConfig) -> spaces.Box:
-    """``observation_space`` of ``config``'s features, context and lock-up reach (the env's single space)."""
+    """``observation_space`` of ``config``'s features, context, lock-up reach and gear time (the env's single space)."""
     return observation_space(config.observation_features, config.observation_context,
-                             config.observation_lockup_reach)
+                             config.observation_lockup_reach, config.observation_gear_time)
 
 
 def speed_reference(driveline: Driveline, speed_scale: str = "fixed") -> float:
@@ -257,6 +271,9 @@ _TR_ACCEL_LOCKED = [o.name for o in TRACTIVE_OBSERVATION].index("accel_locked")
 _CX_LOW = np.array([o.low for o in CONTEXT_OBSERVATION])
 _CX_HIGH = np.array([o.high for o in CONTEXT_OBSERVATION])
 _LR_LOW, _LR_HIGH = LOCKUP_REACH_OBSERVATION[0].low, LOCKUP_REACH_OBSERVATION[0].high
+_GT = GEAR_TIME_OBSERVATION[0]
+#: the columns of the target gear's steady accelerations, converter and locked, among the tractive features
+_TR_ACCEL_CONVERTER = [o.name for o in TRACTIVE_OBSERVATION].index("accel_converter")
 
 
 class ObservationBuilder:
@@ -265,22 +282,24 @@ class ObservationBuilder:
     ``"basic"``: the 18 entries of ``OBSERVATION`` (``build_observation``); ``"tractive"``: those and the
     8 of ``TRACTIVE_OBSERVATION``, which need each vehicle's time-to-go table: ``reset_rows`` builds it
     when a vehicle's episode starts; ``context``: then the 6 of ``CONTEXT_OBSERVATION``;
-    ``lockup_reach``: then the entry of ``LOCKUP_REACH_OBSERVATION``. The env and a trained policy build
-    theirs with one of these.
+    ``lockup_reach``: then the entry of ``LOCKUP_REACH_OBSERVATION``; ``gear_time``: then the entry of
+    ``GEAR_TIME_OBSERVATION`` (with the tractive features). The env and a trained policy build theirs with
+    one of these.
     """
 
     def __init__(self, driveline: Driveline, time_budget_s: float, features: str, n: int,
                  curves: list[TractiveCurve] | None = None, context: bool = False,
                  lockup_reach: bool = False, lockup_reach_engagement: bool = False,
-                 speed_scale: str = "fixed") -> None:
+                 speed_scale: str = "fixed", gear_time: bool = False) -> None:
         if lockup_reach_engagement and not (lockup_reach and features == "tractive"):
             raise ValueError("lockup_reach_engagement needs the lock-up reach and the tractive features")
         self.features = features
         self.reach_engagement = lockup_reach_engagement
-        self.table = observation_entries(features, context, lockup_reach)
+        self.table = observation_entries(features, context, lockup_reach, gear_time)
         self.size = len(self.table)
         self.context = VehicleContext(driveline) if context else None
         self.reach = LockupReach(driveline) if lockup_reach else None
+        self.gear_time = GearTime(driveline) if gear_time else None
         v_ref = speed_reference(driveline, speed_scale)
         self.scales = observation_scales(driveline.engine.omega_rated, time_budget_s, v_ref)
         self._context_scales = np.array([_scale(o, {"v_ref": v_ref}) for o in CONTEXT_OBSERVATION])
@@ -289,6 +308,15 @@ class ObservationBuilder:
         if features == "tractive":
             self.tractive = TractiveFeatures(driveline, curves if curves is not None else
                                              tractive_curves(driveline, n=TRACTIVE_CURVE_POINTS), n)
+
+    @classmethod
+    def for_config(cls, driveline: Driveline, config: EnvConfig, n: int,
+                   curves: list[TractiveCurve] | None = None) -> ObservationBuilder:
+        """The builder of ``config``'s observation (its features, context, reach, speed scale and gear time)."""
+        return cls(driveline, config.time_budget_s, config.observation_features, n, curves=curves,
+                   context=config.observation_context, lockup_reach=config.observation_lockup_reach,
+                   lockup_reach_engagement=config.lockup_reach_engagement,
+                   speed_scale=config.observation_speed_scale, gear_time=config.observation_gear_time)
 
     def reset_rows(self, sim: Simulator, idx: np.ndarray) -> None:
         """Vehicles ``idx`` start an episode (their conditions ``sim.X[idx]`` are set)."""
@@ -319,8 +347,13 @@ class ObservationBuilder:
             # over the simulator's own lock-up engagement time
             accel, engage_s = (tractive[:, _TR_ACCEL_LOCKED], float(sim.P[L.P_LU_TON])) \
                 if self.reach_engagement and tractive is not None else (None, 0.0)
-            out[:, -1] = np.clip(self.reach.values(sim.S, sim.I, sim.X, start, stop, accel, engage_s),
+            at = self.size - 1 - (self.gear_time is not None)
+            out[:, at] = np.clip(self.reach.values(sim.S, sim.I, sim.X, start, stop, accel, engage_s),
                                  _LR_LOW, _LR_HIGH)
+        if self.gear_time is not None and tractive is not None:
+            t = self.gear_time.values(sim.S, sim.I, tractive[:, _TR_ACCEL_CONVERTER], tractive[:, _TR_ACCEL_LOCKED],
+                                      start, stop)
+            out[:, -1] = np.clip(t / GEAR_TIME_REF_S, _GT.low, _GT.high)
         return out
 
 

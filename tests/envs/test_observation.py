@@ -10,6 +10,7 @@ from tcenv.config.presets import load_preset
 from tcenv.envs.acceleration import AccelerationEnv
 from tcenv.envs.observation import (
     CONTEXT_OBSERVATION,
+    GEAR_TIME_OBSERVATION,
     LOCKUP_REACH_OBSERVATION,
     OBSERVATION,
     OBSERVATIONS,
@@ -30,17 +31,19 @@ def _docstring_rows():
 
 
 def test_env_docstring_table_equals_the_observation_table():
-    # the docstring's table is v5's: v0-v2's 18 entries, v3's 8 tractive features, v4's 6 of the context, then
-    # v5's lock-up reach
+    # the docstring's table is v5's: v0-v2's 18 entries, v3's 8 tractive features, v4's 6 of the context,
+    # v5's lock-up reach, then the opt-in gear time
     table = observation_entries("tractive", context=True, lockup_reach=True)
     assert table[:len(OBSERVATION)] == OBSERVATION and OBSERVATIONS["basic"] == OBSERVATION
     assert table[:len(OBSERVATIONS["tractive"])] == OBSERVATIONS["tractive"]
     assert table[len(OBSERVATIONS["tractive"]):-1] == CONTEXT_OBSERVATION
     assert table[-1:] == LOCKUP_REACH_OBSERVATION
     assert observation_entries("tractive", lockup_reach=True)[-1:] == LOCKUP_REACH_OBSERVATION
+    documented = observation_entries("tractive", context=True, lockup_reach=True, gear_time=True)
+    assert documented == table + GEAR_TIME_OBSERVATION
     rows = _docstring_rows()
-    assert [r[0] for r in rows] == list(range(len(table)))
-    for (_, desc, norm, low, high), entry in zip(rows, table, strict=True):
+    assert [r[0] for r in rows] == list(range(len(documented)))
+    for (_, desc, norm, low, high), entry in zip(rows, documented, strict=True):
         assert (desc, norm) == (entry.description, entry.normalisation)
         assert (float(low), float(high)) == (entry.low, entry.high)
     for env_id, entries in (("tcenv/Acceleration-v0", OBSERVATION), ("tcenv/Acceleration-v2", OBSERVATION),

@@ -79,7 +79,9 @@ def assert_info_row(vinfo, i, info, where):
     (DISCRETE_V1, 1, ("target", "time"), {"reward_scale": "envelope"}),
     (DISCRETE_V3, 3, ("target", "time"), {"reward_scale": "envelope"}),
     # log-uniform targets: each row's draws from its own generator, as a single env's
-    (DISCRETE_V3, 3, ("target", "time"), {"random_target_distribution": "log-uniform"})])
+    (DISCRETE_V3, 3, ("target", "time"), {"random_target_distribution": "log-uniform"}),
+    # the gear time, from each row's tractive features
+    (DISCRETE_V3, 3, ("target", "time"), {"observation_gear_time": True})])
 def test_same_step_autoreset_equals_single_envs(env_id, version, ends_seen, options):
     n, steps, seed = 4, 150, 5
     continuous = "Continuous" in env_id
