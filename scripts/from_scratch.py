@@ -224,10 +224,8 @@ class RunKeeper:
         t_oracle = time.perf_counter()
         self.val_oracle = np.concatenate([set_oracle_times(es, c) for es, c in zip(sets, configs, strict=True)])
         self.t_start = t_start + time.perf_counter() - t_oracle
-        ends = np.cumsum([len(es) for es in sets])
         #: (label, scenario indices) of each set: its own columns in the curve where there are several
-        self.parts = [(label, slice(int(end) - len(es), int(end))) for label, es, end in zip(labels, sets, ends,
-                                                                                           strict=True)]
+        self.parts = list(zip(labels, EvaluationSet.parts(sets), strict=True))
         self.set_records = [{"label": label, "overrides": dict(o), "scenarios": len(es),
                              "oracle_mean_time_s": float(self.val_oracle[part].mean())}
                             for (label, part), es, o in zip(self.parts, sets, ({}, *also_validate), strict=True)]

@@ -131,9 +131,9 @@ def compare_fleet(run: Path, cfg: EnvConfig, chosen_on: list[dict[str, Any]] | N
         out[name] = {"scenarios": len(es), "oracle_mean_time_s": float(oracle.mean()),
                      "ppo": {**gaps(t, oracle), "failed": int(np.sum(t >= es.limits))}}
         if name == "validation" and len(drawn) > 1:  # each set's own figure beside the joint one
-            ends = np.cumsum([len(e) for _, e, _ in drawn])
-            out[name]["by_set"] = {label: gaps(t[end - len(e):end], oracle[end - len(e):end])
-                                   for (label, e, _), end in zip(drawn, ends, strict=True)}
+            parts = EvaluationSet.parts([e for _, e, _ in drawn])
+            out[name]["by_set"] = {label: gaps(t[part], oracle[part])
+                                   for (label, _, _), part in zip(drawn, parts, strict=True)}
     return out
 
 

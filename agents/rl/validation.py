@@ -55,6 +55,12 @@ class EvaluationSet:
         """One set of ``sets``' scenarios in order, each still with its vehicle (a choice on several at once)."""
         return cls(name, tuple(v for s in sets for v in s.vehicles), tuple(sc for s in sets for sc in s.scenarios))
 
+    @staticmethod
+    def parts(sets: Sequence[EvaluationSet]) -> list[slice]:
+        """Where each of ``sets`` lies in ``joined(..., sets)``: one slice of its scenario indices per set."""
+        ends = np.cumsum([len(s) for s in sets], dtype=int)
+        return [slice(int(end) - len(s), int(end)) for s, end in zip(sets, ends, strict=True)]
+
     def __len__(self) -> int:
         return len(self.scenarios)
 

@@ -87,5 +87,10 @@ def test_another_validation_set_is_the_one_its_overrides_give_the_env_and_joins_
     assert joined.scenarios == a.scenarios + b.scenarios and joined.vehicles == a.vehicles + b.vehicles
     assert {v.name for v, _ in joined.groups()} == {v.name for v in a.vehicles} | {v.name for v in b.vehicles}
     assert (joined.limits == [s.time_limit_s for s in a.scenarios + b.scenarios]).all()
+    c = evaluation_set(own, size=3)
+    assert EvaluationSet.parts([a, b, c]) == [slice(0, 8), slice(8, 16), slice(16, 19)]
+    three = EvaluationSet.joined("validation", [a, b, c])
+    assert [three.scenarios[part] for part in EvaluationSet.parts([a, b, c])] == [a.scenarios, b.scenarios,
+                                                                                  c.scenarios]
     with pytest.raises(ConfigError, match=r"'env\.vehicle'; did you mean 'vehicles'"):  # an unknown key names itself
         with_overrides(own, {"vehicle": "train-wide"})
