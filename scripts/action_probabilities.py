@@ -38,6 +38,7 @@ from agents.rl.validation import validation_scenarios
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
 from tcenv.envs.actions import config_nvec, joint_to_factored
+from tcenv.envs.config import EnvConfig
 from tcenv.envs.observation import OBSERVATION, speed_reference
 from tcenv.physics.gearbox import N_GEARS
 from tcenv.units import M_S_TO_KMH
@@ -126,6 +127,15 @@ def cleanrl_probabilities(run: Path) -> tuple[str, Probabilities]:
     return str(saved["env_id"]), probabilities
 
 
+def gear_header(config: EnvConfig) -> str:
+    """The gear component's values: gears 1..6, or down / hold / up (one up per upshift offset, with its time)."""
+    if config.gear_action != "relative":
+        return " / ".join(str(g) for g in range(1, N_GEARS + 1))
+    offsets = config.upshift_offsets_s
+    ups = ["up"] if len(offsets) == 1 else [f"up +{t:.1f} s" for t in offsets]
+    return " / ".join(["down", "hold", *ups])
+
+
 def trace(run: Path, suite: str, scenario: str, every: int, validation: int | None = None,
           validation_config: dict[str, Any] | None = None, preset: str | None = None) -> list[str]:
     """The markdown rows of the greedy run (a header, a row per ``every`` steps, the outcome).
@@ -157,8 +167,7 @@ def trace(run: Path, suite: str, scenario: str, every: int, validation: int | No
     obs, _ = env.reset(seed=0, options={"scenario": picked})
     # the speed entry's scale: 30 m/s, or the vehicle's own (EnvConfig.observation_speed_scale)
     v_ref = speed_reference(env.unwrapped.core.sim.driveline, env.unwrapped.config.observation_speed_scale)
-    relative = env.unwrapped.config.gear_action == "relative"
-    gear_head = "down / hold / up" if relative else " / ".join(str(g) for g in range(1, N_GEARS + 1))
+    gear_head = gear_header(env.unwrapped.config)
     lockup_relative = env.unwrapped.config.lockup_action == "relative"
     lockup_head = "release / hold / engage" if lockup_relative else "engaged"
     nvec, joint = config_nvec(env.unwrapped.config), env.unwrapped.config.action_shape == "joint"

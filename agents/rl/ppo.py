@@ -20,7 +20,7 @@ import numpy as np
 from agents.base import Policy
 from tcenv import __version__
 from tcenv.config.driveline import DrivelineConfig
-from tcenv.envs.actions import decode_actions, decode_for_readout, lockup_delays, relative_to_absolute
+from tcenv.envs.actions import command_delays, decode_actions, decode_for_readout, relative_to_absolute
 from tcenv.envs.config import EnvConfig
 from tcenv.envs.masks import action_masks
 from tcenv.envs.observation import ObservationBuilder, config_observation_entries
@@ -154,10 +154,11 @@ class PPOPolicy(Policy):
         # whatever the period the simulator is driven at (the benchmark's 0.1 s; v3 trains at 0.5 s)
         self._next_decision_s = np.zeros(sim.n)
         self._held = None
-        # with engage offsets (EnvConfig.lockup_engage_offsets_s) a decision's lock-up command takes effect from
-        # its offset; until then the previous command stays, as in the env
-        self._lockup_from_s = np.zeros(sim.n)
-        self._lockup_before = np.zeros(sim.n)
+        # with engage or upshift offsets (EnvConfig.lockup_engage_offsets_s, upshift_offsets_s) a decision's
+        # lock-up or gear command takes effect from its offset; until then the previous command stays, as in
+        # the env: columns gear, lock-up
+        self._from_s = np.zeros((sim.n, 2))
+        self._before = np.zeros((sim.n, 2))
 
     def observe(self, sim: Simulator) -> np.ndarray:
         if self._observer is None:
@@ -180,23 +181,25 @@ class PPOPolicy(Policy):
         self._next_decision_s[due] = readout.time[due] + self.env_config.control_period_s
         if delays is not None:
             period = self.env_config.command_period_s or self.env_config.control_period_s
-            self._lockup_before[due] = readout.lockup_command[due]
-            self._lockup_from_s[due] = readout.time[due] + delays[due] * period
+            # the gear the simulator heads for is what a hold sends
+            self._before[due] = np.column_stack([readout.pending_gear, readout.lockup_command])[due]
+            self._from_s[due] = readout.time[due, None] + delays[due] * period
         return self._held_now(readout.time)
 
     def _held_now(self, time_s: np.ndarray) -> np.ndarray:
-        """The held commands at ``time_s``, each lock-up command only from its engage offset on."""
+        """The held commands at ``time_s``, each gear and lock-up command only from its offset on."""
         assert self._held is not None
         u = self._held.copy()
-        waiting = time_s < self._lockup_from_s - DECISION_TOLERANCE_S
+        waiting = time_s[:, None] < self._from_s - DECISION_TOLERANCE_S
         if np.any(waiting):
-            u[waiting, 1] = self._lockup_before[waiting]
+            u[:, :2] = np.where(waiting, self._before, u[:, :2])
         return u
 
     def _decide(self, readout: Readout) -> tuple[np.ndarray, np.ndarray | None]:
         """The model's commands ``[gear, lock-up, throttle]`` for every vehicle from the state now.
 
-        And the command periods before each lock-up command takes effect (``lockup_delays``; None: none).
+        And the command periods before each gear and lock-up command takes effect (``command_delays``; None:
+        none).
         """
         assert self._sim is not None
         kwargs: dict[str, Any] = {}
@@ -206,7 +209,8 @@ class PPOPolicy(Policy):
             kwargs["action_masks"] = action_masks(self._sim, self.env_config.throttle_levels,
                                                   self.env_config.gear_action, self.env_config.lockup_action,
                                                   self.env_config.action_shape,
-                                                  len(self.env_config.lockup_engage_offsets_s))
+                                                  len(self.env_config.lockup_engage_offsets_s),
+                                                  len(self.env_config.upshift_offsets_s))
         action, _ = self.model.predict(self.observe(self._sim), deterministic=True, **kwargs)
         # one joint index per vehicle, or its three components
         a = np.asarray(action).reshape(-1) if self.env_config.action_shape == "joint" else \
@@ -219,7 +223,7 @@ class PPOPolicy(Policy):
         # Continuous id (SAC, say; ``meta["continuous"]``) acts in its Box
         continuous = bool(self.meta.get("continuous", False))
         return (decode_for_readout(a, continuous, self.env_config, readout),
-                None if continuous else lockup_delays(a, self.env_config))
+                None if continuous else command_delays(a, self.env_config))
 
 
 def load_ppo_policy(path: str | Path | None = None) -> PPOPolicy:

@@ -49,8 +49,12 @@ class AccelerationEnv(gym.Env[np.ndarray, np.ndarray]):
     entries). ``lockup_engage_offsets_s`` (opt-in; discrete ids, absolute lock-up, a command period) gives
     the lock-up component C = 1 + its length: 0 released, then 1, 2, ... engaged from each offset into the
     control period (0.0, 0.1, ... s), the previous lock-up command holding until then, so that a 0.5 s
-    policy closes the clutch on the 0.1 s grid. NaN, infinity, a wrong shape or (discrete)
-    a value that is not an integer of the space raise ``ValueError`` naming the action and the space.
+    policy closes the clutch on the 0.1 s grid. ``upshift_offsets_s`` (opt-in; discrete ids, relative gear,
+    a command period) likewise gives the gear component G = 2 + its length: 0 down, 1 hold, then 2, 3, ...
+    up from each offset, the gear the simulator heads for commanded until then, so that a 0.5 s policy
+    times an upshift on the 0.1 s grid (``action_masks()`` marks each up value as up). NaN, infinity, a
+    wrong shape or (discrete) a value that is not an integer of the space raise ``ValueError`` naming the
+    action and the space.
 
     ## Transmission controller protections
 

@@ -3,9 +3,10 @@
 Also the one home of the joint action (one index per combination of the components,
 ``EnvConfig.action_shape = "joint"``), of the relative gear action (down / hold / up from the current
 target gear), which the Stable-Baselines3 adapter and the imitation warm start use, and of the relative
-lock-up action (release / hold / engage from the current lock-up command), and of the engage offsets
+lock-up action (release / hold / engage from the current lock-up command), of the engage offsets
 (``EnvConfig.lockup_engage_offsets_s``: the absolute lock-up component's engaged values, each taking effect
-a number of command periods into the control period, ``lockup_delays``).
+a number of command periods into the control period, ``lockup_delays``) and of the upshift offsets
+(``EnvConfig.upshift_offsets_s``: the relative gear component's up values likewise, ``upshift_delays``).
 """
 
 from __future__ import annotations
@@ -31,9 +32,12 @@ N_LOCKUP_ABSOLUTE = 2  # released, engaged
 RELATIVE_THRESHOLD = 1.0 / 3.0
 
 
-def gear_choices(gear_action: str) -> int:
-    """How many values the discrete gear component has: 6 gears, or down / hold / up."""
-    return N_RELATIVE if gear_action == "relative" else N_GEARS
+def gear_choices(gear_action: str, upshift_offsets: int = 1) -> int:
+    """How many values the discrete gear component has: 6 gears, or down / hold / up.
+
+    ``upshift_offsets``: how many up values the relative component has (``EnvConfig.upshift_offsets_s``).
+    """
+    return N_RELATIVE - 1 + int(upshift_offsets) if gear_action == "relative" else N_GEARS
 
 
 def lockup_choices(lockup_action: str, engage_offsets: int = 1) -> int:
@@ -45,24 +49,26 @@ def lockup_choices(lockup_action: str, engage_offsets: int = 1) -> int:
 
 
 def action_nvec(throttle_levels: int, gear_action: str = "absolute", lockup_action: str = "absolute",
-                engage_offsets: int = 1) -> tuple[int, int, int]:
+                engage_offsets: int = 1, upshift_offsets: int = 1) -> tuple[int, int, int]:
     """The sizes of the discrete components: (gear, lock-up, throttle level)."""
-    return gear_choices(gear_action), lockup_choices(lockup_action, engage_offsets), int(throttle_levels)
+    return (gear_choices(gear_action, upshift_offsets), lockup_choices(lockup_action, engage_offsets),
+            int(throttle_levels))
 
 
 def config_nvec(config: EnvConfig) -> tuple[int, int, int]:
     """``action_nvec`` of an env config."""
     return action_nvec(config.throttle_levels, config.gear_action, config.lockup_action,
-                       len(config.lockup_engage_offsets_s))
+                       len(config.lockup_engage_offsets_s), len(config.upshift_offsets_s))
 
 
 def action_space(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
-                 lockup_action: str = "absolute", action_shape: str = "factored", engage_offsets: int = 1
-                 ) -> spaces.Space:
+                 lockup_action: str = "absolute", action_shape: str = "factored", engage_offsets: int = 1,
+                 upshift_offsets: int = 1) -> spaces.Space:
     """``MultiDiscrete([6 or 3, 2 or 3, K])`` (gear, lock-up, throttle level) or ``Box(-1, 1, (3,))``.
 
     ``action_shape="joint"``: ``Discrete(G * C * K)``, one index per combination (``joint_to_factored``).
     ``engage_offsets``: the absolute lock-up component's engaged values (C = 1 + engage_offsets).
+    ``upshift_offsets``: the relative gear component's up values (G = 2 + upshift_offsets).
     """
     if continuous:
         if action_shape == "joint":
@@ -71,8 +77,11 @@ def action_space(continuous: bool, throttle_levels: int, gear_action: str = "abs
         if engage_offsets != 1:
             raise ConfigError("env.lockup_engage_offsets_s needs a discrete id: the Continuous ids act in a Box "
                               "(allowed: [0.0])")
+        if upshift_offsets != 1:
+            raise ConfigError("env.upshift_offsets_s needs a discrete id: the Continuous ids act in a Box "
+                              "(allowed: [0.0])")
         return spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
-    nvec = action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets)
+    nvec = action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets, upshift_offsets)
     if action_shape == "joint":
         return spaces.Discrete(math.prod(nvec))
     return spaces.MultiDiscrete(list(nvec))
@@ -138,22 +147,23 @@ def absolute_to_relative_lockup(lockup: np.ndarray, current_lockup: np.ndarray) 
 
 
 def _space_text(continuous: bool, throttle_levels: int, gear_action: str = "absolute",
-                lockup_action: str = "absolute", engage_offsets: int = 1) -> str:
+                lockup_action: str = "absolute", engage_offsets: int = 1, upshift_offsets: int = 1) -> str:
     if continuous:
         return "Box(-1, 1, (3,)), finite"
-    return (f"MultiDiscrete([{gear_choices(gear_action)}, {lockup_choices(lockup_action, engage_offsets)}, "
-            f"{throttle_levels}]), integers")
+    return (f"MultiDiscrete([{gear_choices(gear_action, upshift_offsets)}, "
+            f"{lockup_choices(lockup_action, engage_offsets)}, {throttle_levels}]), integers")
 
 
 def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str = "absolute",
                    target_gear: np.ndarray | None = None, lockup_action: str = "absolute",
                    lockup_command: np.ndarray | None = None, action_shape: str = "factored",
-                   engage_offsets: int = 1) -> np.ndarray:
+                   engage_offsets: int = 1, upshift_offsets: int = 1) -> np.ndarray:
     """Actions (N, 3) of the action space -> commands ``[gear 1..6, lock-up 0/1, throttle 0..1]`` (N, 3).
 
     ``action_shape="joint"``: actions (N,) of ``Discrete(G * C * K)``, decoded as their factored triples.
     ``engage_offsets``: the absolute lock-up component's engaged values; each is the command 1 (when it takes
-    effect is ``lockup_delays``'s).
+    effect is ``lockup_delays``'s). ``upshift_offsets``: the relative gear component's up values; each is up
+    (when it takes effect is ``upshift_delays``'s).
 
     ``gear_action="relative"``: the gear component is down / hold / up from ``target_gear`` (N,), in
     the continuous space ``a0 < -1/3`` / between / ``a0 > 1/3``. ``lockup_action="relative"``: the
@@ -163,8 +173,10 @@ def decode_actions(actions: np.ndarray, continuous: bool, throttle_levels: int, 
     outside [-1, 1] are clipped to the box.
     """
     if action_shape == "joint":
-        actions = joint_to_factored(actions, action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets))
-    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action, lockup_action, engage_offsets)
+        actions = joint_to_factored(actions, action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets,
+                                                         upshift_offsets))
+    commands = _decode_absolute(actions, continuous, throttle_levels, gear_action, lockup_action, engage_offsets,
+                                upshift_offsets)
     if gear_action == "relative":
         commands[:, 0] = relative_to_absolute_gear(commands[:, 0], np.asarray(target_gear))
     if lockup_action == "relative":
@@ -180,7 +192,7 @@ def decode_for_readout(actions: np.ndarray, continuous: bool, config: EnvConfig,
     """
     return decode_actions(actions, continuous, config.throttle_levels, config.gear_action, readout.pending_gear,
                           config.lockup_action, readout.lockup_command, config.action_shape,
-                          len(config.lockup_engage_offsets_s))
+                          len(config.lockup_engage_offsets_s), len(config.upshift_offsets_s))
 
 
 def lockup_delay_periods(config: EnvConfig) -> np.ndarray:
@@ -189,9 +201,29 @@ def lockup_delay_periods(config: EnvConfig) -> np.ndarray:
     Released from the period's start, then engaged from each of ``config.lockup_engage_offsets_s``; until
     then the previous lock-up command stays.
     """
-    offsets = config.lockup_engage_offsets_s
+    return np.array([0, *_periods(config.lockup_engage_offsets_s, config)], dtype=np.int64)
+
+
+def upshift_delay_periods(config: EnvConfig) -> np.ndarray:
+    """Per value of the relative gear component, the command periods before it takes effect (int array).
+
+    Down and hold from the period's start, then up from each of ``config.upshift_offsets_s``; until then the
+    previous gear command (the gear the simulator heads for) stays.
+    """
+    return np.array([0, 0, *_periods(config.upshift_offsets_s, config)], dtype=np.int64)
+
+
+def _periods(offsets_s: tuple[float, ...], config: EnvConfig) -> list[int]:
     period = config.command_period_s or config.control_period_s
-    return np.array([0, *(round(t / period) for t in offsets)], dtype=np.int64)
+    return [round(t / period) for t in offsets_s]
+
+
+def _component_values(actions: np.ndarray, config: EnvConfig, column: int) -> np.ndarray:
+    """(N,) one component's values of valid discrete actions of the config's space."""
+    a = np.asarray(actions)
+    if config.action_shape == "joint":
+        return joint_to_factored(a, config_nvec(config))[:, column]
+    return a.reshape(-1, 3)[:, column].astype(np.int64)
 
 
 def lockup_delays(actions: np.ndarray, config: EnvConfig) -> np.ndarray | None:
@@ -202,12 +234,31 @@ def lockup_delays(actions: np.ndarray, config: EnvConfig) -> np.ndarray | None:
     """
     if len(config.lockup_engage_offsets_s) == 1:
         return None
-    a = np.asarray(actions)
-    if config.action_shape == "joint":
-        values = joint_to_factored(a, config_nvec(config))[:, 1]
-    else:
-        values = a.reshape(-1, 3)[:, 1].astype(np.int64)
-    return lockup_delay_periods(config)[values]
+    return lockup_delay_periods(config)[_component_values(actions, config, 1)]
+
+
+def upshift_delays(actions: np.ndarray, config: EnvConfig) -> np.ndarray | None:
+    """(N,) command periods before each action's gear command takes effect; None with one upshift offset.
+
+    ``actions`` as ``lockup_delays``'s.
+    """
+    if len(config.upshift_offsets_s) == 1:
+        return None
+    return upshift_delay_periods(config)[_component_values(actions, config, 0)]
+
+
+def command_delays(actions: np.ndarray, config: EnvConfig) -> np.ndarray | None:
+    """(N, 2) command periods before each action's gear and lock-up commands take effect; None: none has offsets.
+
+    The simulator gets the previous command of a component until its delay has passed (``upshift_delays``,
+    ``lockup_delays``; a component without offsets has no delay).
+    """
+    gear, lockup = upshift_delays(actions, config), lockup_delays(actions, config)
+    if gear is None and lockup is None:
+        return None
+    n = len(gear if gear is not None else lockup)  # type: ignore[arg-type]
+    none = np.zeros(n, dtype=np.int64)
+    return np.column_stack([none if gear is None else gear, none if lockup is None else lockup])
 
 
 def _relative_from_box(a0: np.ndarray) -> np.ndarray:
@@ -219,13 +270,13 @@ def _relative_from_box_one(a: float) -> float:
 
 
 def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int, gear_action: str,
-                     lockup_action: str, engage_offsets: int = 1) -> np.ndarray:
+                     lockup_action: str, engage_offsets: int = 1, upshift_offsets: int = 1) -> np.ndarray:
     """Commands with the gear and lock-up columns still the action's (0/1/2 where relative)."""
     relative = gear_action == "relative"
-    n_gear = gear_choices(gear_action)
+    n_gear = gear_choices(gear_action, upshift_offsets)
     n_lockup = lockup_choices(lockup_action, engage_offsets)
     # its text only for an error message
-    space = (continuous, throttle_levels, gear_action, lockup_action, engage_offsets)
+    space = (continuous, throttle_levels, gear_action, lockup_action, engage_offsets, upshift_offsets)
     a = np.asarray(actions)
     if a.ndim != 2 or a.shape[1] != 3 or not np.issubdtype(a.dtype, np.number):
         raise ValueError(f"actions of shape {a.shape} ({a.dtype}): allowed one row of 3 numbers per env, "
@@ -252,7 +303,8 @@ def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int
     ai = a.astype(np.int64)
     if np.any(ai < 0) or np.any(ai >= np.array([n_gear, n_lockup, throttle_levels])):
         raise ValueError(f"action {a.tolist()} is outside MultiDiscrete([{n_gear}, {n_lockup}, {throttle_levels}])")
-    gear_col = ai[:, 0].astype(np.float64) + (0.0 if relative else 1.0)
+    # a relative up value from 2 on is up, whichever its offset
+    gear_col = np.minimum(ai[:, 0], GEAR_UP).astype(np.float64) if relative else ai[:, 0] + 1.0
     # an absolute lock-up value from 1 up is engaged, whichever its offset
     lockup_col = ai[:, 1] if lockup_action == "relative" else np.minimum(ai[:, 1], 1)
     return np.column_stack([gear_col, lockup_col.astype(np.float64), ai[:, 2] / (throttle_levels - 1.0)])
@@ -260,24 +312,28 @@ def _decode_absolute(actions: np.ndarray, continuous: bool, throttle_levels: int
 
 def decode_action_one(action: Any, continuous: bool, throttle_levels: int, out: np.ndarray,
                       gear_action: str = "absolute", target_gear: int = 1, lockup_action: str = "absolute",
-                      lockup_command: int = 0, action_shape: str = "factored", engage_offsets: int = 1) -> int:
+                      lockup_command: int = 0, action_shape: str = "factored", engage_offsets: int = 1,
+                      upshift_offsets: int = 1) -> tuple[int, int]:
     """``decode_actions`` for one action in Python floats, written into the command row ``out``.
 
-    Returns the discrete lock-up component's value (what ``lockup_delay_periods`` indexes; 0 for a Box action).
+    Returns the discrete gear and lock-up components' values (what ``upshift_delay_periods`` and
+    ``lockup_delay_periods`` index; 0 and 0 for a Box action).
     """
     if action_shape == "joint":
-        action = _joint_one(action, action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets))
+        action = _joint_one(action, action_nvec(throttle_levels, gear_action, lockup_action, engage_offsets,
+                                                upshift_offsets))
     gear, lockup, throttle = _decode_one(action, continuous, throttle_levels, gear_action, lockup_action,
-                                         engage_offsets)
-    value = 0 if continuous else int(lockup)
+                                         engage_offsets, upshift_offsets)
+    values = (0 if continuous or gear_action != "relative" else int(gear), 0 if continuous else int(lockup))
     if gear_action == "relative":
-        gear = float(min(max(target_gear + int(gear) - 1, 1), N_GEARS))
+        step = min(int(gear), GEAR_UP) - 1  # an up value of a later offset is up
+        gear = float(min(max(target_gear + step, 1), N_GEARS))
     if lockup_action == "relative":
         lockup = float(min(max(lockup_command + int(lockup) - 1, 0), 1))
     elif lockup > 1.0:  # an engaged value of a later offset
         lockup = 1.0
     out[:] = (gear, lockup, throttle)  # one numpy call: at N = 1 each costs more than the arithmetic
-    return value
+    return values
 
 
 def _joint_one(action: Any, nvec: tuple[int, int, int]) -> list[int]:
@@ -302,13 +358,13 @@ def _joint_one(action: Any, nvec: tuple[int, int, int]) -> list[int]:
 
 
 def _decode_one(action: Any, continuous: bool, throttle_levels: int, gear_action: str, lockup_action: str,
-                engage_offsets: int = 1) -> tuple[float, float, float]:
-    """One action of the space as ``(gear or relative index, lock-up value or relative index, throttle)`` floats."""
+                engage_offsets: int = 1, upshift_offsets: int = 1) -> tuple[float, float, float]:
+    """One action of the space as ``(gear or relative value, lock-up value or relative index, throttle)`` floats."""
     relative = gear_action == "relative"
-    n_gear = gear_choices(gear_action)
+    n_gear = gear_choices(gear_action, upshift_offsets)
     n_lockup = lockup_choices(lockup_action, engage_offsets)
     # its text only for an error message
-    space = (continuous, throttle_levels, gear_action, lockup_action, engage_offsets)
+    space = (continuous, throttle_levels, gear_action, lockup_action, engage_offsets, upshift_offsets)
     try:
         a = action.tolist() if isinstance(action, np.ndarray) else list(action)
     except TypeError:

@@ -26,6 +26,8 @@ TARGET_DISTRIBUTIONS = ("uniform", "log-uniform")
 #: the least a random target lies above its episode's start speed, km/h (scaled with the vehicle's top speed
 #: where ``random_follow_vehicle``)
 TARGET_ABOVE_START_KMH = 10.0
+#: the fields of offsets into the control period (s), tuples here and lists in a mapping
+OFFSET_FIELDS = ("lockup_engage_offsets_s", "upshift_offsets_s")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,6 +119,13 @@ class EnvConfig(Config):
             0.1 s grid, where the finish-line lock-up of a short climb pays (``scripts/period_floor.py``).
             Opt-in, discrete ids with the absolute lock-up action only; ascending from 0, each a whole number
             of command periods below the control period (``tcenv.envs.actions.lockup_delay_periods``).
+        upshift_offsets_s: when within the control period an upshift command takes effect (s): the relative
+            gear component's values are down, hold, then up from each of these offsets (every version's
+            ``(0.0,)``: down / hold / up, from the period's start). Until its offset the previous gear command
+            stays, so a policy of a 0.5 s period can time an upshift on the command period's 0.1 s grid, as
+            a hauler whose gears last about one control period needs (docs/results.md, 0.30.0). Opt-in,
+            discrete ids with the relative gear action only; the same grid as ``lockup_engage_offsets_s``
+            (``tcenv.envs.actions.upshift_delay_periods``).
         observation_features: ``"basic"`` (v0-v2: the 18 entries of ``tcenv.envs.observation.OBSERVATION``)
             or ``"tractive"`` (v3's: those and 8 tractive features, ``TRACTIVE_OBSERVATION``: the steady
             full-throttle accelerations of the target gear and its neighbours with the converter and
@@ -179,6 +188,7 @@ class EnvConfig(Config):
     lockup_action: str = choice("absolute", ("absolute", "relative"))
     action_shape: str = choice("factored", ("factored", "joint"))
     lockup_engage_offsets_s: tuple[float, ...] = numbers((0.0,), lo=0.0, hi=1.0, min_len=1, max_len=10, unit="s")
+    upshift_offsets_s: tuple[float, ...] = numbers((0.0,), lo=0.0, hi=1.0, min_len=1, max_len=10, unit="s")
     observation_features: str = choice("basic", ("basic", "tractive"))
     vehicles: str | None = text(None)
     observation_context: bool = flag(False)
@@ -225,18 +235,20 @@ class EnvConfig(Config):
             if abs(k - round(k)) > 1e-9 or round(k) < 1:
                 raise ConfigError(f"{self.key('command_period_s')} = {self.command_period_s} is out of range: allowed "
                                   f"a whole fraction of control_period_s = {self.control_period_s}")
-        self._check_engage_offsets()
+        self._check_offsets("lockup_engage_offsets_s", "lockup_action", "absolute")
+        self._check_offsets("upshift_offsets_s", "gear_action", "relative")
 
-    def _check_engage_offsets(self) -> None:
-        offsets = self.lockup_engage_offsets_s
-        key = self.key("lockup_engage_offsets_s")
+    def _check_offsets(self, name: str, action: str, needed: str) -> None:
+        """Offsets inside the control period on the command period's grid; more than one needs ``action = needed``."""
+        offsets = getattr(self, name)
+        key = self.key(name)
         if offsets[0] != 0.0 or any(b <= a for a, b in itertools.pairwise(offsets)):
             raise ConfigError(f"{key} = {list(offsets)} is out of range: allowed strictly ascending offsets from 0.0")
         if len(offsets) == 1:
             return
-        if self.lockup_action != "absolute":
-            raise ConfigError(f"{key} = {list(offsets)} needs lockup_action = 'absolute' (allowed with "
-                              f"{self.lockup_action!r}: [0.0])")
+        if getattr(self, action) != needed:
+            raise ConfigError(f"{key} = {list(offsets)} needs {action} = {needed!r} (allowed with "
+                              f"{getattr(self, action)!r}: [0.0])")
         if self.command_period_s is None:
             raise ConfigError(f"{key} = {list(offsets)} needs a command_period_s (allowed without one: [0.0])")
         for t in offsets:
@@ -269,15 +281,17 @@ class EnvConfig(Config):
             data["scenario"] = Scenario.from_mapping(data["scenario"])
         if "random_soils" in data:
             data["random_soils"] = tuple(data["random_soils"])
-        if isinstance(data.get("lockup_engage_offsets_s"), list):
-            data["lockup_engage_offsets_s"] = tuple(data["lockup_engage_offsets_s"])
+        for name in OFFSET_FIELDS:
+            if isinstance(data.get(name), list):
+                data[name] = tuple(data[name])
         return super().from_mapping(data, prefix)  # type: ignore[return-value]
 
     def to_mapping(self) -> dict[str, Any]:
         out = super().to_mapping()
         out["scenario"] = self.scenario.to_mapping()
         out["random_soils"] = list(self.random_soils)
-        out["lockup_engage_offsets_s"] = list(self.lockup_engage_offsets_s)
+        for name in OFFSET_FIELDS:
+            out[name] = list(getattr(self, name))
         return out
 
 

@@ -20,7 +20,14 @@ from tcenv.config.driveline import DrivelineConfig
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.config.suites import load_suite
-from tcenv.envs.actions import action_space, decode_action_one, decode_actions, lockup_delay_periods, lockup_delays
+from tcenv.envs.actions import (
+    action_space,
+    command_delays,
+    decode_action_one,
+    decode_actions,
+    lockup_delay_periods,
+    upshift_delay_periods,
+)
 from tcenv.envs.config import TARGET_ABOVE_START_KMH, EnvConfig
 from tcenv.envs.info import InfoReader
 from tcenv.envs.masks import action_masks
@@ -87,8 +94,10 @@ class AccelerationCore:
         self.k = config.throttle_levels
         self.speed_scale, self.payload_scale = draw_scales
         self.engage_offsets = len(config.lockup_engage_offsets_s)
-        # per lock-up value, the command periods before it takes effect (None: all from the period's start)
+        self.upshift_offsets = len(config.upshift_offsets_s)
+        # per lock-up (gear) value, the command periods before it takes effect (None: all from the period's start)
         self.delay_periods = lockup_delay_periods(config).tolist() if self.engage_offsets > 1 else None
+        self.gear_delay_periods = upshift_delay_periods(config).tolist() if self.upshift_offsets > 1 else None
         d = self.sim.driveline
         self.omega_rated = d.engine.omega_rated
         self.max_steps = config.max_episode_steps
@@ -138,7 +147,7 @@ class AccelerationCore:
 
     def action_space(self) -> spaces.Space:
         return action_space(self.continuous, self.k, self.config.gear_action, self.config.lockup_action,
-                            self.config.action_shape, self.engage_offsets)
+                            self.config.action_shape, self.engage_offsets, self.upshift_offsets)
 
     # --- scenarios ------------------------------------------------------------------------------
 
@@ -315,31 +324,35 @@ class AccelerationCore:
         """Actions (N, 3) of the action space -> commands [gear, lock-up, throttle] (N, 3)."""
         return decode_actions(actions, self.continuous, self.k, self.config.gear_action, self.target_gear(),
                               self.config.lockup_action, self.sim.I[:, L.I_LU_CMD], self.config.action_shape,
-                              self.engage_offsets)
+                              self.engage_offsets, self.upshift_offsets)
 
-    def lockup_delays(self, actions: np.ndarray) -> np.ndarray | None:
-        """(N,) command periods before each action's lock-up command takes effect, for ``advance`` (None: none)."""
-        return lockup_delays(actions, self.config)
+    def command_delays(self, actions: np.ndarray) -> np.ndarray | None:
+        """(N, 2) command periods before each action's gear and lock-up commands take effect, for ``advance``.
+
+        None: every command from the period's start (``tcenv.envs.actions.command_delays``).
+        """
+        return command_delays(actions, self.config)
 
     def target_gear(self) -> np.ndarray:
         """The gear each vehicle is heading for: the latest gear command not refused (relative actions step from it)."""
         return self.sim.I[:, L.I_PENDING]
 
-    def advance(self, commands: np.ndarray, lockup_delays: np.ndarray | None = None) -> StepOutcome:
+    def advance(self, commands: np.ndarray, delays: np.ndarray | None = None) -> StepOutcome:
         """One control period of every vehicle.
 
-        ``lockup_delays`` (N,): the command periods during which each vehicle's previous lock-up command
-        stays before the new one (the method ``lockup_delays``'s; None: none).
+        ``delays`` (N, 2): the command periods during which each vehicle's previous gear and lock-up commands
+        stay before the new ones (the method ``command_delays``'s; None: none).
         """
         S = self.sim.S
         t0 = S[:, L.S_T].copy()
         self.commands[:] = commands
         u = np.ascontiguousarray(commands, dtype=np.float64)
-        if lockup_delays is not None and np.any(lockup_delays > 0):
-            new_lockup = u[:, 1].copy()
-            previous = self.sim.I[:, L.I_LU_CMD].astype(np.float64)
+        if delays is not None and np.any(delays > 0):
+            new = u[:, :2].copy()
+            # the gear the simulator heads for (what a hold sends) and the lock-up command
+            previous = np.column_stack([self.sim.I[:, L.I_PENDING], self.sim.I[:, L.I_LU_CMD]]).astype(np.float64)
             for j in range(self.submissions):
-                u[:, 1] = np.where(j < lockup_delays, previous, new_lockup)
+                u[:, :2] = np.where(j < delays, previous, new)
                 self.sim.advance_valid(u, self.dt_submission)
         else:
             for _ in range(self.submissions):
@@ -397,16 +410,18 @@ class AccelerationCore:
         U = sim.U
         before = sim.I[0].tolist() if self.last_irow is None else self.last_irow
         lockup_action = self.config.lockup_action
-        value = decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action,
-                                  before[L.I_PENDING], lockup_action,
-                                  before[L.I_LU_CMD] if lockup_action == "relative" else 0,
-                                  self.config.action_shape, self.engage_offsets)
+        gear_value, value = decode_action_one(action, self.continuous, self.k, U[0], self.config.gear_action,
+                                              before[L.I_PENDING], lockup_action,
+                                              before[L.I_LU_CMD] if lockup_action == "relative" else 0,
+                                              self.config.action_shape, self.engage_offsets, self.upshift_offsets)
         self.commands[0] = U[0]
         t0 = float(sim.S[0, L.S_T]) if self.last_row is None else self.last_row[L.S_T]
         delay = 0 if self.delay_periods is None else int(self.delay_periods[value])
-        if delay:
-            new_lockup = float(U[0, 1])
+        gear_delay = 0 if self.gear_delay_periods is None else int(self.gear_delay_periods[gear_value])
+        if delay or gear_delay:
+            new_gear, new_lockup = float(U[0, 0]), float(U[0, 1])
             for j in range(self.submissions):
+                U[0, 0] = float(before[L.I_PENDING]) if j < gear_delay else new_gear
                 U[0, 1] = float(before[L.I_LU_CMD]) if j < delay else new_lockup
                 sim.advance_valid(U, self.dt_submission)
         else:
@@ -457,4 +472,4 @@ class AccelerationCore:
     def action_masks(self) -> np.ndarray:
         """(N, G + C + K) booleans for MaskablePPO, (N, G * C * K) joint (``tcenv.envs.masks.action_masks``)."""
         return action_masks(self.sim, self.k, self.config.gear_action, self.config.lockup_action,
-                            self.config.action_shape, self.engage_offsets)
+                            self.config.action_shape, self.engage_offsets, self.upshift_offsets)

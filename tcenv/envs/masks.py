@@ -16,12 +16,14 @@ from tcenv.sim.simulator import Simulator
 
 
 def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_action: str = "absolute",
-                 action_shape: str = "factored", engage_offsets: int = 1) -> np.ndarray:
+                 action_shape: str = "factored", engage_offsets: int = 1, upshift_offsets: int = 1) -> np.ndarray:
     """(N, G + C + K) booleans, a row per vehicle of ``sim``; (N, G * C * K) with ``action_shape="joint"``.
 
-    G = 6 gears, or 3 relative gear actions; C = 2 lock-up commands (1 + ``engage_offsets``: released, then
-    engaged from each offset of ``EnvConfig.lockup_engage_offsets_s``), or 3 relative lock-up actions. A
-    joint index is valid where each of its components is (``tcenv.envs.actions.joint_to_factored``'s order).
+    G = 6 gears, or 3 relative gear actions (2 + ``upshift_offsets``: down, hold, then up from each offset of
+    ``EnvConfig.upshift_offsets_s``, each valid where up is); C = 2 lock-up commands (1 + ``engage_offsets``:
+    released, then engaged from each offset of ``EnvConfig.lockup_engage_offsets_s``), or 3 relative lock-up
+    actions. A joint index is valid where each of its components is (``tcenv.envs.actions.joint_to_factored``'s
+    order).
 
     Invalid: a gear that would over-speed the engine (downshifts) or, with the simulator's protections on,
     put the gearbox input below the minimum speed (upshifts; under the "governor" rules not while the lock-up
@@ -50,7 +52,7 @@ def action_masks(sim: Simulator, throttle_levels: int, gear_action: str, lockup_
         target = sim.I[:, L.I_PENDING]
         down_ok = (target > 1) & gear_ok[rows, np.maximum(target - 2, 0)]
         up_ok = (target < N_GEARS) & gear_ok[rows, np.minimum(target, N_GEARS - 1)]
-        gear_ok = np.column_stack([down_ok, np.ones(n, dtype=bool), up_ok])
+        gear_ok = np.column_stack([down_ok, np.ones(n, dtype=bool), *([up_ok] * upshift_offsets)])
     if action_shape == "joint":  # the lock-up and throttle components are always valid: a gear's block of C * K
         return np.repeat(gear_ok, lockup_choices(lockup_action, engage_offsets) * throttle_levels, axis=1)
     lockup_and_throttle = np.ones((n, lockup_choices(lockup_action, engage_offsets) + throttle_levels), dtype=bool)

@@ -108,7 +108,7 @@ class AccelerationVectorEnv(VectorEnv):
             if a.shape != (self.num_envs, 3):
                 raise ValueError(f"actions of shape {a.shape}: allowed ({self.num_envs}, 3), one action per env")
         commands = self.core.decode(a)
-        delays = self.core.lockup_delays(a)
+        delays = self.core.command_delays(a)
         sim = self.core.sim
         just_reset = np.nonzero(self.prev_done)[0] if self.autoreset_mode == AutoresetMode.NEXT_STEP else \
             np.zeros(0, dtype=int)

@@ -78,6 +78,16 @@ def test_absolute_gear_runs_show_a_probability_per_gear(tmp_path):
     assert all(len(r[5].split(" / ")) == 6 for r in _rows(lines))
 
 
+def test_upshift_offsets_show_a_probability_per_up_value(tmp_path):
+    ap = _script()
+    run = _sb3_run(tmp_path, {"control_period_s": 0.5, "command_period_s": 0.1, "upshift_offsets_s": [0.0, 0.2]})
+    lines = ap.trace(run, "default", "grade10-0-30", every=20)
+    assert "p(gear: down / hold / up +0.0 s / up +0.2 s)" in lines[0]
+    for r in _rows(lines):
+        gear_p = [float(x) for x in r[5].split(" / ")]
+        assert len(gear_p) == 4 and abs(sum(gear_p) - 1.0) < 2e-3
+
+
 def test_cleanrl_agent_is_read_with_its_own_observation_statistics(tmp_path):
     import sys
 
