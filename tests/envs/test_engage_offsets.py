@@ -9,16 +9,14 @@ runner (``tcenv.sim.run.accelerate``), which must give a model the same episode 
 import gymnasium as gym
 import numpy as np
 import pytest
+from offset_runs import assert_benchmark_replays_the_env, assert_vector_steps_as_singles
 
 import tcenv  # noqa: F401  (registers the ids)
-from agents.rl.ppo import PPOPolicy
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.envs.actions import factored_to_joint, joint_to_factored, lockup_delay_periods, lockup_delays
 from tcenv.envs.config import env_config
-from tcenv.envs.vector import AccelerationVectorEnv
 from tcenv.sim import layout as L
-from tcenv.sim.run import accelerate
 from tcenv.sim.simulator import Simulator
 
 OFFSETS = [0.0, 0.1, 0.2, 0.3, 0.4]  # every command period of v3's 0.5 s control period
@@ -121,56 +119,16 @@ def random_run(rng: np.random.Generator, length: int) -> np.ndarray:
 
 def test_the_vector_env_steps_as_single_envs():
     rng = np.random.default_rng(4)
-    runs = [random_run(rng, 120) for _ in range(3)]
-    vector = AccelerationVectorEnv(3, CONFIG, version=3)
-    vector.reset(seed=0)
-    singles = [gym.make("tcenv/Acceleration-v3", config=CONFIG) for _ in range(3)]
-    for s in singles:
-        s.reset(seed=0)
-    for k in range(120):  # up to the first episode's end
-        obs, reward, terminated, truncated, _ = vector.step(np.array([r[k] for r in runs]))
-        for i, s in enumerate(singles):
-            o, r, te, tr, _ = s.step(int(runs[i][k]))
-            np.testing.assert_array_equal(obs[i], o)
-            assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
-        if np.any(terminated | truncated):
-            break
-    assert k > 10
-
-
-class Replay:
-    """A model whose ``predict`` gives the next joint action of a fixed run (SB3's ``predict`` signature)."""
-
-    def __init__(self, run: np.ndarray) -> None:
-        self.run, self.k = run, 0
-
-    def predict(self, obs, deterministic=True):
-        a = np.full(len(obs), self.run[self.k])
-        self.k += 1
-        return a, None
+    assert_vector_steps_as_singles(CONFIG, [random_run(rng, 120) for _ in range(3)])
 
 
 def test_the_benchmark_drives_a_policy_as_the_env_does():
     rng = np.random.default_rng(1)
     env = gym.make("tcenv/Acceleration-v3", config=CONFIG).unwrapped
-    finished = 0
-    delayed = 0  # engagements with a delay taken while the lock-up was released, in the episodes compared
-    for _ in range(4):
-        run = random_run(rng, 120)
-        env.reset(seed=0)
-        for a in run:
-            released = env.core.sim.I[0, L.I_LU_CMD] == 0
-            _, _, terminated, truncated, info = env.step(int(a))
-            delayed += int(released and joint_to_factored([a], NVEC)[0, 1] >= 2)
-            if terminated or truncated:
-                break
-        policy = PPOPolicy.from_model(Replay(run), None, env.config, {"continuous": False})
-        res = accelerate(policy, [Scenario.from_mapping(SHORT_CLIMB)], preset=env.config.preset,
-                         substep_s=env.config.substep_s, protections=env.config.protections,
-                         integrator=env.config.integrator)
-        if terminated:
-            finished += 1
-            assert res.target_time[0] == info["target_time_s"]
-        else:
-            assert not res.reached[0]
-    assert finished >= 2 and delayed >= 4
+
+    def delayed(a: int, before: np.ndarray, after: np.ndarray) -> bool:
+        """An engagement with a delay taken while the lock-up was released."""
+        return bool(before[L.I_LU_CMD] == 0 and joint_to_factored([a], NVEC)[0, 1] >= 2)
+
+    outcomes = [assert_benchmark_replays_the_env(env, random_run(rng, 120), SHORT_CLIMB, delayed) for _ in range(4)]
+    assert sum(f for f, _ in outcomes) >= 2 and sum(n for _, n in outcomes) >= 4

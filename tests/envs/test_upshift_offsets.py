@@ -10,16 +10,14 @@ lock-up offsets together are checked the same way.
 import gymnasium as gym
 import numpy as np
 import pytest
+from offset_runs import assert_benchmark_replays_the_env, assert_vector_steps_as_singles
 
 import tcenv  # noqa: F401  (registers the ids)
-from agents.rl.ppo import PPOPolicy
 from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.envs.actions import command_delays, factored_to_joint, upshift_delay_periods, upshift_delays
 from tcenv.envs.config import env_config
-from tcenv.envs.vector import AccelerationVectorEnv
 from tcenv.sim import layout as L
-from tcenv.sim.run import accelerate
 from tcenv.sim.simulator import Simulator
 
 OFFSETS = [0.0, 0.1, 0.2, 0.3, 0.4]  # every command period of v3's 0.5 s control period
@@ -132,59 +130,18 @@ def random_run(rng: np.random.Generator, length: int, nvec=NVEC) -> np.ndarray:
 @pytest.mark.parametrize(("config", "nvec"), [(CONFIG, NVEC), (BOTH, NVEC_BOTH)])
 def test_the_vector_env_steps_as_single_envs(config, nvec):
     rng = np.random.default_rng(4)
-    runs = [random_run(rng, 120, nvec) for _ in range(3)]
-    vector = AccelerationVectorEnv(3, config, version=3)
-    vector.reset(seed=0)
-    singles = [gym.make("tcenv/Acceleration-v3", config=config) for _ in range(3)]
-    for s in singles:
-        s.reset(seed=0)
-    for k in range(120):  # up to the first episode's end
-        obs, reward, terminated, truncated, _ = vector.step(np.array([r[k] for r in runs]))
-        for i, s in enumerate(singles):
-            o, r, te, tr, _ = s.step(int(runs[i][k]))
-            np.testing.assert_array_equal(obs[i], o)
-            assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
-        if np.any(terminated | truncated):
-            break
-    assert k > 10
+    vector = assert_vector_steps_as_singles(config, [random_run(rng, 120, nvec) for _ in range(3)])
     assert vector.core.sim.I[:, L.I_SHIFTS].min() >= 2  # every row shifted
-
-
-class Replay:
-    """A model whose ``predict`` gives the next joint action of a fixed run (SB3's ``predict`` signature)."""
-
-    def __init__(self, run: np.ndarray) -> None:
-        self.run, self.k = run, 0
-
-    def predict(self, obs, deterministic=True):
-        a = np.full(len(obs), self.run[self.k])
-        self.k += 1
-        return a, None
 
 
 @pytest.mark.parametrize(("config", "nvec"), [(CONFIG, NVEC), (BOTH, NVEC_BOTH)])
 def test_the_benchmark_drives_a_policy_as_the_env_does(config, nvec):
     rng = np.random.default_rng(1)
     env = gym.make("tcenv/Acceleration-v3", config=config).unwrapped
-    finished = 0
-    delayed = 0  # upshifts with a delay that the simulator carried out, in the episodes compared
-    for _ in range(6):
-        run = random_run(rng, 120, nvec)
-        env.reset(seed=0)
-        for a in run:
-            shifts = env.core.sim.I[0, L.I_SHIFTS]
-            _, _, terminated, truncated, info = env.step(int(a))
-            value = int(np.unravel_index(int(a), nvec)[0])
-            delayed += int(value > UP and env.core.sim.I[0, L.I_SHIFTS] > shifts)
-            if terminated or truncated:
-                break
-        policy = PPOPolicy.from_model(Replay(run), None, env.config, {"continuous": False})
-        res = accelerate(policy, [Scenario.from_mapping(FLAT)], preset=env.config.preset,
-                         substep_s=env.config.substep_s, protections=env.config.protections,
-                         integrator=env.config.integrator)
-        if terminated:
-            finished += 1
-            assert res.target_time[0] == info["target_time_s"]
-        else:
-            assert not res.reached[0]
-    assert finished >= 3 and delayed >= 4
+
+    def delayed(a: int, before: np.ndarray, after: np.ndarray) -> bool:
+        """An upshift with a delay that the simulator carried out."""
+        return bool(np.unravel_index(a, nvec)[0] > UP and after[L.I_SHIFTS] > before[L.I_SHIFTS])
+
+    outcomes = [assert_benchmark_replays_the_env(env, random_run(rng, 120, nvec), FLAT, delayed) for _ in range(6)]
+    assert sum(f for f, _ in outcomes) >= 3 and sum(n for _, n in outcomes) >= 4
