@@ -143,6 +143,21 @@ def _key(select_on: str, evaluations: dict[str, list[float]], i: int) -> tuple[f
                          evaluations["mean_scenario_gap_pct"][i])
 
 
+def hyperparameter_file(recorded: str) -> Path:
+    """The RL-Zoo file a run's record names: a recipe's file name, or the path ``--hyperparams`` was given.
+
+    That path is absolute, or relative to the directory the run started in, the project root as the
+    documented commands run (``agents/rl/hyperparams/ablations/v6_lin_lr.yml``).
+    """
+    path = Path(recorded)
+    candidates = [path] if path.is_absolute() else [Path.cwd() / path, ROOT / path, HYPERPARAMS_DIR / path]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"the run's hyperparameter file {recorded!r} is not at any of "
+                            f"{', '.join(str(c) for c in candidates)}")
+
+
 def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dict[str, Any]:
     """The shipped model's ``metadata.json`` (as ``tcenv train`` writes it) of a ``scripts/from_scratch.py`` run.
 
@@ -176,12 +191,11 @@ def from_scratch_metadata(run: Path, select_on: str = "reached_then_gap") -> dic
                          f"{evaluations['timesteps'][best]:.0f} (train with from_scratch.py --select-on {select_on})")
     with (run / "vecnormalize.pkl").open("rb") as fh:
         clip_obs = float(pickle.load(fh).clip_obs)
-    hyperparams = Path(str(record["hyperparams"]))
     # the sets the run chose on (0.30.0 on: its own and those of --also-validate, joined); earlier records: its own
     sets = record.get("validation_sets")
     size = (sum(int(v["scenarios"]) for v in sets) if sets
             else VALIDATION_SIZE if cfg.vehicles is None else FLEET_VALIDATION_SIZE)
-    hp = load_hyperparams(hyperparams if hyperparams.is_absolute() else HYPERPARAMS_DIR / hyperparams, record["env_id"])
+    hp = load_hyperparams(hyperparameter_file(str(record["hyperparams"])), record["env_id"])
     return {
         "tcenv_version": __version__, "env_id": record["env_id"], "env_config": cfg.to_mapping(),
         "observation_size": len(config_observation_entries(cfg)),

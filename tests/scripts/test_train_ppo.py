@@ -180,3 +180,21 @@ def test_the_comparison_of_a_model_chosen_on_joined_sets_runs_them_joined_and_ea
     monkeypatch.setattr(tp, "compare_fleet", lambda r, c, chosen_on: routed.append((r, c.vehicles, chosen_on)))
     tp.compare(run)
     assert routed == [(run, None, sets)]
+
+
+def test_a_records_hyperparameter_file_is_found_from_the_root_by_name_or_absolute(tmp_path, monkeypatch):
+    from agents.rl.training import HYPERPARAMS_DIR
+
+    tp = load_script("train_ppo")
+    monkeypatch.chdir(tmp_path)  # a run started in the project root, installed from elsewhere
+    # --hyperparams as the documented commands give it, relative to the project root
+    ablation = "agents/rl/hyperparams/ablations/v6_lin_lr.yml"
+    assert tp.hyperparameter_file(ablation) == tp.ROOT / ablation
+    # a recipe's own file, recorded by its name
+    assert tp.hyperparameter_file("from_scratch_v6.yml") == HYPERPARAMS_DIR / "from_scratch_v6.yml"
+    own = tmp_path / "mine.yml"
+    own.write_text(TINY)
+    assert tp.hyperparameter_file(str(own)) == own
+    assert tp.hyperparameter_file("mine.yml") == own  # relative to where the run started
+    with pytest.raises(FileNotFoundError, match=r"nowhere\.yml"):
+        tp.hyperparameter_file("nowhere.yml")
