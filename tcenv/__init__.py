@@ -8,6 +8,6 @@ environments, registered on import: ``gym.make("tcenv/Acceleration-v0")``), face
 
 from tcenv.envs.registration import register_envs
 
-__version__ = "0.31.0"
+__version__ = "0.32.0"
 
 register_envs()
