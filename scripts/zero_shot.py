@@ -13,7 +13,10 @@ not reach either is counted in ``unreachable``.
     python scripts/zero_shot.py --policies ppo-general ppo-v1 envelope-search --out out/zero_shot
     python scripts/zero_shot.py --runs out/v4/visible-seed0 out/v4/hidden-seed0 --groups interpolation
 
-``--runs``: from-scratch run directories (``scripts/from_scratch.py``: their best model), by folder name.
+``--runs``: from-scratch run directories (``scripts/from_scratch.py``: their best model) or saved model
+directories (``metadata.json`` beside ``model.zip``, such as ``agents/rl/models/ppo_general_v6`` or an earlier
+release's copy of it), each by its folder name. ``zero_shot.json`` also holds every scenario's time beside the
+oracle's (``per_scenario``), for comparing two models scenario by scenario.
 """
 
 from __future__ import annotations
@@ -51,7 +54,7 @@ def group_vehicles(name: str, centre: str) -> list[DrivelineConfig]:
 
 
 def run_policy(run: Path) -> Any:
-    """The best model of a from-scratch run directory as a policy (its own env config)."""
+    """The best model of a from-scratch run directory, or a saved model directory, as a policy (its own env config)."""
     import pickle
 
     import gymnasium as gym
@@ -60,6 +63,8 @@ def run_policy(run: Path) -> Any:
     import tcenv  # noqa: F401  (registers the ids)
     from agents.rl.ppo import PPOPolicy
 
+    if (run / "metadata.json").is_file():  # the shipped format (train_ppo.py's install)
+        return PPOPolicy(run)
     record = json.loads((run / "record.json").read_text())
     made = gym.make(record["env_id"], config=record.get("config_overrides") or {}).unwrapped
     norm = run / "vecnormalize.pkl"
@@ -89,12 +94,16 @@ def evaluate(policies: dict[str, Any], groups: list[str], centre: str,
             unreachable = oracle >= es.limits
             for name, policy in policies.items():
                 t = policy_times(policy, es, cfg)
-                rows.append({"policy": name, "group": group, "suite": suite, "vehicles": len(vehicles),
-                             "scenarios": len(es), **gaps(t, oracle),
-                             "failed": int(np.sum((t >= es.limits) & ~unreachable)),
-                             "unreachable": int(np.sum(unreachable)),
-                             "oracle_mean_time_s": float(np.mean(oracle))})
-                print(json.dumps(rows[-1]), flush=True)
+                row = {"policy": name, "group": group, "suite": suite, "vehicles": len(vehicles),
+                       "scenarios": len(es), **gaps(t, oracle),
+                       "failed": int(np.sum((t >= es.limits) & ~unreachable)),
+                       "unreachable": int(np.sum(unreachable)),
+                       "oracle_mean_time_s": float(np.mean(oracle))}
+                print(json.dumps(row), flush=True)
+                # a failure's time is the scenario's limit, as in the gaps
+                rows.append({**row, "per_scenario": [
+                    {"scenario": sc.name, "time_s": float(ti), "oracle_time_s": float(oi), "limit_s": float(li)}
+                    for sc, ti, oi, li in zip(es.scenarios, t, oracle, es.limits, strict=True)]})
     return rows
 
 

@@ -5,6 +5,7 @@ import pytest
 from script_module import load_script
 
 from agents.baselines.paper import PaperPolicy
+from tcenv.config.suites import load_suite
 
 
 def test_groups_are_a_sets_members_or_a_preset():
@@ -34,3 +35,20 @@ def test_rows_count_failures_apart_from_what_the_oracle_cannot_reach(monkeypatch
     assert heldout["mean_scenario_gap_pct"] == pytest.approx(10.0 / 6) and heldout["failed"] == 0
     text = zs.table(rows)
     assert "| p | fmtv (1) | default | " in text and "| 1 of 10 |" in text
+    # every scenario's time beside the oracle's, named by vehicle and scenario, for a comparison of two models
+    per = default["per_scenario"]
+    suite = load_suite("default").scenarios
+    assert [p["scenario"] for p in per] == [f"fmtv/{sc.name}" for sc in suite]
+    assert [p["limit_s"] for p in per] == [sc.time_limit_s for sc in suite]
+    assert [p["time_s"] for p in per] == list(policy[10]) and [p["oracle_time_s"] for p in per] == list(oracle[10])
+
+
+def test_a_saved_model_directory_runs_as_its_policy():
+    from extras import require
+
+    require("stable_baselines3")
+    from agents.rl.ppo import SHIPPED_GENERAL, PPOPolicy
+
+    zs = load_script("zero_shot")
+    policy = zs.run_policy(SHIPPED_GENERAL)
+    assert isinstance(policy, PPOPolicy) and policy.env_config == PPOPolicy(SHIPPED_GENERAL).env_config
