@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from extras import require
 from script_module import load_script
 
 from agents.baselines.paper import PaperPolicy
@@ -44,9 +45,7 @@ def test_rows_count_failures_apart_from_what_the_oracle_cannot_reach(monkeypatch
 
 
 def test_a_saved_model_directory_runs_as_its_policy():
-    from extras import require
-
-    require("stable_baselines3")
+    require("stable_baselines3")  # this test only: the others need no training extra
     from agents.rl.ppo import SHIPPED_GENERAL, PPOPolicy
 
     zs = load_script("zero_shot")
