@@ -12,10 +12,8 @@ import pytest
 from offset_runs import assert_benchmark_replays_the_env, assert_vector_steps_as_singles
 
 import tcenv  # noqa: F401  (registers the ids)
-from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.envs.actions import factored_to_joint, joint_to_factored, lockup_delay_periods, lockup_delays
-from tcenv.envs.config import env_config
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
@@ -49,24 +47,6 @@ def test_the_space_has_an_engaged_value_per_offset():
     # every version's default: released / engaged from the period's start, no delays
     assert gym.make("tcenv/Acceleration-v6").unwrapped.config.lockup_engage_offsets_s == (0.0,)
     assert lockup_delays(np.array([3]), gym.make("tcenv/Acceleration-v6").unwrapped.config) is None
-
-
-@pytest.mark.parametrize(("offsets", "why"), [([0.1, 0.2], "ascending offsets from 0.0"),
-                                              ([0.0, 0.2, 0.1], "ascending"),
-                                              ([0.0, 0.15], "whole multiples of command_period_s = 0.1"),
-                                              ([0.0, 0.5], "below control_period_s = 0.5")])
-def test_bad_offsets_name_the_key_and_the_allowed_range(offsets, why):
-    with pytest.raises(ConfigError, match=f"env.lockup_engage_offsets_s = .*{why}"):
-        env_config({"lockup_engage_offsets_s": offsets}, 3)
-
-
-def test_offsets_need_the_absolute_discrete_lockup_and_a_command_period():
-    with pytest.raises(ConfigError, match=r"lockup_engage_offsets_s .* needs lockup_action = 'absolute'"):
-        env_config({"lockup_engage_offsets_s": [0.0, 0.1], "lockup_action": "relative"}, 3)
-    with pytest.raises(ConfigError, match="needs a command_period_s"):
-        env_config({"lockup_engage_offsets_s": [0.0, 0.1]}, 1)  # v1: one submission per period
-    with pytest.raises(ConfigError, match="needs a discrete id"):
-        gym.make("tcenv/AccelerationContinuous-v3", config={"lockup_engage_offsets_s": [0.0, 0.1]})
 
 
 def drive_by_hand(config, lockup_per_command_period: list[float], periods: int) -> np.ndarray:

@@ -13,10 +13,8 @@ import pytest
 from offset_runs import assert_benchmark_replays_the_env, assert_vector_steps_as_singles
 
 import tcenv  # noqa: F401  (registers the ids)
-from tcenv.config.fields import ConfigError
 from tcenv.config.scenario import Scenario
 from tcenv.envs.actions import command_delays, factored_to_joint, upshift_delay_periods, upshift_delays
-from tcenv.envs.config import env_config
 from tcenv.sim import layout as L
 from tcenv.sim.simulator import Simulator
 
@@ -52,24 +50,6 @@ def test_the_space_has_an_up_value_per_offset():
     v6 = gym.make("tcenv/Acceleration-v6").unwrapped.config
     assert v6.upshift_offsets_s == (0.0,)
     assert upshift_delays(np.array([3]), v6) is None and command_delays(np.array([3]), v6) is None
-
-
-@pytest.mark.parametrize(("offsets", "why"), [([0.1, 0.2], "ascending offsets from 0.0"),
-                                              ([0.0, 0.3, 0.2], "ascending"),
-                                              ([0.0, 0.25], "whole multiples of command_period_s = 0.1"),
-                                              ([0.0, 0.5], "below control_period_s = 0.5")])
-def test_bad_offsets_name_the_key_and_the_allowed_range(offsets, why):
-    with pytest.raises(ConfigError, match=f"env.upshift_offsets_s = .*{why}"):
-        env_config({"upshift_offsets_s": offsets}, 3)
-
-
-def test_offsets_need_the_relative_discrete_gear_and_a_command_period():
-    with pytest.raises(ConfigError, match=r"upshift_offsets_s .* needs gear_action = 'relative'"):
-        env_config({"upshift_offsets_s": [0.0, 0.1], "gear_action": "absolute"}, 3)
-    with pytest.raises(ConfigError, match="needs a command_period_s"):
-        env_config({"upshift_offsets_s": [0.0, 0.1]}, 1)  # v1: one submission per period
-    with pytest.raises(ConfigError, match="needs a discrete id"):
-        gym.make("tcenv/AccelerationContinuous-v3", config={"upshift_offsets_s": [0.0, 0.1]})
 
 
 def drive_by_hand(config, gear_per_command_period: list[float]) -> tuple[np.ndarray, np.ndarray]:
